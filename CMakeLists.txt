@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.25)
+project(pztsim VERSION 0.1.0 LANGUAGES C CXX Fortran)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PZTSIM_WERROR "Treat warnings in pztsim's own code as errors" OFF)
+option(PZTSIM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(PZTSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PZTSIM_BUILD_BENCH "Build the benchmarks in bench/" OFF)
+
+# --- dependencies (Debian packages; tools/install-deps.sh installs them) ---
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(HDF5 1.10 REQUIRED COMPONENTS C)
+find_package(LAPACK REQUIRED)
+find_package(BLAS REQUIRED)
+
+# SUNDIALS 6.4: CVODE with the serial N_Vector and the dense matrix / solver.
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
+
+# SLICOT ships no CMake or pkg-config file: find the library by hand.
+find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
+add_library(pztsim_slicot INTERFACE)
+target_link_libraries(pztsim_slicot INTERFACE ${SLICOT_LIBRARY} LAPACK::LAPACK BLAS::BLAS gfortran)
+
+# --- warnings for the project's own code ---
+add_library(pztsim_warnings INTERFACE)
+target_compile_options(pztsim_warnings INTERFACE -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion)
+if(PZTSIM_WERROR)
+  target_compile_options(pztsim_warnings INTERFACE -Werror)
+endif()
+if(PZTSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pztsim/version.hpp @ONLY)
+
+add_subdirectory(core)
+add_subdirectory(models)
+add_subdirectory(controllers)
+add_subdirectory(scenarios)
+add_subdirectory(output)
+add_subdirectory(cli)
+
+if(PZTSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PZTSIM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,2 @@
+add_library(pztsim_controllers placeholder.cpp)
+target_link_libraries(pztsim_controllers PUBLIC pztsim_core PRIVATE pztsim_warnings)

@@ -1,0 +1,1 @@
+namespace pztsim { int controllers_placeholder() { return 0; } }

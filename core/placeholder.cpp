@@ -1,0 +1,1 @@
+namespace pztsim { int core_placeholder() { return 0; } }

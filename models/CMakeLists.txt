@@ -1,0 +1,2 @@
+add_library(pztsim_models placeholder.cpp)
+target_link_libraries(pztsim_models PUBLIC pztsim_core PRIVATE pztsim_warnings)

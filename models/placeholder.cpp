@@ -1,0 +1,1 @@
+namespace pztsim { int models_placeholder() { return 0; } }

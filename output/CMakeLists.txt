@@ -1,0 +1,2 @@
+add_library(pztsim_output placeholder.cpp)
+target_link_libraries(pztsim_output PUBLIC pztsim_core PRIVATE pztsim_warnings)

@@ -1,0 +1,2 @@
+add_library(pztsim_scenarios placeholder.cpp)
+target_link_libraries(pztsim_scenarios PUBLIC pztsim_core PRIVATE pztsim_warnings)

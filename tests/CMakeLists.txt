@@ -1,0 +1,5 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(pztsim_tests test_placeholder.cpp)
+target_link_libraries(pztsim_tests PRIVATE pztsim_output pztsim_scenarios pztsim_controllers pztsim_models pztsim_core GTest::gtest_main)
+gtest_discover_tests(pztsim_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian packages pztsim needs to build, test and plot.
+# Idempotent: packages already present are not touched, and apt-get runs only
+# when something is missing.
+set -euo pipefail
+
+packages=(
+  build-essential cmake gfortran
+  libsundials-dev libeigen3-dev libboost-dev libhdf5-dev
+  libyaml-cpp-dev libcli11-dev libslicot-dev liblapack-dev libblas-dev
+  libgtest-dev googletest libbenchmark-dev
+  python3-h5py python3-matplotlib python3-numpy
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
