@@ -1,2 +1,3 @@
-add_library(pztsim_scenarios placeholder.cpp)
-target_link_libraries(pztsim_scenarios PUBLIC pztsim_core PRIVATE pztsim_warnings)
+file(GLOB PZTSIM_SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(pztsim_scenarios ${PZTSIM_SCENARIOS_SOURCES})
+target_link_libraries(pztsim_scenarios PUBLIC pztsim_output pztsim_controllers pztsim_models pztsim_core yaml-cpp PRIVATE pztsim_warnings)

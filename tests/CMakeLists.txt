@@ -1,5 +1,19 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-add_executable(pztsim_tests test_placeholder.cpp)
-target_link_libraries(pztsim_tests PRIVATE pztsim_output pztsim_scenarios pztsim_controllers pztsim_models pztsim_core GTest::gtest_main)
-gtest_discover_tests(pztsim_tests DISCOVERY_TIMEOUT 60)
+
+# One test executable per source folder, so that each can be built on its own:
+#   cmake --build build --target test_core
+foreach(area core models controllers scenarios output cli)
+  file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  if(_srcs)
+    add_executable(test_${area} ${_srcs})
+    target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(test_${area} PRIVATE pztsim_output pztsim_scenarios
+      pztsim_controllers pztsim_models pztsim_core HDF5::HDF5 GTest::gtest_main pztsim_warnings)
+    target_compile_definitions(test_${area} PRIVATE
+      PZTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      PZTSIM_BINARY="$<TARGET_FILE:pztsim>")
+    add_dependencies(test_${area} pztsim)
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
+endforeach()

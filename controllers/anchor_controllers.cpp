@@ -1,0 +1,1 @@
+namespace pztsim { int controllers_anchor() { return 0; } }

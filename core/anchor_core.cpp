@@ -1,0 +1,1 @@
+namespace pztsim { int core_anchor() { return 0; } }

@@ -1,1 +1,0 @@
-namespace pztsim { int core_placeholder() { return 0; } }

@@ -1,0 +1,1 @@
+namespace pztsim { int models_anchor() { return 0; } }

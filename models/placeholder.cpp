@@ -1,1 +1,0 @@
-namespace pztsim { int models_placeholder() { return 0; } }

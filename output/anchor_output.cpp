@@ -1,0 +1,1 @@
+namespace pztsim { int output_anchor() { return 0; } }

@@ -1,0 +1,1 @@
+namespace pztsim { int scenarios_anchor() { return 0; } }
