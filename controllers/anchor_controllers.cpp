@@ -1,1 +1,0 @@
-namespace pztsim { int controllers_anchor() { return 0; } }

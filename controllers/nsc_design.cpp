@@ -1,0 +1,528 @@
+#include "controllers/nsc_design.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "controllers/care.hpp"
+#include "controllers/nsc_closed_form.hpp"
+#include "core/error.hpp"
+
+namespace pztsim::nsc {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::RowVectorXd;
+using Eigen::VectorXd;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
+std::string num_full(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+struct CompanionData {
+  double a1, a2, b_tilde;
+};
+
+/// The model is the 2nd-order companion form of companion_model() (exactly).
+std::optional<CompanionData> as_companion(const DesignModel& m) {
+  if (m.A.rows() != 2) return std::nullopt;
+  if (m.A(0, 0) != 0.0 || m.A(0, 1) != 1.0 || m.B(0) != 0.0 || m.C(0) != 1.0 ||
+      m.C(1) != 0.0) {
+    return std::nullopt;
+  }
+  return CompanionData{m.A(1, 0), m.A(1, 1), m.B(1)};
+}
+
+void validate_model(const DesignModel& m) {
+  const Eigen::Index n = m.A.rows();
+  if (n < 1 || m.A.cols() != n || m.B.size() != n || m.C.size() != n) {
+    throw DesignError("design model has inconsistent sizes: A " + std::to_string(m.A.rows()) +
+                      "x" + std::to_string(m.A.cols()) + ", B " + std::to_string(m.B.size()) +
+                      ", C " + std::to_string(m.C.size()));
+  }
+  if (!m.A.allFinite() || !m.B.allFinite() || !m.C.allFinite()) {
+    throw DesignError("design model has non-finite entries");
+  }
+  const Eigen::VectorXcd ev = m.A.eigenvalues();
+  const double max_re = ev.real().maxCoeff();
+  if (!(max_re < 0.0)) {
+    throw DesignError("design model A is not Hurwitz (largest real part of an eigenvalue " +
+                      num(max_re) + "); H = -(C A^-1 B)^-1 of (4) needs a stable A");
+  }
+}
+
+/// Validated explicit Q̄: n×n, symmetric, positive definite.
+MatrixXd validate_explicit_Q(const MatrixXd& Q, Eigen::Index n) {
+  if (Q.rows() != n || Q.cols() != n) {
+    throw DesignError("explicit Q is " + std::to_string(Q.rows()) + "x" +
+                      std::to_string(Q.cols()) + ", expected " + std::to_string(n) + "x" +
+                      std::to_string(n));
+  }
+  if (!Q.allFinite()) throw DesignError("explicit Q has non-finite entries");
+  const double scale = Q.cwiseAbs().maxCoeff();
+  const double asym = (Q - Q.transpose()).cwiseAbs().maxCoeff();
+  if (asym > 1e-12 * scale) {
+    throw DesignError("explicit Q is not symmetric (max |Q - Q^T| = " + num(asym) + ")");
+  }
+  const MatrixXd Qs = 0.5 * (Q + Q.transpose());
+  Eigen::LLT<MatrixXd> llt(Qs);
+  if (llt.info() != Eigen::Success || !(scale > 0.0)) {
+    Eigen::SelfAdjointEigenSolver<MatrixXd> es(Qs, Eigen::EigenvaluesOnly);
+    throw DesignError("explicit Q is not positive definite (min eigenvalue " +
+                      num(es.eigenvalues().minCoeff()) + ")");
+  }
+  return Qs;
+}
+
+/// Q̄ = r·diag(q1, q2) from (36)–(38), after checking (39) and (40).
+MatrixXd pole_placement_Q(const CompanionData& c, double b, double omega, double zeta,
+                          double r) {
+  if (!std::isfinite(omega) || !(omega > std::sqrt(std::abs(c.a1)))) {
+    throw DesignError("omega = " + num(omega) + " violates (39): omega > sqrt|a1| = " +
+                      num(std::sqrt(std::abs(c.a1))) + " (q1 of (37) would be <= 0)");
+  }
+  const double bound = closed_form::eq40_zeta_squared_bound(omega, c.a1, c.a2);
+  if (!std::isfinite(zeta) || !(zeta > 0.0) || !(zeta <= 1.0)) {
+    throw DesignError("zeta = " + num(zeta) + " violates (40): 0 < zeta <= 1 required");
+  }
+  if (!(zeta * zeta > bound)) {
+    throw DesignError("zeta = " + num(zeta) +
+                      " violates (40): zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
+                      num(bound) + " (zeta^2 = " + num(zeta * zeta) + ", omega = " +
+                      num(omega) + "; q2 of (38) would be <= 0)");
+  }
+  MatrixXd Q = MatrixXd::Zero(2, 2);
+  Q(0, 0) = r * closed_form::q1(omega, c.a1, b);
+  Q(1, 1) = r * closed_form::q2(omega, zeta, c.a1, c.a2, b);
+  return Q;
+}
+
+struct LevelSolve {
+  Level level;
+  double residual;
+};
+
+LevelSolve make_level(const MatrixXd& A, const VectorXd& Bn, const MatrixXd& Q, double r,
+                      double rho, double u_s_bar) {
+  const double k1 = closed_form::sector_mid(rho);
+  const double k0 = closed_form::sector_ratio(rho);
+  const double one_minus_k0_sq = 4.0 * (1.0 + rho) / ((2.0 + rho) * (2.0 + rho));
+  const double one_minus_k0 = 2.0 / (2.0 + rho);
+  // (21) is the CARE with R = r/(1−κ₀²): G = B R⁻¹ Bᵀ.
+  const MatrixXd G = (one_minus_k0_sq / r) * (Bn * Bn.transpose());
+  const CareSolution s = solve_care(A, G, Q);
+  Level L;
+  L.rho = rho;
+  L.P = s.P;
+  L.K = (-1.0 / (k1 * r)) * (Bn.transpose() * s.P);  // (23)
+  L.K_physical = u_s_bar * L.K;
+  const double btpb = Bn.dot(s.P * Bn);
+  L.mu = r / (one_minus_k0 * std::sqrt(btpb));  // (24)
+  L.sector_mid = k1;
+  L.sector_ratio = k0;
+  return {std::move(L), s.residual_rel};
+}
+
+/// x0ᵀ P x0 / μ² − 1: positive outside X, negative strictly inside.
+double relative_guard(const Level& L, const VectorXd& x0) {
+  return x0.dot(L.P * x0) / (L.mu * L.mu) - 1.0;
+}
+
+/// Smallest generalised eigenvalue λ of M v = λ N v (N ≻ 0), computed on the
+/// diagonally scaled pair D M D, D N D with D = diag(N_ii^-1/2) (same eigenvalues).
+double min_generalised_eigenvalue(const MatrixXd& M, const MatrixXd& N) {
+  const VectorXd d = N.diagonal().cwiseSqrt().cwiseInverse();
+  const MatrixXd Ms = d.asDiagonal() * M * d.asDiagonal();
+  const MatrixXd Ns = d.asDiagonal() * N * d.asDiagonal();
+  Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> ges(
+      0.5 * (Ms + Ms.transpose()), 0.5 * (Ns + Ns.transpose()),
+      Eigen::EigenvaluesOnly | Eigen::Ax_lBx);
+  if (ges.info() != Eigen::Success) return kNaN;
+  return ges.eigenvalues().minCoeff();
+}
+
+/// Smallest eigenvalue of the unit-diagonal scaling D P D, D = diag(P_ii^-1/2).
+double min_scaled_eigenvalue(const MatrixXd& P) {
+  if (!(P.diagonal().minCoeff() > 0.0)) {
+    Eigen::SelfAdjointEigenSolver<MatrixXd> es(P, Eigen::EigenvaluesOnly);
+    return es.eigenvalues().minCoeff();
+  }
+  const VectorXd d = P.diagonal().cwiseSqrt().cwiseInverse();
+  const MatrixXd S = d.asDiagonal() * P * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<MatrixXd> es(0.5 * (S + S.transpose()),
+                                             Eigen::EigenvaluesOnly);
+  return es.eigenvalues().minCoeff();
+}
+
+}  // namespace
+
+DesignModel companion_model(double a1, double a2, double b_tilde) {
+  DesignModel m;
+  m.A.resize(2, 2);
+  m.A << 0.0, 1.0, a1, a2;
+  m.B.resize(2);
+  m.B << 0.0, b_tilde;
+  m.C.resize(2);
+  m.C << 1.0, 0.0;
+  return m;
+}
+
+double level_guard(const Level& level, const VectorXd& x_e) {
+  return x_e.dot(level.P * x_e) - level.mu * level.mu;
+}
+
+double find_root_bracketed(const std::function<double(double)>& f, double lo, double hi,
+                           double rel_tol, double abs_tol) {
+  double a = lo, b = hi;
+  double fa = f(a), fb = f(b);
+  if (fa == 0.0) return a;
+  if (fb == 0.0) return b;
+  if (!(fa * fb < 0.0)) {
+    throw std::invalid_argument("find_root_bracketed: f(" + num(lo) + ") = " + num(fa) +
+                                " and f(" + num(hi) + ") = " + num(fb) +
+                                " do not bracket a sign change");
+  }
+  // True function values at the two ends (fa, fb are modified by the Illinois rule).
+  double ta = fa, tb = fb;
+  double width_ref = std::abs(b - a);
+  int steps_since_halving = 0;
+  constexpr int kMaxIterations = 1000;
+  for (int it = 0; it < kMaxIterations; ++it) {
+    const double width = std::abs(b - a);
+    const double tol = rel_tol * std::max(std::abs(a), std::abs(b)) + abs_tol;
+    if (width <= tol) break;
+    const double left = std::min(a, b), right = std::max(a, b);
+    double c;
+    const bool bisect = steps_since_halving >= 3;
+    if (bisect) {
+      c = 0.5 * (a + b);
+    } else {
+      c = b - fb * (b - a) / (fb - fa);  // regula falsi on the (modified) end values
+      if (!(c > left && c < right)) c = 0.5 * (a + b);
+    }
+    if (!(c > left && c < right)) break;  // the bracket cannot be split further
+    const double fc = f(c);
+    if (fc == 0.0) return c;
+    if ((fc > 0.0) == (fb > 0.0)) {
+      // c replaces b; a is retained again: halve its weight (Illinois).
+      b = c;
+      fb = fc;
+      tb = fc;
+      if (!bisect) fa *= 0.5;
+    } else {
+      a = b;
+      fa = fb;
+      ta = tb;
+      b = c;
+      fb = fc;
+      tb = fc;
+    }
+    const double new_width = std::abs(b - a);
+    if (new_width <= 0.5 * width_ref) {
+      width_ref = new_width;
+      steps_since_halving = 0;
+    } else {
+      ++steps_since_halving;
+    }
+  }
+  return std::abs(ta) < std::abs(tb) ? a : b;
+}
+
+Design design(const DesignModel& model, double u_bar, double y_r, const DesignSpec& spec) {
+  validate_model(model);
+  const Eigen::Index n = model.A.rows();
+  const MatrixXd& A = model.A;
+  const VectorXd& Bt = model.B;
+
+  if (!std::isfinite(u_bar) || !(u_bar > 0.0)) {
+    throw DesignError("u_bar = " + num(u_bar) + " m: the input saturation level must be > 0");
+  }
+  if (!std::isfinite(y_r)) throw DesignError("step y_r = " + num(y_r) + " is not finite");
+  if (!std::isfinite(spec.r) || !(spec.r > 0.0)) {
+    throw DesignError("r = " + num(spec.r) + " must be > 0");
+  }
+  if (!(spec.rho_margin >= 0.0) || !std::isfinite(spec.rho_margin)) {
+    throw DesignError("rho_margin = " + num(spec.rho_margin) + " must be >= 0");
+  }
+  if (spec.interim_count < 0) {
+    throw DesignError("interim_count = " + std::to_string(spec.interim_count) +
+                      " must be >= 0");
+  }
+  if (spec.interim_count > 0 && !spec.interim_rho.empty()) {
+    throw DesignError("give either interim_rho or interim_count, not both");
+  }
+
+  // (4), (5), (7), (34).
+  const auto lu = A.partialPivLu();
+  const VectorXd Ainv_B = lu.solve(Bt);
+  const double dc = model.C.dot(Ainv_B);  // C A⁻¹ B̃
+  if (!(std::abs(dc) > 0.0) || !std::isfinite(dc)) {
+    throw DesignError("C A^-1 B = " + num(dc) + ": H = -(C A^-1 B)^-1 of (4) is undefined");
+  }
+  Design d;
+  d.step = y_r;
+  d.H = -1.0 / dc;
+  d.u_bar = u_bar;
+  d.u_s_bar = u_bar - std::abs(d.H * y_r);
+  if (!(d.u_s_bar > 0.0)) {
+    throw DesignError("u_s_bar = u_bar - |H y_r| = " + num(d.u_s_bar) +
+                      " <= 0 (5): u_bar = " + num(u_bar) + " m, H = " + num(d.H) +
+                      ", y_r = " + num(y_r) + " m, |H y_r| = " + num(std::abs(d.H * y_r)) +
+                      " m; the step is beyond the actuator range");
+  }
+  d.r = spec.r;
+  d.B = Bt * d.u_s_bar;
+  const VectorXd Bn = d.B.col(0);
+  d.x_r = -Ainv_B * (d.H * y_r);
+  d.x0 = -d.x_r;  // x_p0 = 0
+  d.rho_star = kNaN;
+
+  // Q̄.
+  const std::optional<CompanionData> comp = as_companion(model);
+  const bool from_omega = spec.omega.has_value() || spec.zeta.has_value();
+  double omega = kNaN, zeta = kNaN;
+  if (from_omega) {
+    if (spec.Q) throw DesignError("give either Q or omega/zeta, not both");
+    if (!spec.omega || !spec.zeta) {
+      throw DesignError("Q from (36)-(38) needs both omega and zeta");
+    }
+    if (!comp) {
+      throw DesignError("omega/zeta (Q from (36)-(38)) apply to the 2nd-order companion "
+                        "model [[0,1],[a1,a2]], B=[0;b], C=[1,0] only; give Q explicitly "
+                        "for this " + std::to_string(n) + "-state model");
+    }
+    omega = *spec.omega;
+    zeta = *spec.zeta;
+    d.Q = pole_placement_Q(*comp, comp->b_tilde * d.u_s_bar, omega, zeta, spec.r);
+  } else if (spec.Q) {
+    d.Q = validate_explicit_Q(*spec.Q, n);
+  } else {
+    throw DesignError("no weighting given: set omega and zeta, or Q");
+  }
+  if (spec.increase_omega) {
+    if (!from_omega) throw DesignError("increase_omega needs omega/zeta, not an explicit Q");
+    if (!(spec.omega_growth > 1.0) || !std::isfinite(spec.omega_growth)) {
+      throw DesignError("omega_growth = " + num(spec.omega_growth) + " must be > 1");
+    }
+    if (spec.omega_max_iterations < 0) {
+      throw DesignError("omega_max_iterations = " + std::to_string(spec.omega_max_iterations) +
+                        " must be >= 0");
+    }
+  }
+
+  std::vector<double> residuals;
+
+  // Level 0 and (49), with the optional "increase ω until (49) holds" loop.
+  LevelSolve level0 = make_level(A, Bn, d.Q, spec.r, 0.0, d.u_s_bar);
+  double g0 = relative_guard(level0.level, d.x0);
+  int omega_iterations = 0;
+  const double omega_initial = omega;
+  if (spec.increase_omega) {
+    while (!(g0 > 0.0)) {
+      if (omega_iterations >= spec.omega_max_iterations) {
+        throw DesignError("(49) x0' P0 x0 > mu0^2 still fails after " +
+                          std::to_string(omega_iterations) + " increases of omega (from " +
+                          num(omega_initial) + " to " + num(omega) + " rad/s, factor " +
+                          num(spec.omega_growth) + "); y_r = " + num(y_r) + " m");
+      }
+      omega *= spec.omega_growth;
+      ++omega_iterations;
+      d.Q = pole_placement_Q(*comp, comp->b_tilde * d.u_s_bar, omega, zeta, spec.r);
+      level0 = make_level(A, Bn, d.Q, spec.r, 0.0, d.u_s_bar);
+      g0 = relative_guard(level0.level, d.x0);
+    }
+  }
+  d.omega = omega;
+  d.zeta = zeta;
+  const bool eq49 = g0 > 0.0;
+  const double V0 = d.x0.dot(level0.level.P * d.x0);
+  const double mu0sq = level0.level.mu * level0.level.mu;
+
+  d.levels.push_back(level0.level);
+  residuals.push_back(level0.residual);
+
+  std::string levels_note;
+  if (spec.levels_only_zero) {
+    levels_note = "; levels_only_zero: the lq baseline, level 0 only";
+  } else if (!eq49) {
+    levels_note = "; x(0) lies inside X_0: the NSC is the single LQ gain K_0, no switching";
+  } else {
+    // ρ_N: least root of f(ρ) = x0ᵀP̄_ρx0/μ_ρ² − 1 by bracketing.
+    const auto f = [&](double rho) {
+      return relative_guard(make_level(A, Bn, d.Q, spec.r, rho, d.u_s_bar).level, d.x0);
+    };
+    double lo = 0.0, hi = 0.125;
+    double fhi = f(hi);
+    while (fhi > 0.0) {
+      lo = hi;
+      hi *= 2.0;
+      if (hi > 1e12) {
+        throw NumericalError("rho_N search: x0' P_rho x0 > mu_rho^2 up to rho = 1e12 "
+                             "(no bracket); y_r = " + num(y_r) + " m");
+      }
+      fhi = f(hi);
+    }
+    d.rho_star = find_root_bracketed(f, lo, hi, 1e-13);
+    const double rho_N = d.rho_star * (1.0 + spec.rho_margin) + kRhoAbsoluteFloor;
+    LevelSolve levelN = make_level(A, Bn, d.Q, spec.r, rho_N, d.u_s_bar);
+    if (!(level_guard(levelN.level, d.x0) < 0.0)) {
+      throw NumericalError("rho_N = " + num_full(rho_N) + " (root " + num_full(d.rho_star) +
+                           "): x0 is not strictly inside X_N (x0' P x0 / mu^2 - 1 = " +
+                           num(relative_guard(levelN.level, d.x0)) +
+                           "); increase rho_margin");
+    }
+
+    // Interim levels.
+    std::vector<double> interim = spec.interim_rho;
+    for (int k = 1; k <= spec.interim_count; ++k) {
+      interim.push_back(rho_N * static_cast<double>(k) /
+                        static_cast<double>(spec.interim_count + 1));
+    }
+    std::sort(interim.begin(), interim.end());
+    for (std::size_t k = 0; k < interim.size(); ++k) {
+      const double rho = interim[k];
+      if (!(rho > 0.0 && rho < rho_N)) {
+        throw DesignError("interim rho = " + num_full(rho) +
+                          " is not strictly inside (0, rho_N) = (0, " + num_full(rho_N) +
+                          ") for y_r = " + num(y_r) + " m");
+      }
+      if (k > 0 && !(rho > interim[k - 1])) {
+        throw DesignError("interim rho = " + num_full(rho) + " is given twice");
+      }
+    }
+    for (const double rho : interim) {
+      LevelSolve L = make_level(A, Bn, d.Q, spec.r, rho, d.u_s_bar);
+      d.levels.push_back(L.level);
+      residuals.push_back(L.residual);
+    }
+    d.levels.push_back(levelN.level);
+    residuals.push_back(levelN.residual);
+  }
+  if (!eq49 && !spec.levels_only_zero &&
+      (!spec.interim_rho.empty() || spec.interim_count > 0)) {
+    levels_note += " (interim levels ignored)";
+  }
+
+  d.initial_level = static_cast<int>(d.levels.size()) - 1;
+  for (std::size_t i = 0; i < d.levels.size(); ++i) {
+    if (level_guard(d.levels[i], d.x0) <= 0.0) {
+      d.initial_level = static_cast<int>(i);
+      break;
+    }
+  }
+
+  // ---- checks ----
+  auto add = [&d](std::string name, bool passed, std::string detail) {
+    d.checks.push_back({std::move(name), passed, std::move(detail)});
+  };
+  if (from_omega) {
+    add("eq39_omega", true,
+        "omega = " + num(omega) + " > sqrt|a1| = " + num(std::sqrt(std::abs(comp->a1))));
+    add("eq40_zeta", true,
+        "zeta^2 = " + num(zeta * zeta) + " > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
+            num(closed_form::eq40_zeta_squared_bound(omega, comp->a1, comp->a2)) +
+            ", zeta <= 1");
+  } else {
+    add("eq39_omega", true, "not applicable: explicit Q");
+    add("eq40_zeta", true, "not applicable: explicit Q");
+  }
+  {
+    std::string det = "x0' P0 x0 = " + num(V0) + (eq49 ? " > " : " <= ") + "mu0^2 = " +
+                      num(mu0sq);
+    if (spec.increase_omega) {
+      det += "; omega increased " + std::to_string(omega_iterations) + " times from " +
+             num(omega_initial) + " to " + num(omega) + " rad/s";
+    }
+    add("eq49_x0_outside_X0", eq49, det + levels_note);
+  }
+  {
+    const double worst = *std::max_element(residuals.begin(), residuals.end());
+    add("riccati_residual", worst <= kCareResidualTolerance,
+        "max relative residual " + num(worst) + " over " + std::to_string(residuals.size()) +
+            " levels (tolerance " + num(kCareResidualTolerance) + ")");
+  }
+  {
+    bool ok = true;
+    double worst = std::numeric_limits<double>::infinity();
+    for (const Level& L : d.levels) {
+      Eigen::LLT<MatrixXd> llt(L.P);
+      const double e = min_scaled_eigenvalue(L.P);
+      ok = ok && llt.info() == Eigen::Success && e > 0.0;
+      worst = std::min(worst, e);
+    }
+    add("P_positive_definite", ok,
+        "min eigenvalue of the unit-diagonal scaled P over levels " + num(worst));
+  }
+  if (d.levels.size() < 2) {
+    add("eq30_P_increasing", true, "not applicable: single level");
+    add("lemma1_nested", true, "not applicable: single level");
+  } else {
+    double worst30 = std::numeric_limits<double>::infinity();
+    double worst_nest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i + 1 < d.levels.size(); ++i) {
+      const Level& Li = d.levels[i];
+      const Level& Lj = d.levels[i + 1];
+      worst30 = std::min(worst30, min_generalised_eigenvalue(Lj.P - Li.P, Li.P));
+      const MatrixXd Ei = Li.P / (Li.mu * Li.mu);
+      const MatrixXd Ej = Lj.P / (Lj.mu * Lj.mu);
+      worst_nest = std::min(worst_nest, min_generalised_eigenvalue(Ei - Ej, Ei));
+    }
+    add("eq30_P_increasing", worst30 > -kMatrixOrderTolerance,
+        "min generalised eigenvalue of (P_{i+1} - P_i, P_i) = " + num(worst30));
+    add("lemma1_nested", worst_nest >= -kMatrixOrderTolerance,
+        "min generalised eigenvalue of (P_i/mu_i^2 - P_{i+1}/mu_{i+1}^2, P_i/mu_i^2) = " +
+            num(worst_nest));
+  }
+  if (comp && d.Q(0, 1) == 0.0 && d.Q(1, 0) == 0.0) {
+    const closed_form::Companion cm{comp->a1, comp->a2, comp->b_tilde * d.u_s_bar};
+    double worst = 0.0;
+    for (const Level& L : d.levels) {
+      const Eigen::Matrix2d Pc = closed_form::P(cm, d.Q(0, 0), d.Q(1, 1), L.rho, spec.r);
+      for (int i = 0; i < 2; ++i) {
+        for (int j = 0; j < 2; ++j) {
+          worst = std::max(worst, std::abs(L.P(i, j) - Pc(i, j)) /
+                                      std::sqrt(Pc(i, i) * Pc(j, j)));
+        }
+      }
+      const Eigen::RowVector2d Kc = closed_form::K(cm, Pc, L.rho, spec.r);
+      for (int j = 0; j < 2; ++j) {
+        worst = std::max(worst, std::abs(L.K(j) - Kc(j)) / std::abs(Kc(j)));
+      }
+      const double muc = std::sqrt(closed_form::mu_squared(cm, Pc, L.rho, spec.r));
+      worst = std::max(worst, std::abs(L.mu - muc) / muc);
+    }
+    add("closed_form_41_48", worst <= kClosedFormTolerance,
+        "max relative difference CARE vs (41)-(48) over P, K, mu: " + num(worst) +
+            " (tolerance " + num(kClosedFormTolerance) + ")");
+  } else {
+    add("closed_form_41_48", true,
+        comp ? "not applicable: Q not diagonal" : "not applicable: not a 2nd-order companion model");
+  }
+  {
+    const Level& LN = d.levels.back();
+    const double g = relative_guard(LN, d.x0);
+    std::string det = "x0' P_N x0 / mu_N^2 - 1 = " + num(g) + " at rho_N = " +
+                      num_full(LN.rho);
+    if (spec.levels_only_zero) det += " (lq baseline: reports whether x0 is inside X_0)";
+    add("x0_inside_XN", level_guard(LN, d.x0) < 0.0, det);
+  }
+  return d;
+}
+
+}  // namespace pztsim::nsc

@@ -1,0 +1,203 @@
+#include "core/cvode_integrator.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace pztsim {
+namespace {
+
+void check(int flag, const char* call) {
+  if (flag < 0)
+    throw SimulationError(std::string(call) + " failed: " + CVodeGetReturnFlagName(flag) +
+                          " (" + std::to_string(flag) + ")");
+}
+
+template <class T>
+T* check_ptr(T* p, const char* call) {
+  if (p == nullptr) throw SimulationError(std::string(call) + " returned NULL");
+  return p;
+}
+
+struct ContextHandle {
+  SUNContext ctx = nullptr;
+  ContextHandle() { check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create"); }
+  ~ContextHandle() { SUNContext_Free(&ctx); }
+  ContextHandle(const ContextHandle&) = delete;
+  ContextHandle& operator=(const ContextHandle&) = delete;
+};
+struct VectorHandle {
+  N_Vector v = nullptr;
+  VectorHandle(long n, SUNContext c) : v(check_ptr(N_VNew_Serial(n, c), "N_VNew_Serial")) {}
+  ~VectorHandle() { N_VDestroy(v); }
+  VectorHandle(const VectorHandle&) = delete;
+  VectorHandle& operator=(const VectorHandle&) = delete;
+  double* data() { return N_VGetArrayPointer(v); }
+};
+struct MatrixHandle {
+  SUNMatrix m = nullptr;
+  MatrixHandle(long n, SUNContext c) : m(check_ptr(SUNDenseMatrix(n, n, c), "SUNDenseMatrix")) {}
+  ~MatrixHandle() { SUNMatDestroy(m); }
+  MatrixHandle(const MatrixHandle&) = delete;
+  MatrixHandle& operator=(const MatrixHandle&) = delete;
+};
+struct LinSolHandle {
+  SUNLinearSolver ls = nullptr;
+  LinSolHandle(N_Vector y, SUNMatrix a, SUNContext c)
+      : ls(check_ptr(SUNLinSol_Dense(y, a, c), "SUNLinSol_Dense")) {}
+  ~LinSolHandle() { SUNLinSolFree(ls); }
+  LinSolHandle(const LinSolHandle&) = delete;
+  LinSolHandle& operator=(const LinSolHandle&) = delete;
+};
+struct CvodeHandle {
+  void* mem = nullptr;
+  explicit CvodeHandle(SUNContext c) : mem(check_ptr(CVodeCreate(CV_BDF, c), "CVodeCreate")) {}
+  ~CvodeHandle() { CVodeFree(&mem); }
+  CvodeHandle(const CvodeHandle&) = delete;
+  CvodeHandle& operator=(const CvodeHandle&) = delete;
+};
+
+class CvodeIntegrator final : public Integrator {
+ public:
+  CvodeIntegrator(HybridSystem& system, const SolverOptions& options)
+      : sys_(system),
+        n_(system.size()),
+        y_(n_, sun_.ctx),
+        atol_(n_, sun_.ctx),
+        a_(n_, sun_.ctx),
+        ls_(y_.v, a_.m, sun_.ctx),
+        cv_(sun_.ctx) {
+    std::memset(y_.data(), 0, sizeof(double) * static_cast<std::size_t>(n_));
+    const auto atol = system.abs_tolerances(options.atol_scale);
+    std::memcpy(atol_.data(), atol.data(), sizeof(double) * atol.size());
+    check(CVodeSetErrHandlerFn(cv_.mem, &CvodeIntegrator::on_error, this), "CVodeSetErrHandlerFn");
+    check(CVodeInit(cv_.mem, &CvodeIntegrator::f, 0.0, y_.v), "CVodeInit");
+    check(CVodeSetUserData(cv_.mem, this), "CVodeSetUserData");
+    check(CVodeSVtolerances(cv_.mem, options.rtol, atol_.v), "CVodeSVtolerances");
+    check(CVodeSetLinearSolver(cv_.mem, ls_.ls, a_.m), "CVodeSetLinearSolver");
+    check(CVodeSetMaxNumSteps(cv_.mem, options.max_steps), "CVodeSetMaxNumSteps");
+    if (options.max_step > 0.0) check(CVodeSetMaxStep(cv_.mem, options.max_step), "CVodeSetMaxStep");
+    if (sys_.num_guards() > 0) {
+      check(CVodeRootInit(cv_.mem, sys_.num_guards(), &CvodeIntegrator::g), "CVodeRootInit");
+      auto dir = sys_.directions();
+      check(CVodeSetRootDirection(cv_.mem, dir.data()), "CVodeSetRootDirection");
+      check(CVodeSetNoInactiveRootWarn(cv_.mem), "CVodeSetNoInactiveRootWarn");
+    }
+  }
+
+  void restart(double t, const double* x) override {
+    collect_stats(pending_);
+    std::memcpy(y_.data(), x, sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
+    check(CVodeReInit(cv_.mem, t, y_.v), "CVodeReInit");
+    // CVodeReInit resets the counters; the ones gathered so far sit in pending_.
+    reported_ = {};
+    t_ = t;
+  }
+
+  Outcome advance(double target, double stop, double* x, int* roots) override {
+    check(CVodeSetStopTime(cv_.mem, stop), "CVodeSetStopTime");
+    double tret = t_;
+    error_.clear();
+    const int flag = CVode(cv_.mem, target, y_.v, &tret, CV_NORMAL);
+    if (pending_exception_) {
+      auto e = pending_exception_;
+      pending_exception_ = nullptr;
+      std::rethrow_exception(e);
+    }
+    if (flag < 0)
+      throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) + " s: " +
+                            CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_));
+    t_ = tret;
+    std::memcpy(x, y_.data(), sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
+    Outcome out;
+    out.t = tret;
+    if (flag == CV_ROOT_RETURN) {
+      out.root = true;
+      check(CVodeGetRootInfo(cv_.mem, roots), "CVodeGetRootInfo");
+    }
+    return out;
+  }
+
+  void collect_stats(SimulationStats& s) override {
+    long v = 0;
+    SimulationStats now;
+    check(CVodeGetNumSteps(cv_.mem, &v), "CVodeGetNumSteps");
+    now.steps = v;
+    check(CVodeGetNumRhsEvals(cv_.mem, &v), "CVodeGetNumRhsEvals");
+    now.rhs_evals = v;
+    check(CVodeGetNumJacEvals(cv_.mem, &v), "CVodeGetNumJacEvals");
+    now.jac_evals = v;
+    check(CVodeGetNumNonlinSolvIters(cv_.mem, &v), "CVodeGetNumNonlinSolvIters");
+    now.nonlinear_iters = v;
+    check(CVodeGetNumErrTestFails(cv_.mem, &v), "CVodeGetNumErrTestFails");
+    now.error_test_fails = v;
+    if (sys_.num_guards() > 0) {
+      check(CVodeGetNumGEvals(cv_.mem, &v), "CVodeGetNumGEvals");
+      now.root_evals = v;
+    }
+    // Add what was gathered before the last restart plus the growth since the last call.
+    s.steps += pending_.steps + now.steps - reported_.steps;
+    s.rhs_evals += pending_.rhs_evals + now.rhs_evals - reported_.rhs_evals;
+    s.jac_evals += pending_.jac_evals + now.jac_evals - reported_.jac_evals;
+    s.nonlinear_iters += pending_.nonlinear_iters + now.nonlinear_iters - reported_.nonlinear_iters;
+    s.error_test_fails += pending_.error_test_fails + now.error_test_fails - reported_.error_test_fails;
+    s.root_evals += pending_.root_evals + now.root_evals - reported_.root_evals;
+    pending_ = {};
+    reported_ = now;
+  }
+
+ private:
+  static int f(double t, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<CvodeIntegrator*>(user);
+    try {
+      self->sys_.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      return 0;
+    } catch (...) {
+      self->pending_exception_ = std::current_exception();
+      return -1;
+    }
+  }
+  static int g(double t, N_Vector y, double* gout, void* user) {
+    auto* self = static_cast<CvodeIntegrator*>(user);
+    try {
+      self->sys_.guards(t, N_VGetArrayPointer(y), gout);
+      return 0;
+    } catch (...) {
+      self->pending_exception_ = std::current_exception();
+      return -1;
+    }
+  }
+  static void on_error(int code, const char* module, const char* function, char* msg, void* user) {
+    auto* self = static_cast<CvodeIntegrator*>(user);
+    if (code < 0)  // warnings (code > 0) are not errors
+      self->error_ = std::string(module) + "/" + function + ": " + msg;
+  }
+
+  HybridSystem& sys_;
+  int n_;
+  ContextHandle sun_;
+  VectorHandle y_, atol_;
+  MatrixHandle a_;
+  LinSolHandle ls_;
+  CvodeHandle cv_;
+  double t_ = 0.0;
+  std::string error_;
+  std::exception_ptr pending_exception_;
+  SimulationStats pending_, reported_;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> make_cvode_integrator(HybridSystem& system, const SolverOptions& options) {
+  return std::make_unique<CvodeIntegrator>(system, options);
+}
+
+}  // namespace pztsim

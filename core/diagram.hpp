@@ -1,0 +1,99 @@
+#pragma once
+/// \file
+/// A diagram wires blocks together, e.g. reference → controller → saturation → plant
+/// → sensor → controller. After finalize() it is immutable: the simulator evaluates
+/// it on a Context and never changes it, so one Diagram serves many worker threads.
+///
+/// finalize() checks that every input port is connected (an error names the block
+/// and port), that connected widths agree, and that there is no algebraic loop: a
+/// cycle of direct-feedthrough connections is reported with the blocks involved.
+/// Outputs are evaluated in a topological order of the feedthrough graph; ties are
+/// broken by the order in which blocks were added, so the order is deterministic.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/block.hpp"
+
+namespace pztsim {
+
+/// All mutable state of one simulation. A plain value: copying it forks a run.
+struct Context {
+  double t = 0.0;
+  std::vector<double> x;        ///< continuous states of all blocks, concatenated
+  std::vector<double> d;        ///< discrete states of all blocks, concatenated
+  std::vector<double> signals;  ///< output port values of all blocks, concatenated
+};
+
+/// Where a signal (one output port) lives in Context::signals.
+struct SignalRef {
+  int offset = -1;
+  int width = 0;
+};
+
+class Diagram {
+ public:
+  /// Adds a block; names must be unique. Returns its index.
+  int add(std::shared_ptr<const Block> block);
+  void connect(const std::string& from_block, const std::string& output,
+               const std::string& to_block, const std::string& input);
+  /// Validates and lays out the diagram. Throws SimulationError.
+  void finalize();
+
+  int num_blocks() const { return static_cast<int>(blocks_.size()); }
+  const Block& block(int i) const { return *blocks_[i]; }
+  int block_index(const std::string& name) const;
+  /// Blocks in evaluation order.
+  const std::vector<int>& order() const { return order_; }
+
+  int num_states() const { return n_x_; }
+  int num_discrete() const { return n_d_; }
+  int num_signals() const { return n_sig_; }
+  int num_guards() const { return n_g_; }
+  int state_offset(int b) const { return x_off_[b]; }
+  int discrete_offset(int b) const { return d_off_[b]; }
+  int guard_offset(int b) const { return g_off_[b]; }
+  int output_offset(int b) const { return y_off_[b]; }
+
+  SignalRef signal(const std::string& block, const std::string& output) const;
+  /// Offset of a named continuous state of a block in Context::x.
+  int state_index(const std::string& block, const std::string& state) const;
+  int discrete_index(const std::string& block, const std::string& name) const;
+
+  /// The initial context: declared initial states, t = 0, signals NaN until evaluated.
+  Context make_context() const;
+
+  /// Inputs view of block b over a signal buffer.
+  Inputs inputs_of(int b, const double* signals) const {
+    const auto& in = in_off_[b];
+    return Inputs(signals, in.data(), in_w_[b].data(), static_cast<int>(in.size()));
+  }
+  ConstVec x_of(int b, const double* x) const {
+    return {x + x_off_[b], blocks_[b]->states().size()};
+  }
+  ConstVec d_of(int b, const double* d) const {
+    return {d + d_off_[b], blocks_[b]->discrete_states().size()};
+  }
+
+  /// Evaluates every output in order. Outputs are first filled with NaN, so a block
+  /// that forgets one is caught by the NaN check that follows.
+  void evaluate(double t, const double* x, const double* d, double* signals) const;
+  void evaluate(Context& ctx) const { evaluate(ctx.t, ctx.x.data(), ctx.d.data(), ctx.signals.data()); }
+
+  bool finalized() const { return finalized_; }
+
+ private:
+  struct Connection {
+    int from, out, to, in;
+  };
+  std::vector<std::shared_ptr<const Block>> blocks_;
+  std::vector<Connection> connections_;
+  std::vector<int> order_;
+  std::vector<int> x_off_, d_off_, g_off_, y_off_;
+  std::vector<std::vector<int>> in_off_, in_w_;
+  int n_x_ = 0, n_d_ = 0, n_sig_ = 0, n_g_ = 0;
+  bool finalized_ = false;
+};
+
+}  // namespace pztsim

@@ -1,0 +1,60 @@
+#pragma once
+/// \file
+/// The continuous part of a diagram as an ODE with root functions, at fixed discrete
+/// state: what an integrator backend sees between two events. Internal to core/.
+
+#include <vector>
+
+#include "core/diagram.hpp"
+#include "core/simulator.hpp"
+
+namespace pztsim {
+
+class HybridSystem {
+ public:
+  HybridSystem(const Diagram& diagram, const std::vector<double>& discrete);
+
+  /// ODE size: the number of continuous states, or 1 (a dummy state with ẋ = 0)
+  /// for a diagram without any, since the integrators need at least one.
+  int size() const { return n_; }
+  int num_guards() const { return diagram_.num_guards(); }
+  const Diagram& diagram() const { return diagram_; }
+
+  void rhs(double t, const double* x, double* xdot);
+  void guards(double t, const double* x, double* g);
+  /// CVodeSetRootDirection-style directions for every guard.
+  std::vector<int> directions() const;
+  /// Absolute tolerances: atol_scale × typical magnitude.
+  std::vector<double> abs_tolerances(double atol_scale) const;
+
+  /// A masked (latched) guard reads +1 and never crosses.
+  void mask_guard(int global_guard) { mask_[global_guard] = 1; }
+  bool masked(int global_guard) const { return mask_[global_guard] != 0; }
+
+ private:
+  const Diagram& diagram_;
+  const std::vector<double>& d_;
+  std::vector<double> signals_;
+  std::vector<char> mask_;
+  int n_;
+};
+
+/// A continuous integrator that can be advanced to a target time without passing a
+/// stop time, and reports located guard crossings.
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  struct Outcome {
+    double t = 0.0;
+    bool root = false;
+  };
+  /// (Re)starts at (t, x): after construction and after every vector-field change.
+  virtual void restart(double t, const double* x) = 0;
+  /// Advances towards `target` (≤ `stop`); x receives the state at the returned time.
+  /// On a root, roots[i] is +1/−1 for guards that crossed rising/falling, else 0.
+  virtual Outcome advance(double target, double stop, double* x, int* roots) = 0;
+  /// Adds the work counters not yet reported to `stats`.
+  virtual void collect_stats(SimulationStats& stats) = 0;
+};
+
+}  // namespace pztsim

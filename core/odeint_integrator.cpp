@@ -1,0 +1,193 @@
+#include "core/odeint_integrator.hpp"
+
+#include <algorithm>
+#include <boost/numeric/odeint.hpp>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace pztsim {
+namespace {
+
+namespace odeint = boost::numeric::odeint;
+using State = std::vector<double>;
+using Stepper = odeint::runge_kutta_dopri5<State>;
+using Dense = odeint::dense_output_runge_kutta<odeint::controlled_runge_kutta<Stepper>>;
+
+class OdeintIntegrator final : public Integrator {
+ public:
+  OdeintIntegrator(HybridSystem& system, const SolverOptions& options)
+      : sys_(system),
+        n_(system.size()),
+        nx_(system.diagram().num_states()),
+        ng_(system.num_guards()),
+        options_(options),
+        scale_(system.abs_tolerances(1.0)),
+        dir_(system.directions()),
+        z_(n_),
+        zt_(n_),
+        xt_(n_),
+        g_lo_(ng_),
+        g_hi_(ng_),
+        g_tmp_(ng_) {
+    const double max_dt = options.max_step > 0 ? options.max_step : std::numeric_limits<double>::max();
+    dense_ = std::make_unique<Dense>(odeint::make_dense_output(options.atol_scale, options.rtol, max_dt, Stepper()));
+  }
+
+  void restart(double t, const double* x) override {
+    for (int i = 0; i < n_; ++i) z_[i] = (i < nx_ ? x[i] : 0.0) / scale_[i];
+    // A first step of a small fraction of the time scale; the controller grows it.
+    double h0 = 1e-9;
+    if (options_.max_step > 0) h0 = std::min(h0, options_.max_step);
+    dense_->initialize(z_, t, h0);
+    t_lo_ = t;
+    guards_at_state(t, z_, g_lo_);
+    ++restarts_;
+  }
+
+  Outcome advance(double target, double stop, double* x, int* roots) override {
+    long steps_here = 0;
+    while (true) {
+      const double t_cur = dense_->current_time();
+      const double t_check = std::min(t_cur, stop);
+      if (t_check > t_lo_ && ng_ > 0) {
+        interpolate(t_check, zt_);
+        guards_at_state(t_check, zt_, g_hi_);
+        double t_root = 0;
+        if (find_root(t_lo_, t_check, t_root, roots)) {
+          interpolate(t_root, zt_);
+          guards_at_state(t_root, zt_, g_lo_);
+          t_lo_ = t_root;
+          unscale(zt_, x);
+          return {t_root, true};
+        }
+        std::swap(g_lo_, g_hi_);
+        t_lo_ = t_check;
+      }
+      if (t_cur >= target) {
+        interpolate(target, zt_);
+        if (ng_ > 0) guards_at_state(target, zt_, g_lo_);
+        t_lo_ = target;
+        unscale(zt_, x);
+        return {target, false};
+      }
+      if (++steps_here > options_.max_steps)
+        throw SimulationError("odeint: more than " + std::to_string(options_.max_steps) +
+                              " steps before t = " + std::to_string(target) + " s");
+      auto sysfn = [this](const State& z, State& dz, double t) { this->rhs_scaled(z, dz, t); };
+      dense_->do_step(sysfn);
+      ++steps_;
+      if (!std::isfinite(dense_->current_time()) || dense_->current_time() <= t_cur)
+        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s");
+    }
+  }
+
+  void collect_stats(SimulationStats& s) override {
+    s.steps += steps_;
+    s.rhs_evals += rhs_evals_;
+    s.root_evals += root_evals_;
+    steps_ = rhs_evals_ = root_evals_ = 0;
+  }
+
+ private:
+  void rhs_scaled(const State& z, State& dz, double t) {
+    for (int i = 0; i < n_; ++i) xt_[i] = z[i] * scale_[i];
+    sys_.rhs(t, xt_.data(), dz.data());
+    for (int i = 0; i < n_; ++i) dz[i] /= scale_[i];
+    ++rhs_evals_;
+  }
+  void interpolate(double t, State& z) const {
+    if (t == dense_->current_time())
+      z = dense_->current_state();
+    else
+      dense_->calc_state(t, z);
+  }
+  void unscale(const State& z, double* x) const {
+    for (int i = 0; i < nx_; ++i) x[i] = z[i] * scale_[i];
+  }
+  void guards_at_state(double t, const State& z, std::vector<double>& g) {
+    if (ng_ == 0) return;
+    State xs(n_);
+    for (int i = 0; i < n_; ++i) xs[i] = z[i] * scale_[i];
+    sys_.guards(t, xs.data(), g.data());
+    ++root_evals_;
+  }
+  /// Crossing of guard k from a to b in an accepted direction: +1, −1 or 0.
+  int crossing(int k, double a, double b) const {
+    const int d = a < 0 && b >= 0 ? 1 : (a > 0 && b <= 0 ? -1 : 0);
+    if (d == 0) return 0;
+    return (dir_[k] == 0 || dir_[k] == d) ? d : 0;
+  }
+  /// Finds the earliest crossing in (t0, t1]; returns the time on the far side.
+  bool find_root(double t0, double t1, double& t_root, int* roots) {
+    double best = std::numeric_limits<double>::infinity();
+    std::vector<int> dirs(ng_, 0);
+    for (int k = 0; k < ng_; ++k) {
+      const int d = crossing(k, g_lo_[k], g_hi_[k]);
+      if (d == 0) continue;
+      dirs[k] = d;
+      best = std::min(best, locate(k, t0, g_lo_[k], t1, g_hi_[k]));
+    }
+    if (!std::isfinite(best)) return false;
+    // Report every guard that has crossed by `best` (simultaneous within tolerance).
+    interpolate(best, zt_);
+    guards_at_state(best, zt_, g_tmp_);
+    for (int k = 0; k < ng_; ++k) {
+      roots[k] = 0;
+      if (dirs[k] != 0 && crossing(k, g_lo_[k], g_tmp_[k]) == dirs[k]) roots[k] = dirs[k];
+    }
+    t_root = best;
+    return true;
+  }
+  /// Illinois (modified regula falsi) on the dense output for guard k.
+  double locate(int k, double a, double ga, double b, double gb) {
+    State z(n_);
+    std::vector<double> g(ng_);
+    int side = 0;
+    for (int it = 0; it < 200; ++it) {
+      const double tol = 4.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(a), std::abs(b)) + 1e-300;
+      if (b - a <= tol) break;
+      double c = b - gb * (b - a) / (gb - ga);
+      if (!(c > a && c < b)) c = 0.5 * (a + b);
+      // Keep the bracket shrinking from both ends.
+      const double minstep = 0.01 * (b - a);
+      c = std::clamp(c, a + minstep, b - minstep);
+      interpolate(c, z);
+      guards_at_state(c, z, g);
+      const double gc = g[k];
+      if (crossing(k, ga, gc) != 0) {
+        b = c;
+        gb = gc;
+        if (side == -1) ga *= 0.5;
+        side = -1;
+      } else {
+        a = c;
+        ga = gc;
+        if (side == 1) gb *= 0.5;
+        side = 1;
+      }
+    }
+    return b;
+  }
+
+  HybridSystem& sys_;
+  int n_, nx_, ng_;
+  SolverOptions options_;
+  std::vector<double> scale_;
+  std::vector<int> dir_;
+  State z_, zt_, xt_;
+  std::vector<double> g_lo_, g_hi_, g_tmp_;
+  double t_lo_ = 0.0;
+  std::unique_ptr<Dense> dense_;
+  long steps_ = 0, rhs_evals_ = 0, root_evals_ = 0, restarts_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> make_odeint_integrator(HybridSystem& system, const SolverOptions& options) {
+  return std::make_unique<OdeintIntegrator>(system, options);
+}
+
+}  // namespace pztsim

@@ -1,0 +1,222 @@
+#include "core/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "core/cvode_integrator.hpp"
+#include "core/error.hpp"
+#include "core/hybrid_system.hpp"
+#include "core/odeint_integrator.hpp"
+
+namespace pztsim {
+
+bool same_instant(double a, double b) {
+  const double m = std::max(std::abs(a), std::abs(b));
+  return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
+}
+
+namespace {
+
+struct Clock {
+  double period;
+  std::int64_t next_k;  ///< index of the next tick not yet applied
+  double next_time() const { return static_cast<double>(next_k) * period; }
+};
+
+class Driver {
+ public:
+  Driver(const Diagram& dg, Context ctx, double t_end, double grid_dt, const SolverOptions& opt,
+         Observer* obs)
+      : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs),
+        sys_(dg_, ctx_.d) {
+    if (!dg_.finalized()) throw SimulationError("simulate: the diagram is not finalized");
+    if (!(t_end > 0.0) || !std::isfinite(t_end))
+      throw SimulationError("simulate: t_end must be a finite time > 0 s");
+    if (!(grid_dt > 0.0) || !std::isfinite(grid_dt))
+      throw SimulationError("simulate: the output grid step must be > 0 s");
+    if (static_cast<int>(ctx_.x.size()) != dg_.num_states() ||
+        static_cast<int>(ctx_.d.size()) != dg_.num_discrete() ||
+        static_cast<int>(ctx_.signals.size()) != dg_.num_signals())
+      throw SimulationError("simulate: the context does not match the diagram");
+    for (int b = 0; b < dg_.num_blocks(); ++b) {
+      const double ts = dg_.block(b).sample_period();
+      if (ts <= 0) continue;
+      bool known = false;
+      for (const auto& c : clocks_) known |= (c.period == ts);
+      if (!known) clocks_.push_back({ts, 0});
+    }
+    roots_.assign(std::max(1, dg_.num_guards()), 0);
+    if (opt.method == "cvode")
+      integ_ = make_cvode_integrator(sys_, opt);
+    else if (opt.method == "odeint")
+      integ_ = make_odeint_integrator(sys_, opt);
+    else
+      throw SimulationError("simulate: unknown solver method '" + opt.method +
+                            "' (valid: cvode, odeint)");
+  }
+
+  SimulationResult run() {
+    ctx_.t = 0.0;
+    dg_.evaluate(ctx_);
+    refresh_modes();
+    apply_due_ticks();
+    sample(SampleKind::Grid);
+    std::int64_t j = 1;
+    integ_->restart(ctx_.t, ctx_.x.data());
+
+    while (!same_instant(ctx_.t, t_end_) && ctx_.t < t_end_) {
+      double t_grid = static_cast<double>(j) * dt_;
+      if (t_grid > t_end_ || same_instant(t_grid, t_end_)) t_grid = t_end_;
+      const double t_tick = next_tick();
+      double t_stop = std::min(t_tick, t_end_);
+      if (same_instant(t_stop, t_end_)) t_stop = t_end_;
+      double target = std::min(t_grid, t_stop);
+      if (same_instant(target, t_stop)) target = t_stop;
+
+      const auto out = integ_->advance(target, t_stop, ctx_.x.data(), roots_.data());
+      ctx_.t = out.t;
+      EventEffect effect;
+      bool sampled_pair = false;
+      if (out.root) {
+        dg_.evaluate(ctx_);
+        sample(SampleKind::EventBefore);
+        effect |= apply_guards();
+        sampled_pair = true;
+      }
+      const bool at_tick = same_instant(ctx_.t, t_tick);
+      if (at_tick) {
+        ctx_.t = t_tick;
+        effect |= apply_due_ticks();
+      }
+      if (out.root || at_tick) effect |= refresh_modes();
+      if (sampled_pair) sample(SampleKind::EventAfter);
+      if (same_instant(ctx_.t, t_grid)) {
+        if (!sampled_pair) {
+          ctx_.t = t_grid;
+          if (!at_tick) dg_.evaluate(ctx_);
+          sample(SampleKind::Grid);
+        }
+        ++j;
+      }
+      if (effect.vector_field_changed || effect.state_reset || (out.root && at_tick)) {
+        integ_->restart(ctx_.t, ctx_.x.data());
+        ++stats_.restarts;
+      }
+    }
+    integ_->collect_stats(stats_);
+    return {std::move(ctx_), stats_, std::move(warnings_)};
+  }
+
+ private:
+  double next_tick() const {
+    double t = std::numeric_limits<double>::infinity();
+    for (const auto& c : clocks_) t = std::min(t, c.next_time());
+    return t;
+  }
+
+  void sample(SampleKind kind) {
+    if (obs_) obs_->sample(dg_, ctx_, kind);
+  }
+
+  MutVec x_of(int b) {
+    return {ctx_.x.data() + dg_.state_offset(b), dg_.block(b).states().size()};
+  }
+  MutVec d_of(int b) {
+    return {ctx_.d.data() + dg_.discrete_offset(b), dg_.block(b).discrete_states().size()};
+  }
+
+  EventEffect apply_guards() {
+    EventEffect effect;
+    for (int b : dg_.order()) {
+      const Block& blk = dg_.block(b);
+      const int off = dg_.guard_offset(b);
+      for (std::size_t k = 0; k < blk.guards().size(); ++k) {
+        const int dir = roots_[off + k];
+        if (dir == 0 || sys_.masked(off + static_cast<int>(k))) continue;
+        if (obs_) obs_->guard_event(dg_, ctx_, b, static_cast<int>(k), dir);
+        ++stats_.guard_events;
+        effect |= blk.on_guard(static_cast<int>(k), dir, ctx_.t, x_of(b), d_of(b),
+                               dg_.inputs_of(b, ctx_.signals.data()));
+        dg_.evaluate(ctx_);
+        check_chatter(b, static_cast<int>(k));
+      }
+    }
+    return effect;
+  }
+
+  EventEffect apply_due_ticks() {
+    EventEffect effect;
+    const double t = ctx_.t;
+    bool any = false;
+    for (auto& c : clocks_) {
+      if (!same_instant(c.next_time(), t) && c.next_time() > t) continue;
+      any = true;
+      for (int b : dg_.order()) {
+        const Block& blk = dg_.block(b);
+        if (blk.sample_period() != c.period) continue;
+        effect |= blk.on_tick(c.next_k, t, x_of(b), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
+        dg_.evaluate(ctx_);
+      }
+      ++c.next_k;
+      ++stats_.clock_ticks;
+    }
+    if (any) effect |= refresh_modes();
+    return effect;
+  }
+
+  EventEffect refresh_modes() {
+    EventEffect effect;
+    for (int b : dg_.order()) {
+      const Block& blk = dg_.block(b);
+      effect |= blk.refresh_modes(ctx_.t, dg_.x_of(b, ctx_.x.data()), d_of(b),
+                                  dg_.inputs_of(b, ctx_.signals.data()));
+      dg_.evaluate(ctx_);
+    }
+    return effect;
+  }
+
+  void check_chatter(int b, int k) {
+    recent_.push_back(ctx_.t);
+    while (!recent_.empty() && recent_.front() < ctx_.t - opt_.chatter_window) recent_.pop_front();
+    if (static_cast<int>(recent_.size()) <= opt_.chatter_max_events) return;
+    const Block& blk = dg_.block(b);
+    std::ostringstream msg;
+    msg.precision(12);
+    msg << "chattering: " << recent_.size() << " guard events within " << opt_.chatter_window
+        << " s (limit " << opt_.chatter_max_events << "), last by guard '" << blk.name() << "."
+        << blk.guards()[k].name << "' at t = " << ctx_.t << " s; state x = [";
+    for (std::size_t i = 0; i < ctx_.x.size(); ++i) msg << (i ? ", " : "") << ctx_.x[i];
+    msg << "]";
+    if (opt_.chatter_policy == ChatterPolicy::Error) throw SimulationError(msg.str());
+    sys_.mask_guard(dg_.guard_offset(b) + k);
+    warnings_.push_back(msg.str() + "; guard latched (disabled) for the rest of the run");
+    recent_.clear();
+  }
+
+  const Diagram& dg_;
+  Context ctx_;
+  double t_end_, dt_;
+  SolverOptions opt_;
+  Observer* obs_;
+  HybridSystem sys_;
+  std::unique_ptr<Integrator> integ_;
+  std::vector<Clock> clocks_;
+  std::vector<int> roots_;
+  std::deque<double> recent_;
+  SimulationStats stats_;
+  std::vector<std::string> warnings_;
+};
+
+}  // namespace
+
+SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, double grid_dt,
+                          const SolverOptions& options, Observer* observer) {
+  Driver driver(diagram, std::move(ctx), t_end, grid_dt, options, observer);
+  return driver.run();
+}
+
+}  // namespace pztsim

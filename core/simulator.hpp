@@ -1,0 +1,87 @@
+#pragma once
+/// \file
+/// The hybrid simulator: continuous integration between events, with guard
+/// crossings, clock ticks and output-grid samples handled in one loop.
+///
+/// Time base
+/// - Output grid: t_j = j·Δt (j = 0, 1, ...) while t_j < t_end, plus t_end itself.
+/// - Clocks: one per distinct sample period Ts; tick k fires at t_k = k·Ts, computed
+///   from the integer k, never by accumulation. Tick 0 fires at t = 0.
+/// - Two instants closer than 16 ulps of their magnitude are the same instant (a
+///   grid point and a tick computed as j·Δt and k·Ts that agree to rounding).
+///
+/// Order of everything that happens at one instant t (documented, deterministic)
+/// 1. located guard crossings: the "before" sample is recorded, then the handlers
+///    run in block evaluation order (Diagram::order()), and within a block in
+///    ascending guard index; outputs are re-evaluated after each handler;
+/// 2. clock ticks of all clocks due at t, in block evaluation order, with outputs
+///    re-evaluated after each block, so a sampled block downstream sees the new
+///    value of a sampled block upstream in the same tick;
+/// 3. refresh_modes() of every block, in evaluation order;
+/// 4. samples: an event gives an "after" sample at the same t; a tick is not
+///    sampled on its own; a grid point gives one sample, taken after steps 1–3
+///    (values are right-continuous), and none when an event pair was recorded at t.
+/// The integrator is restarted (CVodeReInit, or a new Odeint step sequence) after
+/// an instant at which some handler reported a changed vector field or a state
+/// reset, and only then.
+///
+/// Chattering: more than `chatter_max_events` guard events within `chatter_window`
+/// seconds is either an error naming the guard, the time and the state, or (policy
+/// latch) the offending guard is disabled for the rest of the run — its block stays
+/// in the mode it is in — and a warning is returned.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/diagram.hpp"
+
+namespace pztsim {
+
+enum class ChatterPolicy { Error, Latch };
+
+struct SolverOptions {
+  std::string method = "cvode";  ///< "cvode" (BDF, Newton, dense) or "odeint" (Dormand–Prince 5(4) dense output)
+  double rtol = 1e-9;
+  double atol_scale = 1e-6;      ///< atol_i = atol_scale × typical magnitude of state i
+  double max_step = 0.0;         ///< s; 0 = no limit
+  long max_steps = 1000000;      ///< per output interval
+  int chatter_max_events = 100;
+  double chatter_window = 1e-6;  ///< s
+  ChatterPolicy chatter_policy = ChatterPolicy::Error;
+};
+
+struct SimulationStats {
+  long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0,
+       root_evals = 0, restarts = 0, guard_events = 0, clock_ticks = 0;
+};
+
+enum class SampleKind { Grid, EventBefore, EventAfter };
+
+/// Receives samples and events as the run goes: a trace recorder, online metrics, or both.
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  virtual void sample(const Diagram& diagram, const Context& ctx, SampleKind kind) = 0;
+  /// Called for each located guard crossing, before its handler runs.
+  virtual void guard_event(const Diagram& diagram, const Context& ctx, int block, int guard,
+                           int direction) {
+    (void)diagram, (void)ctx, (void)block, (void)guard, (void)direction;
+  }
+};
+
+struct SimulationResult {
+  Context final_context;
+  SimulationStats stats;
+  std::vector<std::string> warnings;
+};
+
+/// Runs the diagram from `ctx` (normally diagram.make_context()) to t_end.
+/// Throws SimulationError on solver failure or chattering (policy error).
+SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, double grid_dt,
+                          const SolverOptions& options, Observer* observer = nullptr);
+
+/// Two times are the same instant when they differ by at most 16 ulps of their magnitude.
+bool same_instant(double a, double b);
+
+}  // namespace pztsim

@@ -1,0 +1,111 @@
+#pragma once
+/// \file
+/// The data model of one simulated run, as written to and read from the HDF5
+/// result file (docs/hdf5-format.md) and summarised by the comparison table.
+///
+/// Units are SI throughout: time in s, position and plant input in m.
+
+#include <cstddef>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/error.hpp"
+
+namespace pztsim::output {
+
+inline constexpr double NaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Writing or reading a result file (HDF5 or CSV) failed. what() names the
+/// call that failed and the path. Derives from SimulationError so that code
+/// catching the simulator's errors sees it too.
+class OutputError : public pztsim::SimulationError {
+ public:
+  using pztsim::SimulationError::SimulationError;
+};
+
+/// The sampled signals of one run, one sample per row (N rows).
+///
+/// Sampling rule (docs/hdf5-format.md): one sample per output grid point, and
+/// two samples at the same t at each guard event (before and after it). Times
+/// are nondecreasing.
+struct Trace {
+  std::vector<double> t;       ///< time, s
+  std::vector<double> y;       ///< true position, m
+  std::vector<double> y_meas;  ///< measured position (with sensor noise), m
+  std::vector<double> r;       ///< reference, m
+  std::vector<double> u;       ///< plant input after saturation, m
+  /// Level index i of the NSC; 0 for lq; -1 for controllers without levels.
+  std::vector<int> mode;
+
+  std::size_t nx = 0;                            ///< plant state dimension
+  std::vector<std::string> x_names, x_units;     ///< one per state column
+  std::vector<double> x;                         ///< row-major N×nx plant state
+
+  std::size_t nxe = 0;                           ///< NSC extended state dimension (else 0)
+  std::vector<std::string> xe_names, xe_units;   ///< one per column
+  std::vector<double> xe;                        ///< row-major N×nxe
+
+  std::size_t size() const { return t.size(); }
+};
+
+/// A switch of the active NSC level at time t (from level `from` to `to`).
+struct SwitchEvent {
+  double t;
+  int from;
+  int to;
+};
+
+/// One level of the nested switching controller.
+struct LevelDesign {
+  double rho;                ///< over-saturation level ρ_i (dimensionless)
+  Eigen::MatrixXd P;         ///< Lyapunov matrix (n×n) of the level, x'Px ≤ μ² on X_i
+  Eigen::RowVectorXd K;      ///< gain for the normalised input u/ū_s (1/unit of each state)
+  Eigen::RowVectorXd K_physical;  ///< ū_s·K: gain in plant-input units (m per state unit)
+  double mu;                 ///< size μ_i of the level set (dimensionless)
+};
+
+/// Performance metrics of a step response (definitions in output/metrics.hpp).
+struct Metrics {
+  double settling_time_s = NaN;  ///< s; NaN when not settled
+  bool settled = false;
+  double overshoot = NaN;        ///< fraction of the step (0.1 = 10 %)
+  double iae = NaN;              ///< ∫|y − r| dt, m·s
+  double peak_abs_u = NaN;       ///< max |u|, m
+  double saturated_time_s = NaN; ///< total time with the input saturated, s
+  int switches = 0;              ///< number of level switches
+  double band_m = NaN;           ///< settling band δ used for settling_time_s, m
+};
+
+/// Counters reported by the ODE solver and the hybrid-event machinery.
+struct SolverStats {
+  long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0,
+       root_evals = 0, restarts = 0, guard_events = 0, clock_ticks = 0;
+};
+
+/// Everything recorded about one run (one controller on one case).
+struct RunRecord {
+  /// Group name under /runs, e.g. "nsc__step_500nm". Readers identify runs by
+  /// their attributes, not by this name.
+  std::string id;
+  std::string controller, controller_type, case_name;
+  double step_m = 0;
+  std::string status = "ok", message;  ///< status "ok" | "failed"
+  Trace trace;
+  std::vector<SwitchEvent> events;
+  std::vector<LevelDesign> design;     ///< empty for controllers other than nsc
+  Metrics metrics;
+  SolverStats stats;
+  double wall_time_s = 0;
+  std::string solver;                  ///< "cvode" | "odeint"
+};
+
+/// File-level information stored as attributes of the root group.
+struct FileInfo {
+  std::string software_version, scenario_yaml, created_utc, scenario_file;
+};
+
+}  // namespace pztsim::output

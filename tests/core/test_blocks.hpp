@@ -1,0 +1,92 @@
+#pragma once
+// Small blocks with known exact behaviour, for testing the simulator itself.
+#include <cmath>
+#include <vector>
+
+#include "core/block.hpp"
+#include "core/diagram.hpp"
+#include "core/simulator.hpp"
+
+namespace pztsim::testing_blocks {
+
+class Constant : public Block {
+ public:
+  Constant(std::string n, double v) : Block(std::move(n)), v_(v) { declare_output({"y", 1, ""}); }
+  std::string kind() const override { return "test_constant"; }
+  void outputs(double, ConstVec, ConstVec, const Inputs&, MutVec y) const override { y[0] = v_; }
+
+ private:
+  double v_;
+};
+
+class Ramp : public Block {
+ public:
+  Ramp(std::string n, double slope) : Block(std::move(n)), a_(slope) { declare_output({"y", 1, ""}); }
+  std::string kind() const override { return "test_ramp"; }
+  void outputs(double t, ConstVec, ConstVec, const Inputs&, MutVec y) const override { y[0] = a_ * t; }
+
+ private:
+  double a_;
+};
+
+/// τ ẋ = u − x, y = x.
+class Lag : public Block {
+ public:
+  Lag(std::string n, double tau) : Block(std::move(n)), tau_(tau) {
+    declare_state({"x", "", 1.0});
+    declare_input({"u", 1, ""});
+    declare_output({"y", 1, ""});
+  }
+  std::string kind() const override { return "test_lag"; }
+  bool direct_feedthrough(int) const override { return false; }
+  void outputs(double, ConstVec x, ConstVec, const Inputs&, MutVec y) const override { y[0] = x[0]; }
+  void derivatives(double, ConstVec x, ConstVec, const Inputs& u, MutVec dx) const override {
+    dx[0] = (u.scalar(0) - x[0]) / tau_;
+  }
+
+ private:
+  double tau_;
+};
+
+/// Output 0 until the input rises through c, then 1 (latched).
+class Threshold : public Block {
+ public:
+  Threshold(std::string n, double c) : Block(std::move(n)), c_(c) {
+    declare_discrete({"on", "", 0.0});
+    declare_input({"u", 1, ""});
+    declare_output({"y", 1, ""});
+    declare_guard({"cross", Direction::Rising});
+  }
+  std::string kind() const override { return "test_threshold"; }
+  void outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const override { y[0] = d[0]; }
+  void guard_values(double, ConstVec, ConstVec d, const Inputs& u, MutVec g) const override {
+    g[0] = d[0] > 0.5 ? -1.0 : u.scalar(0) - c_;
+  }
+  EventEffect on_guard(int, int, double, MutVec, MutVec d, const Inputs&) const override {
+    d[0] = 1.0;
+    return {true, false};
+  }
+
+ private:
+  double c_;
+};
+
+/// Records one scalar signal at every sample, and event times.
+class Recorder : public Observer {
+ public:
+  explicit Recorder(SignalRef s) : s_(s) {}
+  void sample(const Diagram&, const Context& c, SampleKind k) override {
+    t.push_back(c.t);
+    v.push_back(c.signals[s_.offset]);
+    kinds.push_back(k);
+    if (k != SampleKind::Grid) event_samples.push_back(c.signals[s_.offset]);
+  }
+  void guard_event(const Diagram&, const Context& c, int, int, int) override { event_t.push_back(c.t); }
+  std::vector<double> t, v, event_t, event_samples;
+  std::vector<SampleKind> kinds;
+
+ private:
+  SignalRef s_;
+};
+
+}  // namespace pztsim::testing_blocks
