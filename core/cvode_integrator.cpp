@@ -94,10 +94,10 @@ class CvodeIntegrator final : public Integrator {
   }
 
   void restart(double t, const double* x) override {
+    // CVodeReInit resets CVODE's counters: bank what they hold first.
     collect_stats(pending_);
     std::memcpy(y_.data(), x, sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
     check(CVodeReInit(cv_.mem, t, y_.v), "CVodeReInit");
-    // CVodeReInit resets the counters; the ones gathered so far sit in pending_.
     reported_ = {};
     t_ = t;
   }
@@ -143,15 +143,23 @@ class CvodeIntegrator final : public Integrator {
       check(CVodeGetNumGEvals(cv_.mem, &v), "CVodeGetNumGEvals");
       now.root_evals = v;
     }
-    // Add what was gathered before the last restart plus the growth since the last call.
-    s.steps += pending_.steps + now.steps - reported_.steps;
-    s.rhs_evals += pending_.rhs_evals + now.rhs_evals - reported_.rhs_evals;
-    s.jac_evals += pending_.jac_evals + now.jac_evals - reported_.jac_evals;
-    s.nonlinear_iters += pending_.nonlinear_iters + now.nonlinear_iters - reported_.nonlinear_iters;
-    s.error_test_fails += pending_.error_test_fails + now.error_test_fails - reported_.error_test_fails;
-    s.root_evals += pending_.root_evals + now.root_evals - reported_.root_evals;
-    pending_ = {};
+    // Growth since the last report (s may be pending_ itself, when banking at a restart).
+    s.steps += now.steps - reported_.steps;
+    s.rhs_evals += now.rhs_evals - reported_.rhs_evals;
+    s.jac_evals += now.jac_evals - reported_.jac_evals;
+    s.nonlinear_iters += now.nonlinear_iters - reported_.nonlinear_iters;
+    s.error_test_fails += now.error_test_fails - reported_.error_test_fails;
+    s.root_evals += now.root_evals - reported_.root_evals;
     reported_ = now;
+    if (&s != &pending_) {
+      s.steps += pending_.steps;
+      s.rhs_evals += pending_.rhs_evals;
+      s.jac_evals += pending_.jac_evals;
+      s.nonlinear_iters += pending_.nonlinear_iters;
+      s.error_test_fails += pending_.error_test_fails;
+      s.root_evals += pending_.root_evals;
+      pending_ = {};
+    }
   }
 
  private:

@@ -51,7 +51,7 @@ class OdeintIntegrator final : public Integrator {
     long steps_here = 0;
     while (true) {
       const double t_cur = dense_->current_time();
-      const double t_check = std::min(t_cur, stop);
+      const double t_check = std::min(t_cur, std::min(target, stop));
       if (t_check > t_lo_ && ng_ > 0) {
         interpolate(t_check, zt_);
         guards_at_state(t_check, zt_, g_hi_);

@@ -15,6 +15,7 @@
 namespace pztsim {
 
 bool same_instant(double a, double b) {
+  if (!std::isfinite(a) || !std::isfinite(b)) return a == b;
   const double m = std::max(std::abs(a), std::abs(b));
   return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
 }
