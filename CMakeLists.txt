@@ -32,7 +32,8 @@ target_link_libraries(pztsim_slicot INTERFACE ${SLICOT_LIBRARY} LAPACK::LAPACK B
 
 # --- warnings for the project's own code ---
 add_library(pztsim_warnings INTERFACE)
-target_compile_options(pztsim_warnings INTERFACE -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion)
+target_compile_options(pztsim_warnings INTERFACE -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
+  -Wno-restrict)  # GCC 12 false positives in std::string (GCC bug 105651)
 if(PZTSIM_WERROR)
   target_compile_options(pztsim_warnings INTERFACE -Werror)
 endif()

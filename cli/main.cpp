@@ -1,1 +1,250 @@
-int main() { return 0; }
+// pztsim: the command-line program.
+//
+//   pztsim run SCENARIO [-o FILE.h5] [--set PATH=VALUE]... [--quiet]
+//   pztsim design SCENARIO [--json] [--set PATH=VALUE]...
+//   pztsim validate SCENARIO [--set PATH=VALUE]...
+//   pztsim list
+//
+// Exit codes: 0 success; 1 when any run failed (the file is still written, with
+// each run's status); 2 for a usage or scenario error (nothing is written).
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "cli/json_writer.hpp"
+#include "core/error.hpp"
+#include "output/comparison.hpp"
+#include "output/hdf5_writer.hpp"
+#include "pztsim/version.hpp"
+#include "scenarios/block_factories.hpp"
+#include "scenarios/loader.hpp"
+#include "scenarios/params.hpp"
+#include "scenarios/runner.hpp"
+
+namespace fs = std::filesystem;
+using namespace pztsim;
+
+namespace {
+
+constexpr int kExitOk = 0, kExitRunFailed = 1, kExitUsage = 2;
+
+struct Args {
+  std::string scenario;
+  std::string output;
+  std::vector<std::string> sets;
+  bool json = false;
+  bool quiet = false;
+};
+
+std::vector<std::string> controller_names(const scenario::Scenario& s) {
+  std::vector<std::string> v;
+  for (const auto& c : s.controllers) v.push_back(c.name);
+  return v;
+}
+std::vector<std::string> case_names(const scenario::Scenario& s) {
+  std::vector<std::string> v;
+  for (const auto& k : s.cases) v.push_back(k.name);
+  return v;
+}
+
+int cmd_run(const Args& a) {
+  const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  fs::path out = a.output.empty() ? fs::path(s.output.file) : fs::path(a.output);
+  if (out.extension() != ".h5") {
+    std::cerr << out.string() << ": error: the output file must end in .h5\n";
+    return kExitUsage;
+  }
+  if (out.has_parent_path() && !fs::exists(out.parent_path())) fs::create_directories(out.parent_path());
+
+  scenario::RunOptions opt;
+  const auto total = s.controllers.size() * s.cases.size();
+  if (!a.quiet)
+    std::cerr << "pztsim: " << s.name << ": " << s.controllers.size() << " controllers x "
+              << s.cases.size() << " cases = " << total << " runs, " << s.duration * 1e3
+              << " ms each, solver " << s.solver.type << "\n";
+  opt.progress = [&](std::size_t i, std::size_t n, const output::RunRecord& r) {
+    if (a.quiet) return;
+    char line[256];
+    std::snprintf(line, sizeof line, "  [%2zu/%zu] %-10s %-14s %-6s %7.1f ms wall%s%s\n", i, n,
+                  r.controller.c_str(), r.case_name.c_str(), r.status.c_str(), r.wall_time_s * 1e3,
+                  r.status == "ok" ? "" : ": ", r.status == "ok" ? "" : r.message.c_str());
+    std::cerr << line;
+  };
+  const auto runs = scenario::run_all(s, opt);
+
+  output::FileInfo info;
+  info.software_version = kVersion;
+  info.scenario_yaml = scenario::resolved_yaml(s);
+  info.created_utc = output::utc_now_iso8601();
+  info.scenario_file = s.source_file;
+  output::write_hdf5(out, info, runs);
+
+  const auto table = output::make_comparison(runs, controller_names(s), case_names(s), s.baseline);
+  fs::path csv = out;
+  csv.replace_extension(".csv");
+  output::write_csv(table, csv);
+  std::cout << output::format_table(table);
+  if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " and " << csv.string() << "\n";
+
+  bool failed = false;
+  for (const auto& r : runs) failed |= r.status != "ok";
+  return failed ? kExitRunFailed : kExitOk;
+}
+
+void design_json(cli::Json& j, const scenario::ControllerSpec& c, const scenario::CaseSpec& k,
+                 const nsc::Design& d) {
+  j.begin_object();
+  j.member("controller", c.name);
+  j.member("controller_type", c.type);
+  j.member("case", k.name);
+  j.member("step", d.step);
+  j.member("omega", d.omega);
+  j.member("zeta", d.zeta);
+  j.member("Q", d.Q);
+  j.member("r", d.r);
+  j.member("H", d.H);
+  j.member("u_bar", d.u_bar);
+  j.member("u_s_bar", d.u_s_bar);
+  j.member("x0", Eigen::MatrixXd(d.x0.transpose()));
+  j.member("initial_level", d.initial_level);
+  j.key("levels");
+  j.begin_array();
+  for (const auto& l : d.levels) {
+    j.begin_object();
+    j.member("rho", l.rho);
+    j.member("P", l.P);
+    j.member("K", l.K);
+    j.member("K_physical", l.K_physical);
+    j.member("mu", l.mu);
+    j.end_object();
+  }
+  j.end_array();
+  j.key("checks");
+  j.begin_object();
+  for (const auto& ch : d.checks) {
+    j.key(ch.name);
+    j.begin_object();
+    j.member("passed", ch.passed);
+    j.member("detail", ch.detail);
+    j.end_object();
+  }
+  j.end_object();
+  j.end_object();
+}
+
+void design_text(std::ostream& os, const scenario::ControllerSpec& c, const scenario::CaseSpec& k,
+                 const nsc::Design& d) {
+  Eigen::IOFormat fmt(6, 0, ", ", "; ", "", "", "[", "]");
+  os << c.name << " (" << c.type << ") on " << k.name << ": step " << d.step << " m, omega "
+     << d.omega << " rad/s (" << d.omega / (2 * M_PI) << " Hz), zeta " << d.zeta << ", r " << d.r
+     << "\n  H = " << d.H << ", u_bar = " << d.u_bar << " m, u_s_bar = " << d.u_s_bar
+     << " m, x0 = " << d.x0.transpose().format(fmt) << " (state [m, m/s])\n"
+     << "  Q = " << d.Q.format(fmt) << "\n";
+  for (std::size_t i = 0; i < d.levels.size(); ++i) {
+    const auto& l = d.levels[i];
+    os << "  level " << i << ": rho = " << l.rho << ", mu = " << l.mu << "\n      P = "
+       << l.P.format(fmt) << "\n      K = " << l.K.format(fmt)
+       << " (normalised), K_physical = " << l.K_physical.format(fmt) << " (m/m, s)\n";
+  }
+  os << "  starts in level " << d.initial_level << "\n";
+  for (const auto& ch : d.checks)
+    os << "  [" << (ch.passed ? "pass" : "FAIL") << "] " << ch.name << ": " << ch.detail << "\n";
+}
+
+int cmd_design(const Args& a) {
+  const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  cli::Json j;
+  j.begin_object();
+  j.key("designs");
+  j.begin_array();
+  int count = 0;
+  bool failed = false;
+  for (const auto& c : s.controllers) {
+    if (c.type != "nsc") continue;
+    for (const auto& k : s.cases) {
+      try {
+        const auto d = scenario::design_for(s, c, k);
+        ++count;
+        if (a.json)
+          design_json(j, c, k, d);
+        else
+          design_text(std::cout, c, k, d);
+      } catch (const std::exception& e) {
+        failed = true;
+        std::cerr << s.source_file << ": error: design of controller '" << c.name << "' for case '"
+                  << k.name << "' failed: " << e.what() << "\n";
+      }
+    }
+  }
+  j.end_array();
+  j.end_object();
+  if (a.json) std::cout << j.str() << "\n";
+  if (count == 0 && !failed && !a.json) std::cout << "no nsc controllers in " << s.source_file << "\n";
+  return failed ? kExitRunFailed : kExitOk;
+}
+
+int cmd_validate(const Args& a) {
+  const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  std::cout << s.source_file << ": ok: scenario '" << s.name << "', " << s.controllers.size()
+            << " controllers, " << s.cases.size() << " cases, plant " << s.plant.type << "\n";
+  return kExitOk;
+}
+
+int cmd_list() {
+  std::cout << "plant types:      ";
+  for (const auto& t : scenario::plant_types()) std::cout << t << " ";
+  std::cout << "\ncontroller types: ";
+  for (const auto& t : scenario::controller_types()) std::cout << t << " ";
+  std::cout << "\n\n" << scenario::describe_parameters();
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pztsim: simulation of fast PZT nanopositioning control (nested switching control, PID, LQ)"};
+  app.set_version_flag("--version", std::string("pztsim ") + kVersion);
+  app.require_subcommand(1);
+  Args a;
+
+  auto* run = app.add_subcommand("run", "run every controller x case, write HDF5 + CSV, print the comparison table");
+  run->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
+  run->add_option("-o,--output", a.output, "output HDF5 file (default: the scenario's output.file)");
+  run->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. plant.u_bar=\"10 um\"");
+  run->add_flag("-q,--quiet", a.quiet, "no progress output");
+
+  auto* design = app.add_subcommand("design", "report the NSC design of every nsc controller in every case");
+  design->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
+  design->add_flag("--json", a.json, "one JSON object {\"designs\": [...]}, SI units");
+  design->add_option("--set", a.sets, "override a scenario key: PATH=VALUE");
+
+  auto* validate = app.add_subcommand("validate", "check a scenario and run nothing");
+  validate->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
+  validate->add_option("--set", a.sets, "override a scenario key: PATH=VALUE");
+
+  auto* list = app.add_subcommand("list", "list plant and controller types with their parameters, units and defaults");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  try {
+    if (run->parsed()) return cmd_run(a);
+    if (design->parsed()) return cmd_design(a);
+    if (validate->parsed()) return cmd_validate(a);
+    if (list->parsed()) return cmd_list();
+  } catch (const ScenarioError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "pztsim: error: " << e.what() << "\n";
+    return kExitRunFailed;
+  }
+  return kExitUsage;
+}

@@ -46,8 +46,8 @@
 ///                       increase_omega is false): the design is then the single
 ///                       LQ level 0 and no switching happens.
 ///   riccati_residual    max over levels of solve_care's relative residual ≤ kCareResidualTolerance
-///   P_positive_definite every P̄_i ≻ 0 (smallest eigenvalue of each, relative to the
-///                       largest, reported)
+///   P_positive_definite every P̄_i ≻ 0 (Cholesky; the smallest eigenvalue of the
+///                       unit-diagonal scaling D P̄_i D, D = diag(P̄_ii^-1/2), is reported)
 ///   eq30_P_increasing   (30) P̄_{i+1} − P̄_i ≻ 0: smallest generalised eigenvalue λ of
 ///                       (P̄_{i+1} − P̄_i) v = λ P̄_i v is > −kMatrixOrderTolerance
 ///   lemma1_nested       Lemma 1: X_i ⊂ X_{i+1} ⇔ P̄_i/μ_i² − P̄_{i+1}/μ_{i+1}² ⪰ 0,

@@ -104,7 +104,7 @@ bool parse_unit(const std::string& text, UnitFactors& out) {
       if (k < text.size() && text[k] == '-') ++k;
       const std::size_t digits = k;
       while (k < text.size() && text[k] >= '0' && text[k] <= '9') ++k;
-      if (k == digits) return false;
+      if (k == digits || k - digits > 3) return false;
       e = std::stoi(text.substr(j + 1, k - j - 1));
       j = k;
     }

@@ -3,7 +3,7 @@ include(GoogleTest)
 
 # One test executable per source folder, so that each can be built on its own:
 #   cmake --build build --target test_core
-foreach(area core models controllers scenarios output cli)
+foreach(area core models controllers scenarios output cli reproduction)
   file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(_srcs)
     add_executable(test_${area} ${_srcs})

@@ -1,1 +1,0 @@
-namespace pztsim { int core_anchor() { return 0; } }

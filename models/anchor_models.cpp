@@ -1,1 +1,0 @@
-namespace pztsim { int models_anchor() { return 0; } }

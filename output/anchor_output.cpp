@@ -1,1 +1,0 @@
-namespace pztsim { int output_anchor() { return 0; } }

@@ -1,0 +1,364 @@
+#include "output/comparison.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <system_error>
+#include <utility>
+
+namespace pztsim::output {
+
+namespace {
+
+const char* const kDash = "\u2014";  // —
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+/// A number with up to `decimals` decimals, trailing zeros removed.
+std::string trimmed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  std::string s = buf;
+  if (s.find('.') != std::string::npos) {
+    while (!s.empty() && s.back() == '0') s.pop_back();
+    if (!s.empty() && s.back() == '.') s.pop_back();
+  }
+  return s == "-0" ? "0" : s;
+}
+
+std::string step_nm(double step_m) { return std::isfinite(step_m) ? trimmed(step_m * 1e9, 3) : "n/a"; }
+
+}  // namespace
+
+std::size_t display_width(const std::string& utf8) {
+  std::size_t n = 0;
+  for (const char c : utf8)
+    if ((static_cast<unsigned char>(c) & 0xC0) != 0x80) ++n;
+  return n;
+}
+
+ComparisonTable make_comparison(const std::vector<RunRecord>& runs,
+                                const std::vector<std::string>& controller_order,
+                                const std::vector<std::string>& case_order, const std::string& baseline) {
+  std::map<std::pair<std::string, std::string>, const RunRecord*> by_key;  // (case, controller)
+  for (const auto& run : runs) {
+    const auto key = std::make_pair(run.case_name, run.controller);
+    if (!by_key.emplace(key, &run).second)
+      throw OutputError("make_comparison: two runs of controller '" + run.controller + "' on case '" +
+                        run.case_name + "' ('" + by_key[key]->id + "' and '" + run.id + "')");
+  }
+
+  const auto cell_of = [](const RunRecord* run) {
+    ComparisonCell c;
+    if (run == nullptr) return c;
+    if (run->status != "ok") {
+      c.status = ComparisonCell::Status::failed;
+      c.message = run->message;
+      return c;
+    }
+    c.status = ComparisonCell::Status::ok;
+    c.settled = run->metrics.settled && std::isfinite(run->metrics.settling_time_s);
+    c.settling_time_s = c.settled ? run->metrics.settling_time_s : NaN;
+    c.overshoot = run->metrics.overshoot;
+    c.iae = run->metrics.iae;
+    c.switches = run->metrics.switches;
+    return c;
+  };
+  const auto find = [&by_key](const std::string& case_name, const std::string& controller) -> const RunRecord* {
+    const auto it = by_key.find({case_name, controller});
+    return it == by_key.end() ? nullptr : it->second;
+  };
+
+  ComparisonTable table;
+  table.controllers = controller_order;
+  table.baseline = baseline;
+  for (const auto& case_name : case_order) {
+    ComparisonRow row;
+    row.case_name = case_name;
+    for (const auto& run : runs) {
+      if (run.case_name == case_name) {
+        row.step_m = run.step_m;
+        break;
+      }
+    }
+    const ComparisonCell base = cell_of(find(case_name, baseline));
+    const bool base_ok = base.status == ComparisonCell::Status::ok && base.settled && base.settling_time_s > 0;
+    for (const auto& controller : controller_order) {
+      ComparisonCell c = cell_of(find(case_name, controller));
+      if (controller != baseline && base_ok && c.status == ComparisonCell::Status::ok && c.settled)
+        c.improvement_pct = 100.0 * (base.settling_time_s - c.settling_time_s) / base.settling_time_s;
+      row.cells.push_back(std::move(c));
+    }
+    table.rows.push_back(std::move(row));
+  }
+  return table;
+}
+
+// ---------------------------------------------------------------------------
+// text table
+// ---------------------------------------------------------------------------
+namespace {
+
+struct Column {
+  std::string header;
+  bool right = true;  ///< right-aligned (numbers)
+  std::vector<std::string> cells;
+  std::size_t width() const {
+    std::size_t w = display_width(header);
+    for (const auto& c : cells) w = std::max(w, display_width(c));
+    return w;
+  }
+};
+
+struct Block {
+  std::string title;  ///< controller name, over the block
+  std::vector<Column> columns;
+};
+
+std::string pad(const std::string& s, std::size_t width, bool right) {
+  const std::size_t w = display_width(s);
+  const std::string fill(width > w ? width - w : 0, ' ');
+  return right ? fill + s : s + fill;
+}
+
+/// Truncates to `width` display columns, ending in "…" when cut.
+std::string fit(const std::string& s, std::size_t width) {
+  if (display_width(s) <= width) return s;
+  std::string out;
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < s.size();) {
+    std::size_t len = 1;
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c >= 0xF0) len = 4;
+    else if (c >= 0xE0) len = 3;
+    else if (c >= 0xC0) len = 2;
+    if (w + 1 >= width) break;
+    out += s.substr(i, len);
+    ++w;
+    i += len;
+  }
+  return out + "\u2026";
+}
+
+constexpr const char* kInBlock = " ";
+constexpr const char* kBetween = "   ";
+
+std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae) {
+  std::vector<Block> blocks;
+  Block lead;
+  Column c_case{"case", false, {}}, c_step{"step[nm]", true, {}};
+  for (const auto& row : table.rows) {
+    c_case.cells.push_back(row.case_name);
+    c_step.cells.push_back(step_nm(row.step_m));
+  }
+  lead.columns = {c_case, c_step};
+  blocks.push_back(std::move(lead));
+
+  for (std::size_t k = 0; k < table.controllers.size(); ++k) {
+    const bool is_base = table.controllers[k] == table.baseline;
+    Block b;
+    b.title = table.controllers[k] + (is_base ? " (baseline)" : "");
+    Column ts{"ts[ms]", true, {}}, os{"OS[%]", true, {}}, iae{"IAE[nm\u00B7ms]", true, {}}, sw{"sw", true, {}},
+        imp{"\u0394[%]", true, {}};
+    for (const auto& row : table.rows) {
+      const ComparisonCell& c = row.cells[k];
+      switch (c.status) {
+        case ComparisonCell::Status::missing:
+        case ComparisonCell::Status::failed:
+          ts.cells.emplace_back(c.status == ComparisonCell::Status::failed ? "failed" : "n/a");
+          os.cells.emplace_back("");
+          iae.cells.emplace_back("");
+          sw.cells.emplace_back("");
+          break;
+        case ComparisonCell::Status::ok:
+          ts.cells.push_back(c.settled ? fmt("%.3f", c.settling_time_s * 1e3) : kDash);
+          os.cells.push_back(std::isfinite(c.overshoot) ? fmt("%.1f", c.overshoot * 100) : kDash);
+          iae.cells.push_back(std::isfinite(c.iae) ? fmt("%.1f", c.iae * 1e12) : kDash);
+          sw.cells.push_back(std::to_string(c.switches));
+          break;
+      }
+      imp.cells.push_back(c.improvement_pct ? fmt("%.1f", *c.improvement_pct) : kDash);
+    }
+    b.columns = {ts, os};
+    if (with_iae) b.columns.push_back(iae);
+    b.columns.push_back(sw);
+    if (!is_base) b.columns.push_back(imp);
+    blocks.push_back(std::move(b));
+  }
+  return blocks;
+}
+
+std::size_t block_width(const Block& b) {
+  std::size_t w = 0;
+  for (const auto& c : b.columns) w += c.width();
+  return w + (b.columns.size() - 1) * display_width(kInBlock);
+}
+
+std::size_t total_width(const std::vector<Block>& blocks) {
+  std::size_t w = 0;
+  for (const auto& b : blocks) w += block_width(b);
+  return w + (blocks.size() - 1) * display_width(kBetween);
+}
+
+/// Appends `text` to `out` wrapped at `width` columns, at the spaces.
+void wrap(std::string& out, const std::string& text, std::size_t width, const std::string& indent) {
+  std::istringstream words(text);
+  std::string word, line;
+  while (words >> word) {
+    if (!line.empty() && display_width(line) + 1 + display_width(word) > width) {
+      out += line + "\n";
+      line = indent;
+    }
+    line += (line.empty() || line == indent ? "" : " ") + word;
+  }
+  if (!line.empty()) out += line + "\n";
+}
+
+}  // namespace
+
+std::string format_table(const ComparisonTable& table, std::size_t max_width) {
+  // Preferred layouts first: with IAE and whole controller names, then with
+  // names cut to their block ("…"), then without the IAE columns.
+  bool with_iae = true;
+  std::vector<Block> blocks;
+  for (const auto& [iae, widen] : {std::pair{true, true}, {true, false}, {false, true}, {false, false}}) {
+    with_iae = iae;
+    blocks = build_blocks(table, iae);
+    if (widen) {
+      // Widen a block whose controller name is longer than its columns.
+      for (auto& b : blocks) {
+        const std::size_t w = block_width(b), tw = display_width(b.title);
+        if (tw > w) b.columns.front().header.insert(0, std::string(tw - w, ' '));
+      }
+    }
+    if (total_width(blocks) <= max_width) break;
+  }
+
+  std::string out;
+  // Line 1: controller names over their blocks.
+  std::string titles, headers, rule;
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    const Block& b = blocks[i];
+    const std::size_t w = block_width(b);
+    const std::string sep = i == 0 ? "" : kBetween;
+    titles += sep;
+    titles += pad(fit(b.title, w), w, false);
+    std::string h;
+    for (std::size_t j = 0; j < b.columns.size(); ++j) {
+      const Column& c = b.columns[j];
+      if (j > 0) h += kInBlock;
+      h += pad(c.header, c.width(), c.right);
+    }
+    headers += sep;
+    headers += h;
+    rule += sep;
+    rule += std::string(w, '-');
+  }
+  const auto rstrip = [](std::string s) {
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    return s;
+  };
+  out += rstrip(titles) + "\n" + rstrip(headers) + "\n" + rule + "\n";
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    std::string line;
+    for (std::size_t i = 0; i < blocks.size(); ++i) {
+      const Block& b = blocks[i];
+      line += i == 0 ? "" : kBetween;
+      for (std::size_t j = 0; j < b.columns.size(); ++j) {
+        const Column& c = b.columns[j];
+        if (j > 0) line += kInBlock;
+        line += pad(c.cells[r], c.width(), c.right);
+      }
+    }
+    out += rstrip(line) + "\n";
+  }
+
+  const std::size_t width = std::max<std::size_t>(std::min(max_width, std::max<std::size_t>(rule.size(), 60)), 40);
+  std::string legend = "ts: settling time [ms], \u2014 = not settled by the end of the run; OS: overshoot [% of the step];";
+  if (with_iae) legend += " IAE: \u222B|y \u2212 r| dt [nm\u00B7ms];";
+  legend += " sw: level switches;";
+  if (!table.baseline.empty()) {
+    legend += " \u0394: improvement in settling time over " + table.baseline + ", 100\u00B7(ts_" + table.baseline +
+              " \u2212 ts)/ts_" + table.baseline + " [%], \u2014 where either has not settled;";
+  }
+  legend += " failed: the run failed; n/a: no run.";
+  if (!with_iae) legend += " IAE is left out to fit " + std::to_string(max_width) + " columns (see the CSV).";
+  wrap(out, legend, width, "  ");
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// CSV
+// ---------------------------------------------------------------------------
+namespace {
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (const char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+std::string csv_number(double v) { return std::isfinite(v) ? fmt("%.10g", v) : ""; }
+
+}  // namespace
+
+void write_csv(const ComparisonTable& table, const std::filesystem::path& file) {
+  std::ostringstream s;
+  s << "case,step_nm,controller,status,settled,settling_time_ms,overshoot_pct,iae_nm_ms,switches,"
+       "improvement_pct,message\n";
+  for (const auto& row : table.rows) {
+    for (std::size_t k = 0; k < table.controllers.size() && k < row.cells.size(); ++k) {
+      const ComparisonCell& c = row.cells[k];
+      s << csv_field(row.case_name) << ',' << csv_number(row.step_m * 1e9) << ','
+        << csv_field(table.controllers[k]) << ',';
+      switch (c.status) {
+        case ComparisonCell::Status::missing: s << "missing,,,,,,,"; break;
+        case ComparisonCell::Status::failed: s << "failed,,,,,,," << csv_field(c.message); break;
+        case ComparisonCell::Status::ok:
+          s << "ok," << (c.settled ? 1 : 0) << ',' << (c.settled ? csv_number(c.settling_time_s * 1e3) : "")
+            << ',' << csv_number(c.overshoot * 100) << ',' << csv_number(c.iae * 1e12) << ',' << c.switches
+            << ',' << (c.improvement_pct ? csv_number(*c.improvement_pct) : "") << ',';
+          break;
+      }
+      s << '\n';
+    }
+  }
+
+  std::filesystem::path partial = file;
+  partial += ".partial";
+  const std::string text = s.str();
+  bool ok = false;
+  {
+    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
+    if (out) {
+      out.write(text.data(), static_cast<std::streamsize>(text.size()));
+      out.close();
+      ok = !out.fail();
+    }
+  }
+  if (!ok) {
+    std::error_code ec;
+    std::filesystem::remove(partial, ec);
+    throw OutputError("write_csv: cannot write '" + partial.string() + "' (for '" + file.string() + "')");
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, file, ec);
+  if (ec) {
+    std::error_code ec2;
+    std::filesystem::remove(partial, ec2);
+    throw OutputError("write_csv: rename of '" + partial.string() + "' to '" + file.string() +
+                      "' failed: " + ec.message());
+  }
+}
+
+}  // namespace pztsim::output

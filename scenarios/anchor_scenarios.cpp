@@ -1,1 +1,0 @@
-namespace pztsim { int scenarios_anchor() { return 0; } }

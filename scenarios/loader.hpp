@@ -1,0 +1,45 @@
+#pragma once
+/// \file
+/// Reading and writing scenario files (docs/scenario-format.md).
+///
+/// Every error is a pztsim::ScenarioError whose what() reads
+///   FILE:LINE:COL: error: MESSAGE          (1-based, the offending key or value)
+///   FILE: error: MESSAGE                   (no position: cannot open, too large, empty)
+///   --set PATH=VALUE: error: MESSAGE        (an error in, or caused by, a --set option)
+/// and MESSAGE names the key path, the value and the rule, e.g.
+///   paper_table1.yaml:14:11: error: controllers[0].zeta = 1.2 violates 0 < zeta <= 1
+///
+/// Before YAML parsing the loader rejects files over kMaxFileBytes, text with NUL
+/// bytes, other control characters or invalid UTF-8 (with the byte offset), and
+/// nesting deeper than kMaxDepth (a pre-scan, so yaml-cpp never recurses deeply);
+/// after parsing it rejects duplicate keys, several documents, and again nesting
+/// deeper than kMaxDepth (the root collection is level 1).
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "scenarios/scenario.hpp"
+
+namespace pztsim::scenario {
+
+inline constexpr std::size_t kMaxFileBytes = 16u * 1024u * 1024u;  ///< 16 MiB
+inline constexpr int kMaxDepth = 64;
+
+/// Loads, checks and resolves a scenario file. `set_options` are "PATH=VALUE" texts
+/// (the part after `--set`); each VALUE is parsed as YAML and replaces the node at
+/// PATH before validation, so every check applies to it. Throws ScenarioError.
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& set_options = {});
+
+/// The same for a text; name_for_messages stands for the file in messages and
+/// becomes source_file.
+Scenario load_scenario_text(const std::string& text, const std::string& name_for_messages,
+                            const std::vector<std::string>& set_options = {});
+
+/// The fully resolved scenario as YAML: every key that applies, defaults included,
+/// numbers in SI (exact, shortest round-trip form) with the unit as a comment. It
+/// loads back to an equivalent Scenario. Unset optional keys (a matrix that is not
+/// given, plant.gain) are left out.
+std::string resolved_yaml(const Scenario& s);
+
+}  // namespace pztsim::scenario

@@ -1,0 +1,52 @@
+#pragma once
+/// \file
+/// The runner: turns a loaded Scenario into one diagram per controller × case,
+/// simulates it, and returns one output::RunRecord per run.
+///
+/// The loop of every run (blocks in the order they are added, which is also the
+/// order in which sampled blocks tick at a shared instant):
+///
+///   ref ─► [estimator] ─► controller ─► sat (σ_p at ±ū) ─► plant ─┐
+///    ▲          ▲                                                 │ y (y_meas = y: an ideal sensor)
+///    │          └──────────────── y_meas / state source ◄─────────┘
+///
+/// - `nsc` and `lq` take the design-model state from the state source: `exact`
+///   uses the plant's own state for model (35) (or a state-space plant of the
+///   design order), and [y, ẏ] from the exact derivative of the output for plant (1);
+///   `estimated` uses controllers/velocity_estimator.hpp on the measured position.
+/// - `pid` and `pid_aw` get r and y_meas.
+/// A design error (for example ū_s ≤ 0) or a solver failure makes that run
+/// "failed" with the message; the other runs go on.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "controllers/nsc_design.hpp"
+#include "output/run_record.hpp"
+#include "scenarios/scenario.hpp"
+
+namespace pztsim::scenario {
+
+struct RunOptions {
+  bool keep_traces = true;  ///< false: online metrics only, no trace memory
+  /// Called after each run with (index, total, record) — for progress output.
+  std::function<void(std::size_t, std::size_t, const output::RunRecord&)> progress;
+};
+
+/// The NSC/LQ design of controller `c` for case `k` (throws DesignError).
+nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpec& k);
+
+/// The design model of an nsc/lq controller.
+nsc::DesignModel design_model_of(const NscSpec& spec);
+
+output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const CaseSpec& k,
+                          const RunOptions& options = {});
+
+/// Every controller × case, controllers outer, cases inner (scenario order).
+std::vector<output::RunRecord> run_all(const Scenario& s, const RunOptions& options = {});
+
+/// Group name of a run: "<controller>__<case>".
+std::string run_id(const ControllerSpec& c, const CaseSpec& k);
+
+}  // namespace pztsim::scenario

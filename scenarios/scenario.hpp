@@ -1,0 +1,566 @@
+#pragma once
+/// \file
+/// The scenario schema: plain structs with defaults (all values SI) and, for each,
+/// one `visit` function that declares its keys once. The same visit drives the YAML
+/// reader, the resolved-YAML writer, `--set`, path access for Monte Carlo and the
+/// `pztsim list` parameter listing (loader.hpp, params.hpp). docs/scenario-format.md
+/// describes the file format.
+///
+/// Visitor protocol. A visitor `v` offers the calls below; `key` is the YAML key
+/// relative to the current section, `doc` a one-line meaning. A reading visitor
+/// assigns the reference before the call returns, so a visit can branch on a value
+/// it has just visited (the `type` keys, `switching`, `anti_windup`, `state_source`,
+/// the presence of `A` or `Q`): keys of a branch not taken are unknown keys.
+///
+///   v.number(key, double&, Unit, Constraint, doc, Need = optional)
+///   v.optional_number(key, std::optional<double>&, Unit, Constraint, doc)
+///   v.integer(key, Int&, Constraint, doc)                   Int: int, long, uint64_t
+///   v.boolean(key, bool&, doc)                               true | false
+///   v.text(key, std::string&, Charset, doc, Need = optional)
+///   v.choice(key, std::string&, {options...}, doc, Need = optional)
+///   v.numbers(key, std::vector<double>&, Unit, Constraint (each), doc)
+///   v.matrix(key, std::optional<Eigen::MatrixXd>&, Shape, doc, Need = optional)
+///   v.section(key, body, doc, Need = optional)     body(): visits the keys of a nested mapping
+///   v.list(key, std::vector<Item>&, ListRule, doc, Need = optional)   visit(v, item) per entry
+///   v.excluded(key, reason)       the key must not be written here (reason says why)
+///   v.check(ok, key_path, message)  a cross-field rule; when !ok, message() is the
+///                                 text after the key path ("= 0 violates tf > 0 ...").
+///                                 key_path is relative to the current section and
+///                                 names the key whose position the error reports.
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <initializer_list>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "scenarios/units.hpp"
+
+namespace pztsim::scenario {
+
+/// Whether a key must be written.
+enum class Need { optional, required };
+
+/// The characters a text value may use.
+enum class Charset {
+  any,         ///< any string, also empty
+  nonempty,    ///< any non-empty string
+  identifier,  ///< [A-Za-z0-9_]+
+  name,        ///< [A-Za-z0-9_-]+
+  label,       ///< [A-Za-z0-9_.+-]+
+};
+
+/// The expected shape of a matrix; a flat list is read as a column for `column`
+/// and as a row for `row`, a single number as a 1×1 matrix.
+enum class Shape { square, column, row };
+
+/// Rules of a list: its least length, and the key a bare scalar entry stands for
+/// (`cases: ["500 nm"]` is `cases: [{step: "500 nm"}]`).
+struct ListRule {
+  std::size_t min_size = 0;
+  const char* scalar_key = nullptr;
+};
+
+inline bool charset_allows(Charset c, std::string_view s) {
+  if (c == Charset::any) return true;
+  if (s.empty()) return false;
+  if (c == Charset::nonempty) return true;
+  for (char ch : s) {
+    const bool alnum = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+    const bool ok = alnum || (ch == '-' && (c == Charset::name || c == Charset::label)) ||
+                    ((ch == '.' || ch == '+') && c == Charset::label);
+    if (!ok) return false;
+  }
+  return true;
+}
+
+inline std::string_view charset_rule(Charset c) {
+  switch (c) {
+    case Charset::any: return "any text";
+    case Charset::nonempty: return "non-empty text";
+    case Charset::identifier: return "[A-Za-z0-9_]+";
+    case Charset::name: return "[A-Za-z0-9_-]+";
+    case Charset::label: return "[A-Za-z0-9_.+-]+";
+  }
+  return "";
+}
+
+// ---------------------------------------------------------------------------------
+// The schema
+// ---------------------------------------------------------------------------------
+
+/// Design model (35) in positive-gain form
+///   ẋ = A x + [0; b̃] σ(ũ),  A = [0 1; a1 a2],  y = [1 0] x,  state [m, m/s],
+/// or a general n-th order model ẋ = A x + B σ(ũ), y = C x (A n×n, B n×1, C 1×n).
+struct DesignModelSpec {
+  double a1 = -1.1109e6;    ///< 1/s^2
+  double a2 = -1.9227e3;    ///< 1/s
+  double b_tilde = 1.1409e6;  ///< 1/s^2, > 0
+  std::optional<Eigen::MatrixXd> A, B, C;  ///< all three or none
+};
+
+/// The plant, with input saturation σ_p(ũ) = sgn(ũ) min(ū, |ũ|).
+///   model35:           (35) in positive-gain form (keys a1, a2, b_tilde under plant)
+///   plant1:            (1) P(s) = 1 / ((τ0 s + 1)^2 (τ1 s + 1)^3)
+///   state_space:       ẋ = A x + B ũ, y = C x + D ũ
+///   transfer_function: num/den in descending powers of s, or zeros/poles/gain
+struct PlantSpec {
+  std::string type = "model35";
+  DesignModelSpec model35;
+  double tau0 = 8.0e-4, tau1 = 3.2e-5;  ///< s, > 0
+  std::optional<Eigen::MatrixXd> A, B, C, D;  ///< D optional (default 0)
+  std::vector<double> num, den, zeros, poles;  ///< zeros/poles real, in rad/s
+  std::optional<double> gain;
+  double u_bar = 12.5e-6;  ///< m, > 0
+};
+
+/// Parameters of the `nsc` and `lq` controllers (the `lq` baseline is the level-0
+/// LQ gain of the same design, without switching).
+struct NscSpec {
+  DesignModelSpec design_model;
+  double omega = 2 * std::numbers::pi * 300;  ///< rad/s, > 0
+  double zeta = 0.785;                        ///< (0, 1]
+  std::optional<Eigen::MatrixXd> Q;           ///< explicit Q̄ instead of omega/zeta
+  double r = 1.0;                             ///< > 0
+  std::vector<double> interim_rho;            ///< nsc only, each > 0
+  int interim_count = 0;                      ///< nsc only, >= 0, exclusive with interim_rho
+  bool increase_omega = false;                ///< nsc only
+  double rho_margin = 1e-6;                   ///< nsc only, (0, 0.1]
+  std::string timing = "continuous";          ///< continuous | sampled
+  std::string state_source = "exact";         ///< exact | estimated
+  double velocity_filter_hz = 2000;           ///< Hz (not angular), > 0; state_source estimated only
+  std::string switching = "latch_inward";     ///< nsc only: latch_inward | hysteresis
+  double hysteresis = 0.01;                   ///< nsc only, switching hysteresis only, (0, 1)
+};
+
+/// Parameters of the `pid` and `pid_aw` controllers:
+///   u = (kp + ki/s + kd s/(tf s + 1)) e,  e = r − y_meas.
+struct PidSpec {
+  double kp = 0;   ///< 1 (m/m), >= 0
+  double ki = 0;   ///< 1/s, >= 0 (> 0 for pid_aw)
+  double kd = 0;   ///< s, >= 0
+  double tf = 0;   ///< s, >= 0, > 0 when kd > 0
+  std::string timing = "continuous";             ///< continuous | sampled
+  std::string anti_windup = "back_calculation";  ///< pid_aw only: back_calculation | conditional | clamping
+  double tt = 0;   ///< s, pid_aw back_calculation only, >= 0; 0 = automatic, see tracking_time()
+};
+
+/// The back-calculation tracking time constant T_t actually used: tt when tt > 0,
+/// otherwise sqrt(kd/ki) = sqrt(T_i T_d) when kd > 0 (Åström's rule), kp/ki = T_i
+/// when kd = 0 and kp > 0, and 1/ki for a pure integral controller. 0 when ki = 0.
+inline double tracking_time(const PidSpec& p) {
+  if (p.tt > 0) return p.tt;
+  if (!(p.ki > 0)) return 0;
+  if (p.kd > 0) return std::sqrt(p.kd / p.ki);
+  if (p.kp > 0) return p.kp / p.ki;
+  return 1.0 / p.ki;
+}
+
+struct ControllerSpec {
+  std::string name;  ///< unique, [A-Za-z0-9_]+
+  std::string type;  ///< nsc | lq | pid | pid_aw
+  NscSpec nsc;       ///< used by nsc and lq
+  PidSpec pid;       ///< used by pid and pid_aw
+};
+
+/// A step of the reference from 0 to `step`.
+struct CaseSpec {
+  std::string name;  ///< default: default_case_name(step), e.g. step_500nm
+  double step = 0;   ///< m, != 0
+};
+
+/// "step_<N>nm" with N the step in nanometres, shortest form (step_500nm,
+/// step_10000nm, step_-500nm, step_0.5nm).
+inline std::string default_case_name(double step) {
+  const double nm = std::round(step * 1e9 * 1e6) / 1e6;
+  return "step_" + format_number(nm) + "nm";
+}
+
+/// What to do when a guard fires more than max_events times within `window`.
+struct ChatterSpec {
+  int max_events = 100;        ///< >= 1
+  double window = 1e-6;        ///< s, > 0
+  std::string policy = "error";  ///< error | latch
+};
+
+struct SolverSpec {
+  std::string type = "cvode";  ///< cvode | odeint
+  double rtol = 1e-9;          ///< [1e-14, 1e-2]
+  double atol_scale = 1e-6;    ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
+  double max_step = 0;         ///< s, >= 0 (0: no limit)
+  long max_steps = 1000000;    ///< >= 1
+  ChatterSpec chatter;
+};
+
+struct OutputSpec {
+  std::string file;     ///< default results/<scenario name>.h5
+  double grid = 10e-6;  ///< s, > 0, <= duration
+};
+
+struct Scenario {
+  std::string name;         ///< required, [A-Za-z0-9_-]+
+  std::string description;  ///< optional
+  PlantSpec plant;
+  std::vector<ControllerSpec> controllers;  ///< >= 1
+  std::vector<CaseSpec> cases;              ///< >= 1
+  double duration = 10e-3;     ///< s, > 0
+  double sample_rate = 20e3;   ///< key sampling.rate, Hz, > 0 (used by timing: sampled)
+  SolverSpec solver;
+  OutputSpec output;
+  double settle_band = 30e-9;  ///< key metrics.settle_band, m, > 0
+  std::string baseline;        ///< key comparison.baseline; default: the first controller
+  std::uint64_t seed = 0;
+  // filled by the loader:
+  std::string source_file;     ///< the path as given (not a YAML key)
+};
+
+// ---------------------------------------------------------------------------------
+// The visit functions
+// ---------------------------------------------------------------------------------
+
+namespace detail {
+
+inline std::string shape_text(const Eigen::MatrixXd& m) {
+  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
+}
+
+/// Shape rules of (A, B, C[, D]): A n×n, B n×1, C 1×n, D 1×1 (B, C, D: the shapes
+/// are read against A; A itself is square by its Shape).
+template <class V>
+void check_state_space_shapes(V& v, const std::optional<Eigen::MatrixXd>& A, const std::optional<Eigen::MatrixXd>& B,
+                              const std::optional<Eigen::MatrixXd>& C, const std::optional<Eigen::MatrixXd>* D) {
+  if (A && B)
+    v.check(B->rows() == A->rows() && B->cols() == 1, "B", [&] {
+      return "is " + shape_text(*B) + " but A is " + shape_text(*A) + ": B must be " + std::to_string(A->rows()) + "x1";
+    });
+  if (A && C)
+    v.check(C->cols() == A->cols() && C->rows() == 1, "C", [&] {
+      return "is " + shape_text(*C) + " but A is " + shape_text(*A) + ": C must be 1x" + std::to_string(A->cols());
+    });
+  if (D && *D)
+    v.check((*D)->rows() == 1 && (*D)->cols() == 1, "D", [&] { return "is " + shape_text(**D) + ": D must be 1x1"; });
+}
+
+/// A derived value for messages, to 6 significant digits.
+inline std::string g6(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
+  return buf;
+}
+
+inline std::string hz_text(double omega) {
+  return g6(omega) + " rad/s = " + g6(omega / (2 * std::numbers::pi)) + " Hz";
+}
+
+}  // namespace detail
+
+/// a1, a2, b_tilde of the companion form (35).
+template <class V>
+void visit_companion(V& v, DesignModelSpec& s) {
+  v.number("a1", s.a1, Unit::InverseTimeSquared, Constraint::any(),
+           "a1 of A = [0 1; a1 a2] in (35); (39) and (40) use it");
+  v.number("a2", s.a2, Unit::InverseTime, Constraint::any(), "a2 of A = [0 1; a1 a2] in (35)");
+  v.number("b_tilde", s.b_tilde, Unit::InverseTimeSquared, Constraint::positive(),
+           "input gain b~ of (35) in positive-gain form x' = A x + [0; b~] sat(u)");
+}
+
+/// The design model section: a general (A, B, C), or else a1, a2, b_tilde.
+template <class V>
+void visit(V& v, DesignModelSpec& s) {
+  v.matrix("A", s.A, Shape::square, "general design model: A (n x n); A, B, C replace a1, a2, b_tilde");
+  v.matrix("B", s.B, Shape::column, "general design model: B (n x 1), positive-gain form");
+  v.matrix("C", s.C, Shape::row, "general design model: C (1 x n)");
+  if (s.A || s.B || s.C) {
+    for (const char* k : {"a1", "a2", "b_tilde"}) v.excluded(k, "A, B, C are given and replace a1, a2, b_tilde");
+    for (const auto& [key, m] : {std::pair{"A", &s.A}, std::pair{"B", &s.B}, std::pair{"C", &s.C}})
+      v.check(m->has_value(), key, [] { return "is missing: a general design model needs all of A, B and C"; });
+    detail::check_state_space_shapes(v, s.A, s.B, s.C, nullptr);
+  } else {
+    visit_companion(v, s);
+  }
+}
+
+/// The order n of a design model (2 for the companion form).
+inline Eigen::Index design_order(const DesignModelSpec& s) { return s.A ? s.A->rows() : 2; }
+
+template <class V>
+void visit(V& v, PlantSpec& s) {
+  v.choice("type", s.type, {"model35", "plant1", "state_space", "transfer_function"},
+           "plant model: model35 (35), plant1 (1), state_space, transfer_function");
+  if (s.type == "model35") {
+    visit_companion(v, s.model35);
+  } else if (s.type == "plant1") {
+    v.number("tau0", s.tau0, Unit::Time, Constraint::positive(), "tau0 of (1): 1/((tau0 s + 1)^2 (tau1 s + 1)^3)");
+    v.number("tau1", s.tau1, Unit::Time, Constraint::positive(), "tau1 of (1)");
+  } else if (s.type == "state_space") {
+    v.matrix("A", s.A, Shape::square, "state matrix (n x n)", Need::required);
+    v.matrix("B", s.B, Shape::column, "input matrix (n x 1)", Need::required);
+    v.matrix("C", s.C, Shape::row, "output matrix (1 x n)", Need::required);
+    v.matrix("D", s.D, Shape::row, "feedthrough (1 x 1); default 0");
+    detail::check_state_space_shapes(v, s.A, s.B, s.C, &s.D);
+  } else if (s.type == "transfer_function") {
+    v.numbers("num", s.num, Unit::Dimensionless, Constraint::any(),
+              "numerator coefficients, descending powers of s (SI)");
+    v.numbers("den", s.den, Unit::Dimensionless, Constraint::any(),
+              "denominator coefficients, descending powers of s (SI); leading one != 0");
+    v.numbers("zeros", s.zeros, Unit::Dimensionless, Constraint::any(), "real zeros in rad/s (instead of num/den)");
+    v.numbers("poles", s.poles, Unit::Dimensionless, Constraint::any(), "real poles in rad/s (instead of num/den)");
+    v.optional_number("gain", s.gain, Unit::Dimensionless, Constraint::not_zero(),
+                      "gain k of k prod(s - z) / prod(s - p) (with zeros/poles)");
+    const bool tf_form = !s.num.empty() || !s.den.empty();
+    const bool zpk_form = !s.zeros.empty() || !s.poles.empty() || s.gain.has_value();
+    const char* zpk_key = !s.zeros.empty() ? "zeros" : !s.poles.empty() ? "poles" : "gain";
+    v.check(!(tf_form && zpk_form), zpk_key,
+            [] { return "is given together with num/den: write one form only, num/den or zeros/poles/gain"; });
+    v.check(tf_form || zpk_form, "type",
+            [] { return "= transfer_function needs num and den, or poles and gain (and zeros)"; });
+    if (tf_form && !zpk_form) {
+      v.check(!s.num.empty(), "num", [] { return "is missing: den is given, num is needed too"; });
+      v.check(!s.den.empty(), "den", [] { return "is missing: num is given, den is needed too"; });
+      if (!s.den.empty()) v.check(s.den.front() != 0, "den", [] { return "has leading coefficient 0"; });
+      std::size_t first = 0;
+      while (first < s.num.size() && s.num[first] == 0) ++first;
+      if (!s.num.empty()) {
+        v.check(first < s.num.size(), "num", [] { return "is all zeros (the zero transfer function)"; });
+        const std::size_t deg_num = s.num.size() - 1 - std::min(first, s.num.size() - 1);
+        if (!s.den.empty())
+          v.check(deg_num <= s.den.size() - 1, "num", [&] {
+            return "has degree " + std::to_string(deg_num) + " > degree " + std::to_string(s.den.size() - 1) +
+                   " of den: the transfer function must be proper";
+          });
+      }
+    }
+    if (zpk_form && !tf_form) {
+      v.check(s.gain.has_value(), "gain", [] { return "is missing: the zeros/poles form needs gain"; });
+      v.check(s.zeros.size() <= s.poles.size(), "zeros", [&] {
+        return "has " + std::to_string(s.zeros.size()) + " entries, more than the " + std::to_string(s.poles.size()) +
+               " poles: the transfer function must be proper";
+      });
+    }
+  }
+  v.number("u_bar", s.u_bar, Unit::Length, Constraint::positive(), "input saturation level: sat(u) clips at +-u_bar");
+}
+
+/// Fields of nsc and lq controllers; `type` is the controller's type.
+template <class V>
+void visit(V& v, NscSpec& s, const std::string& type) {
+  const bool nsc = type == "nsc";
+  v.section("design_model", [&] { visit(v, s.design_model); }, "design model of the controller; default (35)");
+  v.matrix("Q", s.Q, Shape::square, "explicit Q-bar (symmetric positive definite, n x n) instead of omega/zeta");
+  if (s.Q) {
+    v.excluded("omega", "Q is given (omega and zeta only parameterise Q-bar)");
+    v.excluded("zeta", "Q is given (omega and zeta only parameterise Q-bar)");
+    const Eigen::Index n = design_order(s.design_model);
+    const Eigen::MatrixXd& Q = *s.Q;
+    const bool square_n = Q.rows() == n && Q.cols() == n;
+    v.check(square_n, "Q", [&] {
+      return "is " + detail::shape_text(Q) + " but the design model has order " + std::to_string(n);
+    });
+    if (square_n) {
+      const double asym = (Q - Q.transpose()).cwiseAbs().maxCoeff();
+      const double scale = Q.cwiseAbs().maxCoeff();
+      const bool symmetric = asym <= 1e-12 * scale;
+      v.check(symmetric, "Q", [&] { return "is not symmetric (max |Q - Q^T| = " + format_number(asym) + ")"; });
+      if (symmetric)
+        v.check(Eigen::LLT<Eigen::MatrixXd>(Q).info() == Eigen::Success, "Q", [] {
+          return "is not positive definite";
+        });
+    }
+  } else {
+    v.number("omega", s.omega, Unit::AngularFrequency, Constraint::positive(),
+             "natural frequency of the level-0 closed-loop poles (-zeta +- j sqrt(1 - zeta^2)) omega; (39)");
+    v.number("zeta", s.zeta, Unit::Dimensionless, Constraint::open_closed(0, 1),
+             "damping ratio of the level-0 closed-loop poles; (40)");
+    if (!s.design_model.A) {
+      const double a1 = s.design_model.a1, a2 = s.design_model.a2;
+      const double omega_min = std::sqrt(std::abs(a1));
+      v.check(s.omega > omega_min, "omega", [&] {
+        return "= " + detail::hz_text(s.omega) + " violates (39) omega > sqrt(|a1|) = " + detail::g6(omega_min) +
+               " rad/s (a1 = " + format_number(a1) + " 1/s^2)";
+      });
+      if (s.omega > omega_min) {
+        const double bound = (2 * a1 + a2 * a2) / (4 * s.omega * s.omega) + 0.5;
+        v.check(s.zeta * s.zeta > bound, "zeta", [&] {
+          return "= " + format_number(s.zeta) + " violates (40) zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
+                 detail::g6(bound) + " (zeta^2 = " + detail::g6(s.zeta * s.zeta) +
+                 ", omega = " + detail::hz_text(s.omega) + ", a1 = " + format_number(a1) +
+                 ", a2 = " + format_number(a2) + ")" +
+                 (bound >= 1 ? ": no zeta <= 1 satisfies it, increase omega" : ": increase zeta or omega");
+        });
+      }
+    }
+  }
+  v.number("r", s.r, Unit::Dimensionless, Constraint::positive(), "input weight r of the quadratic cost");
+  if (nsc) {
+    v.numbers("interim_rho", s.interim_rho, Unit::Dimensionless, Constraint::positive(),
+              "over-saturation levels of interim controllers between K_0 and K_N (step 5)");
+    v.integer("interim_count", s.interim_count, Constraint::non_negative(),
+              "number of interim levels placed automatically (instead of interim_rho)");
+    v.check(s.interim_rho.empty() || s.interim_count == 0, "interim_count", [&] {
+      return "= " + std::to_string(s.interim_count) + " is given together with interim_rho: use one of them";
+    });
+    v.boolean("increase_omega", s.increase_omega, "raise omega until (49) holds, as in step 2 of Section 3.5");
+    v.number("rho_margin", s.rho_margin, Unit::Dimensionless, Constraint::open_closed(0, 0.1),
+             "relative margin by which rho_N is rounded up above the root of x0' P x0 = mu^2");
+  }
+  v.choice("timing", s.timing, {"continuous", "sampled"}, "continuous law, or sampled at sampling.rate with ZOH");
+  v.choice("state_source", s.state_source, {"exact", "estimated"},
+           "exact plant state, or position plus filtered backward-difference velocity");
+  if (s.state_source == "estimated")
+    v.number("velocity_filter", s.velocity_filter_hz, Unit::Frequency, Constraint::positive(),
+             "cutoff (Hz, not angular) of the first-order filter after the backward difference");
+  else
+    v.excluded("velocity_filter", "it applies only with state_source: estimated");
+  if (nsc) {
+    v.choice("switching", s.switching, {"latch_inward", "hysteresis"},
+             "switching rule: latch to inner levels only, or a hysteresis band on mu");
+    if (s.switching == "hysteresis")
+      v.number("hysteresis", s.hysteresis, Unit::Dimensionless, Constraint::open(0, 1),
+               "relative band on mu of the hysteresis switching rule");
+    else
+      v.excluded("hysteresis", "it applies only with switching: hysteresis");
+  }
+}
+
+/// Fields of pid and pid_aw controllers; `anti_windup` is true for pid_aw.
+template <class V>
+void visit(V& v, PidSpec& s, bool anti_windup) {
+  v.number("kp", s.kp, Unit::Dimensionless, Constraint::non_negative(), "proportional gain (m/m)");
+  v.number("ki", s.ki, Unit::InverseTime, Constraint::non_negative(),
+           anti_windup ? "integral gain; > 0 for pid_aw" : "integral gain");
+  v.number("kd", s.kd, Unit::Time, Constraint::non_negative(), "derivative gain");
+  v.number("tf", s.tf, Unit::Time, Constraint::non_negative(),
+           "time constant of the derivative filter kd s/(tf s + 1); > 0 when kd > 0");
+  v.check(!(s.kd > 0) || s.tf > 0, "tf", [&] {
+    return "= " + format_number(s.tf) + " s violates tf > 0 when kd > 0 (kd = " + format_number(s.kd) + " s)";
+  });
+  v.choice("timing", s.timing, {"continuous", "sampled"}, "continuous law, or sampled at sampling.rate with ZOH");
+  if (anti_windup) {
+    v.check(s.ki > 0, "ki", [&] {
+      return "= " + format_number(s.ki) + " 1/s violates ki > 0 for pid_aw (anti-windup acts on the integral)";
+    });
+    v.choice("anti_windup", s.anti_windup, {"back_calculation", "conditional", "clamping"},
+             "anti-windup scheme of the integral");
+    if (s.anti_windup == "back_calculation")
+      v.number("tt", s.tt, Unit::Time, Constraint::non_negative(),
+               "tracking time constant; 0: sqrt(kd/ki) if kd > 0, else kp/ki if kp > 0, else 1/ki");
+    else
+      v.excluded("tt", "it applies only with anti_windup: back_calculation");
+  }
+}
+
+template <class V>
+void visit(V& v, ControllerSpec& s) {
+  v.text("name", s.name, Charset::identifier, "unique controller name", Need::required);
+  v.choice("type", s.type, {"nsc", "lq", "pid", "pid_aw"},
+           "nsc (nested switching), lq (level-0 LQ only), pid, pid_aw (PID with anti-windup)", Need::required);
+  if (s.type == "nsc" || s.type == "lq")
+    visit(v, s.nsc, s.type);
+  else if (s.type == "pid" || s.type == "pid_aw")
+    visit(v, s.pid, s.type == "pid_aw");
+}
+
+template <class V>
+void visit(V& v, CaseSpec& s) {
+  v.text("name", s.name, Charset::label, "case name; default step_<N>nm (N: the step in nm)");
+  v.number("step", s.step, Unit::Length, Constraint::not_zero(), "reference step from 0", Need::required);
+  if (s.name.empty() && s.step != 0) s.name = default_case_name(s.step);
+}
+
+template <class V>
+void visit(V& v, ChatterSpec& s) {
+  v.integer("max_events", s.max_events, Constraint::at_least(1), "guard events allowed within window");
+  v.number("window", s.window, Unit::Time, Constraint::positive(), "time window of the chattering test");
+  v.choice("policy", s.policy, {"error", "latch"}, "on chattering: stop with an error, or latch the switch");
+}
+
+template <class V>
+void visit(V& v, SolverSpec& s) {
+  v.choice("type", s.type, {"cvode", "odeint"}, "integrator: SUNDIALS CVODE (BDF) or Boost.Odeint");
+  v.number("rtol", s.rtol, Unit::Dimensionless, Constraint::closed(1e-14, 1e-2), "relative tolerance");
+  v.number("atol_scale", s.atol_scale, Unit::Dimensionless, Constraint::open_closed(0, 1),
+           "absolute tolerance of each state = atol_scale x its typical magnitude");
+  v.number("max_step", s.max_step, Unit::Time, Constraint::non_negative(), "largest step; 0: no limit");
+  v.integer("max_steps", s.max_steps, Constraint::at_least(1), "most internal steps per output interval");
+  v.section("chatter", [&] { visit(v, s.chatter); }, "policy for a guard that fires too often");
+}
+
+template <class V>
+void visit(V& v, OutputSpec& s) {
+  v.text("file", s.file, Charset::nonempty, "HDF5 result file; default results/<scenario name>.h5");
+  v.number("grid", s.grid, Unit::Time, Constraint::positive(), "output time grid; <= duration");
+}
+
+template <class V>
+void visit(V& v, Scenario& s) {
+  v.text("name", s.name, Charset::name, "scenario name", Need::required);
+  v.text("description", s.description, Charset::any, "free text");
+  v.section("plant", [&] { visit(v, s.plant); }, "the plant and its input saturation", Need::required);
+  v.list("controllers", s.controllers, ListRule{1, nullptr}, "controllers to compare (>= 1)", Need::required);
+  v.list("cases", s.cases, ListRule{1, "step"}, "reference steps (>= 1): {name, step} or a bare \"500 nm\"",
+         Need::required);
+  v.number("duration", s.duration, Unit::Time, Constraint::positive(), "simulated time per case");
+  v.section("sampling", [&] {
+    v.number("rate", s.sample_rate, Unit::Frequency, Constraint::positive(), "sample rate of timing: sampled");
+  }, "the sampled controller clock");
+  v.section("solver", [&] { visit(v, s.solver); }, "the ODE integrator");
+  v.section("output", [&] { visit(v, s.output); }, "the result file");
+  v.section("metrics", [&] {
+    v.number("settle_band", s.settle_band, Unit::Length, Constraint::positive(),
+             "settling band: settled when |y - r| <= settle_band from then on");
+  }, "performance metrics");
+  v.section("comparison", [&] {
+    v.text("baseline", s.baseline, Charset::identifier, "controller the others are compared with; default the first");
+  }, "the comparison table");
+  v.integer("seed", s.seed, Constraint::non_negative(), "seed of the random streams");
+
+  if (s.output.file.empty() && !s.name.empty()) s.output.file = "results/" + s.name + ".h5";
+  if (s.baseline.empty() && !s.controllers.empty()) s.baseline = s.controllers.front().name;
+
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+    const std::string& n = s.controllers[i].name;
+    for (std::size_t j = 0; j < i; ++j)
+      if (s.controllers[j].name == n) {
+        v.check(false, "controllers[" + std::to_string(i) + "].name", [&] {
+          return "= " + n + " is used twice (also controllers[" + std::to_string(j) + "].name)";
+        });
+        break;
+      }
+    names.push_back(n);
+  }
+  for (std::size_t i = 0; i < s.cases.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (s.cases[j].name == s.cases[i].name) {
+        v.check(false, "cases[" + std::to_string(i) + "].name", [&] {
+          return "= " + s.cases[i].name + " is used twice (also cases[" + std::to_string(j) +
+                 "]): give the cases distinct names";
+        });
+        break;
+      }
+  if (!s.controllers.empty()) {
+    bool found = false;
+    for (const auto& n : names) found = found || n == s.baseline;
+    v.check(found, "comparison.baseline", [&] {
+      std::string list;
+      for (const auto& n : names) {
+        if (!list.empty()) list += ", ";
+        list += n;
+      }
+      const auto near = closest_match(s.baseline, names);
+      return "= " + s.baseline + " names no controller" + (near ? "; did you mean '" + *near + "'?" : "") +
+             " (controllers: " + list + ")";
+    });
+  }
+  v.check(s.output.grid <= s.duration, "output.grid", [&] {
+    return "= " + format_number(s.output.grid) + " s violates grid <= duration (duration = " +
+           format_number(s.duration) + " s)";
+  });
+}
+
+}  // namespace pztsim::scenario

@@ -1,0 +1,2 @@
+# nothing but comments
+#   name: not_a_scenario

@@ -1,0 +1,127 @@
+// Quantities "VALUE UNIT": each Unit kind accepts only its own units.
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "scenario_test_util.hpp"
+#include "scenarios/units.hpp"
+
+namespace pztsim::scenario::testing {
+namespace {
+
+constexpr double kTwoPi = 2 * std::numbers::pi;
+
+std::string unit_error(const std::string& text, Unit unit) {
+  try {
+    parse_quantity(text, unit);
+  } catch (const UnitError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "'" << text << "' parsed";
+  return "";
+}
+
+TEST(Units, PlainNumbersAreSi) {
+  EXPECT_EQ(parse_quantity("1.25e-5", Unit::Length), 1.25e-5);
+  EXPECT_EQ(parse_quantity("+3", Unit::Time), 3.0);
+  EXPECT_EQ(parse_quantity(".5", Unit::Dimensionless), 0.5);
+  EXPECT_EQ(parse_quantity("5.", Unit::Dimensionless), 5.0);
+  EXPECT_EQ(parse_quantity("1885", Unit::AngularFrequency), 1885.0);  // rad/s, not Hz
+  EXPECT_EQ(parse_quantity("20000", Unit::Frequency), 20000.0);
+}
+
+TEST(Units, EachKindWithPrefixesGivesTheExactDecimal) {
+  EXPECT_EQ(parse_quantity("500 nm", Unit::Length), 500e-9);
+  EXPECT_EQ(parse_quantity("12.5 um", Unit::Length), 12.5e-6);
+  EXPECT_EQ(parse_quantity("1 mm", Unit::Length), 1e-3);
+  EXPECT_EQ(parse_quantity("3 pm", Unit::Length), 3e-12);
+  EXPECT_EQ(parse_quantity("10 ms", Unit::Time), 10e-3);
+  EXPECT_EQ(parse_quantity("32 us", Unit::Time), 32e-6);
+  EXPECT_EQ(parse_quantity("0.8e-3 s", Unit::Time), 0.8e-3);
+  EXPECT_EQ(parse_quantity("1.2e3 us", Unit::Time), 1.2e-3);
+  EXPECT_EQ(parse_quantity("20 kHz", Unit::Frequency), 20e3);
+  EXPECT_EQ(parse_quantity("2 MHz", Unit::Frequency), 2e6);
+  EXPECT_EQ(parse_quantity("2000 1/s", Unit::Frequency), 2000.0);
+  EXPECT_EQ(parse_quantity("1885 rad/s", Unit::AngularFrequency), 1885.0);
+  EXPECT_EQ(parse_quantity("2 krad/s", Unit::AngularFrequency), 2000.0);
+  EXPECT_EQ(parse_quantity("100 1/s", Unit::AngularFrequency), 100.0);
+  EXPECT_EQ(parse_quantity("17.5 1/s", Unit::InverseTime), 17.5);
+  EXPECT_EQ(parse_quantity("1e6 1/s^2", Unit::InverseTimeSquared), 1e6);
+  EXPECT_EQ(parse_quantity("-1.1109e6 1/s^2", Unit::InverseTimeSquared), -1.1109e6);
+  EXPECT_EQ(parse_quantity("500nm", Unit::Length), 500e-9);  // the space may be left out
+}
+
+TEST(Units, MicroInThreeSpellings) {
+  const double expected = 12.5e-6;
+  EXPECT_EQ(parse_quantity("12.5 um", Unit::Length), expected);
+  EXPECT_EQ(parse_quantity("12.5 \u00b5m", Unit::Length), expected);  // U+00B5 MICRO SIGN
+  EXPECT_EQ(parse_quantity("12.5 \u03bcm", Unit::Length), expected);  // U+03BC GREEK SMALL LETTER MU
+  EXPECT_EQ(parse_quantity("32 \u00b5s", Unit::Time), 32e-6);
+}
+
+TEST(Units, HertzIsMultipliedByTwoPiForAngularFrequencies) {
+  EXPECT_DOUBLE_EQ(parse_quantity("300 Hz", Unit::AngularFrequency), kTwoPi * 300);
+  EXPECT_DOUBLE_EQ(parse_quantity("1 kHz", Unit::AngularFrequency), kTwoPi * 1000);
+  // ... and not for a frequency in Hz.
+  EXPECT_EQ(parse_quantity("300 Hz", Unit::Frequency), 300.0);
+  // In a scenario: omega "300 Hz" is 2 pi 300 rad/s, velocity_filter "2 kHz" is 2000 Hz.
+  const std::string text =
+      with(kMinimal, "    zeta: 0.785\n", "    zeta: 0.785\n    state_source: estimated\n    velocity_filter: 2 kHz\n");
+  const Scenario s = load_scenario_text(text, "t.yaml");
+  EXPECT_DOUBLE_EQ(s.controllers[0].nsc.omega, kTwoPi * 300);
+  EXPECT_EQ(s.controllers[0].nsc.velocity_filter_hz, 2000.0);
+}
+
+TEST(Units, WrongUnitsNameTheKindAndTheAcceptedUnits) {
+  EXPECT_EQ(unit_error("300 m", Unit::AngularFrequency),
+            "unit 'm' is not an angular frequency; accepted: rad/s (prefixes p n u \u00b5 \u03bc m k M G on rad), Hz "
+            "with a prefix (multiplied by 2 pi, e.g. \"300 Hz\"), 1/s (taken as rad/s), or a plain number in rad/s");
+  EXPECT_EQ(unit_error("17.5 Hz", Unit::InverseTime),
+            "unit 'Hz' is not an inverse time; accepted: 1/s (e.g. \"17.5 1/s\"), or a plain number in 1/s");
+  EXPECT_EQ(unit_error("1 rad/s", Unit::Frequency).substr(0, 35), "unit 'rad/s' is not a frequency in ");
+  EXPECT_EQ(unit_error("5 s", Unit::Length).substr(0, 28), "unit 's' is not a length; ac");
+  EXPECT_EQ(unit_error("1e6 1/s", Unit::InverseTimeSquared).substr(0, 45),
+            "unit '1/s' is not an inverse time squared; ac");
+  EXPECT_EQ(unit_error("0.5 %", Unit::Dimensionless), "takes no unit ('%'): expected a plain number");
+  EXPECT_EQ(unit_error("0x10", Unit::Dimensionless), "is not a number");
+  EXPECT_EQ(unit_error("5 xm", Unit::Length).substr(0, 26), "unit 'xm' is not a length;");
+  EXPECT_EQ(error_of(with(kMinimal, "  - 500 nm", "  - 5 s")),
+            "t.yaml:10:5: error: cases[0].step = \"5 s\": unit 's' is not a length; accepted: m with prefixes p n u "
+            "\u00b5 \u03bc m k M G (e.g. \"500 nm\", \"12.5 um\"), or a plain number in m");
+}
+
+TEST(Units, NonFiniteAndNonNumbers) {
+  for (const char* t : {"nan", "NaN", ".nan", "inf", "-inf", "+.inf", "Infinity", "nan m"})
+    EXPECT_EQ(unit_error(t, Unit::Length), "NaN and infinity are not allowed") << t;
+  EXPECT_EQ(unit_error("1e999", Unit::Length), "overflows a double (not finite)");
+  EXPECT_EQ(unit_error("1e999 nm", Unit::Length), "overflows a double (not finite)");
+  EXPECT_EQ(unit_error("1e308 GHz", Unit::Frequency), "overflows a double (not finite)");
+  EXPECT_EQ(unit_error("1e308 Hz", Unit::AngularFrequency), "overflows a double when converted to rad/s");
+  EXPECT_EQ(unit_error("", Unit::Time).substr(0, 15), "is not a number");
+  EXPECT_EQ(unit_error("fast", Unit::Time).substr(0, 15), "is not a number");
+  EXPECT_EQ(unit_error("1,5 um", Unit::Length).substr(0, 12), "unit ',5 um'");
+}
+
+TEST(Units, FormatNumberRoundTrips) {
+  for (double x : {0.0, 1e-10, 12.5e-6, 2 * std::numbers::pi * 300, -1.1109e6, 6.36e-5, 1e300}) {
+    EXPECT_EQ(parse_number(format_number(x)), x) << format_number(x);
+  }
+  EXPECT_EQ(format_number(0.0008), "0.0008");
+  EXPECT_EQ(format_number(1e-10), "1e-10");
+  EXPECT_EQ(format_number(-1.1109e6), "-1110900");
+}
+
+TEST(Units, ConstraintText) {
+  EXPECT_EQ(Constraint::open_closed(0, 1).describe("zeta"), "0 < zeta <= 1");
+  EXPECT_EQ(Constraint::closed(1e-14, 1e-2).describe("rtol"), "1e-14 <= rtol <= 0.01");
+  EXPECT_EQ(Constraint::positive().describe("tau0"), "tau0 > 0");
+  EXPECT_EQ(Constraint::not_zero().describe("step"), "step != 0");
+  EXPECT_FALSE(Constraint::open(0, 1).allows(1.0));
+  EXPECT_FALSE(Constraint::any().allows(std::numeric_limits<double>::quiet_NaN()));
+}
+
+}  // namespace
+}  // namespace pztsim::scenario::testing
