@@ -111,6 +111,7 @@ void design_json(cli::Json& j, const scenario::ControllerSpec& c, const scenario
   j.member("u_s_bar", d.u_s_bar);
   j.member("x0", Eigen::MatrixXd(d.x0.transpose()));
   j.member("initial_level", d.initial_level);
+  j.member("rho_star", d.rho_star);
   j.key("levels");
   j.begin_array();
   for (const auto& l : d.levels) {

@@ -96,7 +96,7 @@ struct DesignSpec {
   bool increase_omega = false;            ///< the paper's "increase ω until (49) holds" loop
   double omega_growth = 1.01;             ///< factor per iteration of that loop
   int omega_max_iterations = 1000;
-  double rho_margin = 1e-6;               ///< ρ_N = rho_star*(1+rho_margin) + kRhoAbsoluteFloor, so x(0) is strictly inside X_N
+  double rho_margin = 1e-8;               ///< ρ_N = rho_star*(1+rho_margin) + kRhoAbsoluteFloor, so x(0) is strictly inside X_N
 };
 
 struct Level {

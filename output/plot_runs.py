@@ -27,6 +27,8 @@ matplotlib.use("Agg")  # headless: no display needed
 
 import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.patches  # noqa: E402,F401
+import matplotlib.ticker  # noqa: E402,F401
 import numpy as np  # noqa: E402
 
 DEFAULT_STEPS_M = (500e-9, 5e-6, 10e-6)
@@ -133,6 +135,11 @@ def plot(runs, cases, controllers, colours, band_m, title, zoom=True):
         len(ratios), ncol, figsize=(width, 9.6 if zoom else 8.4), squeeze=False,
         sharex="col", gridspec_kw={"height_ratios": ratios},
     )
+    # Earlier controllers are drawn wider, so that identical responses (an NSC
+    # that never switches is its LQ level) stay visible under later ones.
+    widths = {c: max(1.1, 2.6 - 0.45 * i) for i, c in enumerate(controllers)}
+    any_failed = any(r.status != "ok" for r in runs)
+    any_nsc = any(r.is_nsc for r in runs)
     for j, case in enumerate(cases):
         col = [axes[i][j] for i in range(len(ratios))]
         ax_y, ax_u, ax_m = col[0], col[-2], col[-1]
@@ -140,6 +147,7 @@ def plot(runs, cases, controllers, colours, band_m, title, zoom=True):
         case_runs = [r for r in runs if r.case == case]
         step = case_runs[0].step_m
         failed, ts_notes = [], []
+        top_level = 1.0
         for ctrl in controllers:
             for r in (r for r in case_runs if r.controller == ctrl):
                 c = colours[ctrl]
@@ -150,14 +158,17 @@ def plot(runs, cases, controllers, colours, band_m, title, zoom=True):
                     continue
                 style = "-" if r.status == "ok" else "--"
                 y = r.column("y")
-                ax_y.plot(t, y * 1e6, style, color=c, lw=1.3)
-                ax_u.plot(t, r.column("u") * 1e6, style, color=c, lw=1.1)
+                lw = widths[ctrl]
+                ax_y.plot(t, y * 1e6, style, color=c, lw=lw)
+                ax_u.plot(t, r.column("u") * 1e6, style, color=c, lw=lw * 0.85)
                 if ax_e is not None:
-                    ax_e.plot(t, (y - r.column("r")) * 1e9, style, color=c, lw=1.0)
+                    ax_e.plot(t, (y - r.column("r")) * 1e9, style, color=c, lw=lw * 0.8)
                 if r.status != "ok":  # where the failed run stopped
                     ax_y.plot([t[-1]], [y[-1] * 1e6], marker="X", color=c, ms=8, ls="none")
                 if r.is_nsc:
-                    ax_m.step(t, r.column("mode"), where="post", color=c, lw=1.2)
+                    mode = r.column("mode")
+                    ax_m.step(t, mode, where="post", color=c, lw=lw * 0.9)
+                    top_level = max(top_level, float(np.nanmax(mode)) if mode.size else 0.0)
                 for te in r.events() * 1e3:
                     for ax in col:
                         ax.axvline(te, color=c, ls=":", lw=1.0, alpha=0.8)
@@ -197,26 +208,36 @@ def plot(runs, cases, controllers, colours, band_m, title, zoom=True):
         if not any(r.is_nsc for r in case_runs if r.controller in controllers):
             ax_m.text(0.5, 0.5, "no NSC run", transform=ax_m.transAxes, ha="center", va="center",
                       color="0.5", fontsize=9)
-        ax_m.yaxis.get_major_locator().set_params(integer=True)
+        ax_m.set_ylim(-0.3, top_level + 0.3)
+        ax_m.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True, min_n_ticks=2))
         for ax in col:
             ax.grid(True, color="0.9", lw=0.6)
             ax.margins(x=0)
 
-    handles = [plt.Line2D([], [], color=colours[c], lw=1.6) for c in controllers]
-    labels = list(controllers)
-    handles += [plt.Line2D([], [], color="0.35", ls="--", lw=0.9),
-                matplotlib.patches.Patch(color="0.55", alpha=0.25),
-                plt.Line2D([], [], color="0.3", ls=":", lw=1.0),
-                plt.Line2D([], [], color="0.3", marker="v", ls="none"),
-                plt.Line2D([], [], color="0.3", marker="X", ls="none")]
-    labels += ["reference r", f"band r ± {band_m * 1e9:g} nm", "NSC switch",
-               "settling time ts (— not settled)", "failed run stops"]
-    # As many legend entries per line as fit the figure's width (~1.6 in each).
-    per_line = max(2, min(len(labels), int(width / 1.9)))
-    lines = -(-len(labels) // per_line)
-    fig.legend(handles, labels, loc="lower center", ncol=per_line, frameon=False, fontsize=9)
+    # Two legend rows: the controllers, then the marks.
+    ctrl_handles = [plt.Line2D([], [], color=colours[c], lw=2.0) for c in controllers]
+    mark_handles = [plt.Line2D([], [], color="0.35", ls="--", lw=0.9),
+                    matplotlib.patches.Patch(color="0.55", alpha=0.25),
+                    plt.Line2D([], [], color="0.3", marker="v", ls="none")]
+    mark_labels = ["reference r", f"band r ± {band_m * 1e9:g} nm", "settling time ts (— not settled)"]
+    if any_nsc:
+        mark_handles.append(plt.Line2D([], [], color="0.3", ls=":", lw=1.0))
+        mark_labels.append("NSC level switch")
+    if any_failed:
+        mark_handles.append(plt.Line2D([], [], color="0.3", marker="X", ls="none"))
+        mark_labels.append("failed run: dashed, stops at ×")
+    fit = max(1, int(width / 2.4))  # entries per legend line that fit the width
+    rows_c = -(-len(controllers) // min(fit + 1, len(controllers)))
+    rows_m = -(-len(mark_labels) // min(fit, len(mark_labels)))
+    line_h = 0.22 / fig.get_figheight()  # one legend line, in figure fractions
+    fig.legend(mark_handles, mark_labels, loc="lower center", ncol=min(fit, len(mark_labels)),
+               frameon=False, fontsize=9, bbox_to_anchor=(0.5, 0.0))
+    fig.legend(ctrl_handles, list(controllers), loc="lower center",
+               ncol=min(fit + 1, len(controllers)), frameon=False, fontsize=10,
+               bbox_to_anchor=(0.5, line_h * rows_m + 0.005))
+    lines = rows_c + rows_m
     fig.suptitle(title, fontsize=12)
-    fig.tight_layout(rect=(0, 0.03 * lines + 0.01, 1, 0.98))
+    fig.tight_layout(rect=(0, line_h * lines + 0.02, 1, 0.98))
     return fig
 
 

@@ -339,6 +339,9 @@ class TreeWalker {
                                         " is " + node_kind(key) + "; keys must be plain strings");
       const std::string& k = key.Scalar();
       const std::string child = path.empty() ? k : path + "." + k;
+      if (k == "<<" && key.Tag() != "!")
+        rep_.fail(child, key.Mark(), "merge keys ('<<') are not supported (yaml-cpp would keep '<<' as a key): "
+                                     "write the keys out, or use --set");
       const auto [slot, inserted] = first_line.emplace(k, key.Mark().line + 1);
       if (!inserted)
         rep_.fail(child, key.Mark(), "duplicate key '" + k + "' " +

@@ -7,7 +7,7 @@
 ///   FILE: error: MESSAGE                   (no position: cannot open, too large, empty)
 ///   --set PATH=VALUE: error: MESSAGE        (an error in, or caused by, a --set option)
 /// and MESSAGE names the key path, the value and the rule, e.g.
-///   paper_table1.yaml:14:11: error: controllers[0].zeta = 1.2 violates 0 < zeta <= 1
+///   paper_table1.yaml:38:11: error: controllers[0].zeta = 1.2 violates 0 < zeta <= 1
 ///
 /// Before YAML parsing the loader rejects files over kMaxFileBytes, text with NUL
 /// bytes, other control characters or invalid UTF-8 (with the byte offset), and

@@ -130,7 +130,7 @@ struct NscSpec {
   std::vector<double> interim_rho;            ///< nsc only, each > 0
   int interim_count = 0;                      ///< nsc only, >= 0, exclusive with interim_rho
   bool increase_omega = false;                ///< nsc only
-  double rho_margin = 1e-6;                   ///< nsc only, (0, 0.1]
+  double rho_margin = 1e-8;                   ///< nsc only, (0, 0.1]
   std::string timing = "continuous";          ///< continuous | sampled
   std::string state_source = "exact";         ///< exact | estimated
   double velocity_filter_hz = 2000;           ///< Hz (not angular), > 0; state_source estimated only

@@ -17,3 +17,11 @@ foreach(area core models controllers scenarios output cli reproduction)
     gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
+
+# `pztsim design --json` against an independent Riccati solution (SciPy's
+# solve_continuous_are and brentq), for the shipped example scenarios.
+foreach(example paper_table1 paper_table1_printed_bound)
+  add_test(NAME design_vs_scipy.${example}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_design_scipy.py
+            $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/${example}.yaml)
+endforeach()

@@ -27,7 +27,7 @@ SolverOptions tight(const std::string& method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
-  o.atol_scale = 1e-6;
+  o.atol_scale = 1e-10;  // atol_i = 1e-10 × typical_i: an error floor well below 1e-7 of the signal
   return o;
 }
 
@@ -43,19 +43,25 @@ class Trace : public Observer {
   std::vector<std::vector<double>> sig;
 };
 
-/// z(t) of ż = M z + c, z(0) = z0, from the exponential of the augmented matrix.
-Eigen::VectorXd affine_flow(const Eigen::MatrixXd& M, const Eigen::VectorXd& c, const Eigen::VectorXd& z0, double t) {
+/// z(t) of ż = M z + c, z(0) = z0, from the exponential of the augmented matrix. The
+/// states are first scaled by their physical magnitudes `scale` (z = S z̃), because
+/// the scaling-and-squaring exponential of a badly scaled companion matrix (entries
+/// 1 and 1e6) loses about 1e-7 of accuracy.
+Eigen::VectorXd affine_flow(const Eigen::MatrixXd& M, const Eigen::VectorXd& c, const Eigen::VectorXd& z0, double t,
+                            const Eigen::VectorXd& scale) {
   const auto n = M.rows();
+  const Eigen::VectorXd inv = scale.cwiseInverse();
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  aug.topLeftCorner(n, n) = M * t;
-  aug.topRightCorner(n, 1) = c * t;
+  aug.topLeftCorner(n, n) = inv.asDiagonal() * M * scale.asDiagonal() * t;
+  aug.topRightCorner(n, 1) = inv.asDiagonal() * c * t;
   const Eigen::MatrixXd E = aug.exp();
-  return E.topLeftCorner(n, n) * z0 + E.topRightCorner(n, 1);
+  const Eigen::VectorXd zt = E.topLeftCorner(n, n) * inv.asDiagonal() * z0 + E.topRightCorner(n, 1);
+  return scale.asDiagonal() * zt;
 }
 
 /// Step u0 applied to (A, B) from rest: x(t) = ∫₀ᵗ e^{Aτ} dτ B u0.
-Eigen::VectorXd step_state(const StateSpaceModel& m, const Eigen::VectorXd& u0, double t) {
-  return affine_flow(m.A, m.B * u0, Eigen::VectorXd::Zero(m.A.rows()), t);
+Eigen::VectorXd step_state(const StateSpaceModel& m, const Eigen::VectorXd& u0, double t, const Eigen::VectorXd& scale) {
+  return affine_flow(m.A, m.B * u0, Eigen::VectorXd::Zero(m.A.rows()), t, scale);
 }
 
 ::testing::AssertionResult near_rel(double got, double want, double tol, double scale) {
@@ -74,7 +80,7 @@ void expect_message(const std::function<void()>& f, const std::vector<std::strin
   }
 }
 
-class Methods : public ::testing::TestWithParam<std::string> {};
+class LinearModels : public ::testing::TestWithParam<std::string> {};
 
 // A lightly damped 2nd-order system, y = position, driven by a step and by a ramp.
 StateSpaceModel second_order() {
@@ -93,7 +99,7 @@ StateSpaceOptions second_order_states() {
   return o;
 }
 
-TEST_P(Methods, StateSpaceStepMatchesMatrixExponential) {
+TEST_P(LinearModels, StateSpaceStepMatchesMatrixExponential) {
   const auto m = second_order();
   const double u0 = 1e-6;
   Diagram dg;
@@ -107,13 +113,13 @@ TEST_P(Methods, StateSpaceStepMatchesMatrixExponential) {
   ASSERT_EQ(tr.t.size(), 81u);
   const double ypeak = 1.4 * u0, vpeak = u0 * 2 * std::numbers::pi * 500;
   for (std::size_t i = 0; i < tr.t.size(); ++i) {
-    const Eigen::VectorXd xe = step_state(m, Eigen::VectorXd::Constant(1, u0), tr.t[i]);
+    const Eigen::VectorXd xe = step_state(m, Eigen::VectorXd::Constant(1, u0), tr.t[i], Eigen::Vector2d(1e-6, vpeak));
     EXPECT_TRUE(near_rel(tr.sig[i][y.offset], xe(0), 1e-7, ypeak)) << "t = " << tr.t[i];
     EXPECT_TRUE(near_rel(tr.sig[i][x.offset + 1], xe(1), 1e-7, vpeak)) << "t = " << tr.t[i];
   }
 }
 
-TEST_P(Methods, StateSpaceRampMatchesMatrixExponential) {
+TEST_P(LinearModels, StateSpaceRampMatchesMatrixExponential) {
   const auto m = second_order();
   const double a = 1e-3;  // m/s
   Diagram dg;
@@ -132,8 +138,10 @@ TEST_P(Methods, StateSpaceRampMatchesMatrixExponential) {
   Eigen::VectorXd z0 = Eigen::VectorXd::Zero(4);
   z0(3) = 1.0;
   for (std::size_t i = 1; i < tr.t.size(); ++i) {
-    const Eigen::VectorXd z = (M * tr.t[i]).exp() * z0;
-    EXPECT_TRUE(near_rel(tr.sig[i][y.offset], z(0), 1e-7, std::abs(z(0)))) << "t = " << tr.t[i];
+    const Eigen::VectorXd z = affine_flow(M, Eigen::VectorXd::Zero(4), z0, tr.t[i],
+                                          Eigen::Vector4d(1e-6, 3e-3, 1e-2, 1.0));
+    // Relative to |y|, with a floor of 1e-8 m (y grows like t³ at first).
+    EXPECT_TRUE(near_rel(tr.sig[i][y.offset], z(0), 1e-7, std::max(std::abs(z(0)), 1e-8))) << "t = " << tr.t[i];
   }
 }
 
@@ -224,7 +232,7 @@ TEST(TransferFunction, ZpkWithComplexPairMatchesProductForm) {
   }
 }
 
-TEST_P(Methods, TransferFunctionDoubleLagStepMatchesClosedForm) {
+TEST_P(LinearModels, TransferFunctionDoubleLagStepMatchesClosedForm) {
   const double tau = 1e-3, u0 = 1e-6;
   const auto tf = TransferFunction::from_coefficients({1.0}, {tau * tau, 2 * tau, 1.0});
   for (auto form : {CanonicalForm::Controllable, CanonicalForm::Observable}) {
@@ -261,7 +269,7 @@ TEST(TransferFunction, RejectsInvalidInput) {
 
 // ---------------------------------------------------------------- paper plants
 
-TEST_P(Methods, Plant1StepMatchesMatrixExponentialAndYdotIsExact) {
+TEST_P(LinearModels, Plant1StepMatchesMatrixExponentialAndYdotIsExact) {
   const auto m = plant1_matrices();
   const double u0 = 1e-6;
   Diagram dg;
@@ -273,9 +281,10 @@ TEST_P(Methods, Plant1StepMatchesMatrixExponentialAndYdotIsExact) {
   simulate(dg, dg.make_context(), 3e-2, 2e-4, tight(GetParam()), &tr);
   const auto y = dg.signal("p1", "y"), yd = dg.signal("p1", "ydot"), x = dg.signal("p1", "x");
   const double ydot_peak = u0 / kPaperTau0;  // a generous scale of |ẏ|
+  const Eigen::VectorXd lag_scale = Eigen::VectorXd::Constant(5, u0);
   for (std::size_t i = 0; i < tr.t.size(); ++i) {
     const double t = tr.t[i];
-    const Eigen::VectorXd xe = step_state(m, Eigen::VectorXd::Constant(1, u0), t);
+    const Eigen::VectorXd xe = step_state(m, Eigen::VectorXd::Constant(1, u0), t, lag_scale);
     EXPECT_TRUE(near_rel(tr.sig[i][y.offset], xe(4), 1e-7, u0)) << "t = " << t;
     for (int k = 0; k < 5; ++k) EXPECT_TRUE(near_rel(tr.sig[i][x.offset + k], xe(k), 1e-7, u0)) << "t = " << t;
     // ydot is C A x of the recorded state (CB = 0) ...
@@ -285,8 +294,8 @@ TEST_P(Methods, Plant1StepMatchesMatrixExponentialAndYdotIsExact) {
     // ... and the derivative of the exact solution, by a central difference.
     if (t > 0) {
       const double h = 1e-7;
-      const double fd = (step_state(m, Eigen::VectorXd::Constant(1, u0), t + h)(4) -
-                         step_state(m, Eigen::VectorXd::Constant(1, u0), t - h)(4)) / (2 * h);
+      const double fd = (step_state(m, Eigen::VectorXd::Constant(1, u0), t + h, lag_scale)(4) -
+                         step_state(m, Eigen::VectorXd::Constant(1, u0), t - h, lag_scale)(4)) / (2 * h);
       EXPECT_TRUE(near_rel(tr.sig[i][yd.offset], fd, 1e-6, ydot_peak)) << "t = " << t;
     }
   }
@@ -311,7 +320,7 @@ TEST(PaperPlants, Plant1MatricesRealiseEquation1) {
   expect_message([] { Plant1("bad", -1.0, 1e-5); }, {"'bad'", "tau0 = -1"});
 }
 
-TEST_P(Methods, Model35DcGainAndStepMatchMatrixExponential) {
+TEST_P(LinearModels, Model35DcGainAndStepMatchMatrixExponential) {
   Model35 probe("probe");
   EXPECT_NEAR(probe.dc_gain(), 1.027, 1e-4);
   EXPECT_DOUBLE_EQ(probe.dc_gain(), kPaperBTilde / -kPaperA1);
@@ -328,7 +337,7 @@ TEST_P(Methods, Model35DcGainAndStepMatchMatrixExponential) {
   simulate(dg, dg.make_context(), 2e-2, 1e-4, tight(GetParam()), &tr);
   const auto y = dg.signal("m35", "y"), yd = dg.signal("m35", "ydot");
   for (std::size_t i = 0; i < tr.t.size(); ++i) {
-    const Eigen::VectorXd xe = step_state(m, Eigen::VectorXd::Constant(1, u0), tr.t[i]);
+    const Eigen::VectorXd xe = step_state(m, Eigen::VectorXd::Constant(1, u0), tr.t[i], Eigen::Vector2d(u0, u0 * 1e3));
     EXPECT_TRUE(near_rel(tr.sig[i][y.offset], xe(0), 1e-7, u0)) << "t = " << tr.t[i];
     EXPECT_TRUE(near_rel(tr.sig[i][yd.offset], xe(1), 1e-7, u0 * 1e3)) << "t = " << tr.t[i];
   }
@@ -336,6 +345,6 @@ TEST_P(Methods, Model35DcGainAndStepMatchMatrixExponential) {
   expect_message([] { Model35("neg", kPaperA1, kPaperA2, -kPaperBTilde); }, {"'neg'", "b_tilde = -1140900", "positive-gain"});
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Methods, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(Backends, LinearModels, ::testing::Values("cvode", "odeint"));
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "scenario_test_util.hpp"
@@ -209,6 +210,17 @@ TEST(LoaderErrors, FlowNestingDeeperThan64) {
   EXPECT_TRUE(contains(error_of("a: &x [*x]\n"), "t.yaml:1:4: error: nesting deeper than 64 levels at a[0][0][0]"));
 }
 
+TEST(LoaderErrors, BlockNestingTheTextScanUnderestimatesIsCaughtAfterParsing) {
+  // "- k:" lines at the indentation of their parent key add two levels each.
+  const auto text = [](int lines) {
+    std::string t = "k:\n";
+    for (int m = 0; m < lines; ++m) t += std::string(static_cast<std::size_t>(2 * m), ' ') + "- k:\n";
+    return t + std::string(static_cast<std::size_t>(2 * lines), ' ') + "x\n";
+  };
+  EXPECT_TRUE(contains(error_of(text(32)), "t.yaml:33:65: error: nesting deeper than 64 levels at k[0].k[0].k[0]"));
+  EXPECT_EQ(error_of(text(31)), "t.yaml:1:1: error: missing required key 'name'");  // 63 levels
+}
+
 TEST(LoaderErrors, HundredThousandBracketsDoNotCrash) {
   EXPECT_EQ(error_of(std::string(100000, '[')),
             "t.yaml:1:65: error: nesting deeper than 64 levels (the limit is 64), at byte offset 64");
@@ -249,6 +261,31 @@ TEST(LoaderErrors, CrossFieldRules) {
             "parameterise Q-bar)");
   EXPECT_EQ(error_of(with(kMinimal, "    omega: 300 Hz\n    zeta: 0.785\n", "    Q: [[1, 2], [0, 1]]\n")),
             "t.yaml:7:8: error: controllers[0].Q is not symmetric (max |Q - Q^T| = 2)");
+}
+
+TEST(LoaderErrors, MergeKeysAreRejectedNotIgnored) {
+  const std::string text = with(kMinimal, "  - name: nsc\n", "  - &first {name: other, type: lq}\n  - <<: *first\n    name: nsc\n");
+  EXPECT_EQ(error_of(text),
+            "t.yaml:6:5: error: merge keys ('<<') are not supported (yaml-cpp would keep '<<' as a key): write the "
+            "keys out, or use --set");
+  // Plain anchors and aliases work.
+  const Scenario s = load_scenario_text(with(kMinimal, "  - 500 nm", "  - &half 500 nm\n  - {name: again, step: *half}"), "t");
+  EXPECT_EQ(s.cases[1].step, 500e-9);
+}
+
+TEST(LoaderErrors, ExampleFilePositions) {
+  // The message quoted in docs/scenario-format.md and loader.hpp.
+  std::ifstream f(example_file("paper_table1.yaml"));
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  try {
+    load_scenario_text(with(text, "    zeta: 0.785\n", "    zeta: 1.2\n"), "paper_table1.yaml");
+    ADD_FAILURE() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()), "paper_table1.yaml:38:11: error: controllers[0].zeta = 1.2 violates 0 < zeta <= 1");
+    EXPECT_EQ(e.where(), "paper_table1.yaml");
+    EXPECT_EQ(e.line(), 38);
+    EXPECT_EQ(e.col(), 11);
+  }
 }
 
 TEST(LoaderErrors, StateSpaceAndTransferFunctionShapes) {

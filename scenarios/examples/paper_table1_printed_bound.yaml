@@ -1,0 +1,90 @@
+# Table 1 under the input bound that makes the paper's printed design numbers
+# consistent. The printed P0, P1, mu0 and mu1 of Section 3.5 (y_r = 500 nm) fit
+# the closed forms (41)-(48) only with b = b_tilde * u_s_bar = 9.185e5 um/s^2,
+# i.e. u_s_bar = 0.805 um and, through (5), u_bar = u_s_bar + |H y_r| = 1.29 um
+# (docs/reproduction.md shows the fit). With that bound, |H y_r| <= u_bar only
+# for steps up to u_bar / H = 1.32 um, so the 3, 5, 8 and 10 um steps of Table 1
+# cannot be reached at all and are left out.
+name: paper_table1_printed_bound
+description: >-
+  Table 1 (steps up to 1 um) with the input bound u_bar = 1.29 um that the
+  paper's printed P0, P1, mu0, mu1 imply.
+
+# The plant: model (35) in positive-gain form
+#   x' = [0 1; a1 a2] x + [0; b_tilde] sat(u),  y = [1 0] x,  x = [y, y'].
+# (The paper writes -b_tilde; flipping the sign of the input flips the gains and
+# leaves the NSC loop unchanged, and a PID with positive gains needs this form.)
+plant:
+  type: model35
+  a1: "-1.1109e6 1/s^2"
+  a2: "-1.9227e3 1/s"
+  b_tilde: "1.1409e6 1/s^2"
+  u_bar: "1.29 um"          # the bound that makes the printed P0, P1, mu0, mu1 consistent (docs/reproduction.md)
+
+controllers:
+  # The nested switching controller of Section 3.5. omega and zeta place the
+  # level-0 poles at (-zeta +- j sqrt(1 - zeta^2)) omega and set Q-bar through
+  # (36)-(38); they must satisfy (39) omega > sqrt(|a1|) and (40). "300 Hz" is
+  # taken as 2 pi 300 rad/s: with the paper's 2 pi 280 rad/s and zeta = 0.785,
+  # (40) fails (q2 < 0), see /work/shared/paper/reading-notes.md.
+  - name: nsc
+    type: nsc
+    timing: continuous        # continuous | sampled (at sampling.rate)
+    state_source: exact       # exact | estimated (filtered backward difference)
+    omega: "300 Hz"
+    zeta: 0.785
+    switching: latch_inward   # latch_inward | hysteresis
+
+  # The PID (53) exactly as printed: u = (kp + ki/s + kd s/(tf s + 1)) (r - y).
+  # On this plant it is slow (its integral gain looks mis-transcribed); it is
+  # kept under its own name for the record.
+  - name: pid53
+    type: pid
+    kp: 0.42
+    ki: "17.5 1/s"
+    kd: "7e-5 s"
+    tf: "6.36e-5 s"
+    timing: continuous
+
+  # The level-0 LQ gain K_0 of the same design alone: no switching.
+  - name: lq
+    type: lq
+    omega: "300 Hz"
+    zeta: 0.785
+
+  # A PID with back-calculation anti-windup, the baseline of the comparison.
+  # Gains: tuned in docs/reproduction.md
+  - name: pid_aw
+    type: pid_aw
+    anti_windup: back_calculation   # back_calculation | conditional | clamping
+    kp: 0.6
+    ki: "1500 1/s"
+    kd: "1e-4 s"
+    tf: "2e-5 s"
+    tt: "0.5 ms"             # tracking time constant of the back-calculation
+
+# The steps of Table 1 (a bare quantity is a case named step_<N>nm).
+cases:
+  - "50 nm"
+  - "100 nm"
+  - "500 nm"
+  - "1 um"
+
+duration: "10 ms"           # simulated time per case
+
+sampling:
+  rate: "20 kHz"            # the paper's DSP; used by controllers with timing: sampled
+
+solver:
+  type: cvode
+  rtol: 1e-10
+
+output:
+  file: results/paper_table1_printed_bound.h5
+  grid: "10 us"
+
+metrics:
+  settle_band: "30 nm"      # settled once |y - r| <= 30 nm for good (the paper's band)
+
+comparison:
+  baseline: pid_aw          # improvements in the table are relative to this controller
