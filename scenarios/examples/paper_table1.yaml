@@ -29,7 +29,7 @@ controllers:
   # level-0 poles at (-zeta +- j sqrt(1 - zeta^2)) omega and set Q-bar through
   # (36)-(38); they must satisfy (39) omega > sqrt(|a1|) and (40). "300 Hz" is
   # taken as 2 pi 300 rad/s: with the paper's 2 pi 280 rad/s and zeta = 0.785,
-  # (40) fails (q2 < 0), see /work/shared/paper/reading-notes.md.
+  # (40) fails (q2 < 0), see docs/theory.md.
   - name: nsc
     type: nsc
     timing: continuous        # continuous | sampled (at sampling.rate)
@@ -56,15 +56,18 @@ controllers:
     zeta: 0.785
 
   # A PID with back-calculation anti-windup, the baseline of the comparison.
-  # Gains: tuned in docs/reproduction.md
   - name: pid_aw
     type: pid_aw
     anti_windup: back_calculation   # back_calculation | conditional | clamping
-    kp: 0.6
-    ki: "1500 1/s"
-    kd: "1e-4 s"
-    tf: "2e-5 s"
-    tt: "0.5 ms"             # tracking time constant of the back-calculation
+    # Tuned as the paper says of its PID: the least total settling time over
+    # these eight steps with a command that never saturates (tools/tune_pid_aw.py
+    # --unsaturated, docs/reproduction.md). The anti-windup only acts if a
+    # disturbance or a different scenario drives it into the limit.
+    kp: 0.5184
+    ki: "483.4 1/s"
+    kd: "1.091e-5 s"
+    tf: "5.011e-5 s"
+    tt: "2.722 ms"           # tracking time constant of the back-calculation
 
 # The steps of Table 1 (a bare quantity is a case named step_<N>nm).
 cases:

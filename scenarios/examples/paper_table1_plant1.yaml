@@ -46,15 +46,18 @@ controllers:
     omega: "300 Hz"
     zeta: 0.785
 
-  # Gains: tuned in docs/reproduction.md
   - name: pid_aw
     type: pid_aw
-    anti_windup: back_calculation
-    kp: 0.6
-    ki: "1500 1/s"
-    kd: "1e-4 s"
-    tf: "2e-5 s"
-    tt: "0.5 ms"
+    anti_windup: back_calculation   # back_calculation | conditional | clamping
+    # Tuned as the paper says of its PID: the least total settling time over
+    # these eight steps with a command that never saturates (tools/tune_pid_aw.py
+    # --unsaturated, docs/reproduction.md). The anti-windup only acts if a
+    # disturbance or a different scenario drives it into the limit.
+    kp: 0.5184
+    ki: "483.4 1/s"
+    kd: "1.091e-5 s"
+    tf: "5.011e-5 s"
+    tt: "2.722 ms"           # tracking time constant of the back-calculation
 
 cases:
   - "50 nm"

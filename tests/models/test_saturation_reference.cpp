@@ -100,11 +100,27 @@ struct Event {
 class Trace : public Observer {
  public:
   void sample(const Diagram&, const Context& c, SampleKind k) override {
-    if (k != SampleKind::Grid) return;
+    if (k == SampleKind::EventBefore) return;
+    if (k == SampleKind::EventAfter) {
+      after_t.push_back(c.t);
+      after_sig.push_back(c.signals);
+      return;
+    }
     t.push_back(c.t);
     sig.push_back(c.signals);
     d.push_back(c.d);
   }
+  /// The signals at instant t: the grid sample there, or the "after" sample of an
+  /// event at that instant (which replaces the grid sample, core/simulator.hpp).
+  const std::vector<double>* at(double when) const {
+    for (std::size_t i = 0; i < after_t.size(); ++i)
+      if (same_instant(after_t[i], when)) return &after_sig[i];
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (same_instant(t[i], when)) return &sig[i];
+    return nullptr;
+  }
+  std::vector<double> after_t;
+  std::vector<std::vector<double>> after_sig;
   void guard_event(const Diagram&, const Context& c, int b, int g, int dir) override { events.push_back({c.t, b, g, dir}); }
   std::vector<double> t;
   std::vector<std::vector<double>> sig, d;
@@ -279,9 +295,11 @@ TEST_P(HybridModels, StepAtTickInstantIsSeenByThatTick) {
     Trace tr;
     simulate(dg, dg.make_context(), (k + 2) * ts, ts, tight(GetParam()), &tr);
     const auto y = dg.signal("smp", "y");
-    ASSERT_EQ(tr.t.size(), static_cast<std::size_t>(k + 3));
-    EXPECT_EQ(tr.sig[static_cast<std::size_t>(k - 1)][y.offset], 0.0) << "k = " << k;
-    EXPECT_EQ(tr.sig[static_cast<std::size_t>(k)][y.offset], 5e-6) << "k = " << k << ", k*Ts - t_k = " << k * ts - tk;
+    const auto* before = tr.at((k - 1) * ts);
+    const auto* at = tr.at(k * ts);
+    ASSERT_TRUE(before && at) << "k = " << k;
+    EXPECT_EQ((*before)[y.offset], 0.0) << "k = " << k;
+    EXPECT_EQ((*at)[y.offset], 5e-6) << "k = " << k << ", k*Ts - t_k = " << k * ts - tk;
     ASSERT_EQ(tr.events.size(), 1u);
     EXPECT_NEAR(tr.events[0].t, tk, 1e-14 * tk);
   }

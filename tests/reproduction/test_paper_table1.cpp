@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
@@ -107,6 +108,7 @@ TEST(PaperTable1, NscMatchesAnExactPiecewiseSolution) {
       e.push_back(y_ref - k.step);
     }
     EXPECT_LT(worst, 1e-9) << k.name << ": worst |y − y_exact| = " << worst << " m";
+    std::cout << "  " << c.name << " " << k.name << ": worst |y - y_exact| = " << worst << " m\n";
 
     // Level switches at the same instants.
     int level_switches = 0;
@@ -132,6 +134,8 @@ TEST(PaperTable1, NscMatchesAnExactPiecewiseSolution) {
     ASSERT_TRUE(std::isfinite(ts_exact)) << k.name;
     ASSERT_TRUE(rec.metrics.settled) << k.name;
     EXPECT_NEAR(rec.metrics.settling_time_s, ts_exact, 0.02 * ts_exact) << k.name;
+    std::cout << "  nsc " << k.name << ": settling " << rec.metrics.settling_time_s << " s, exact "
+              << ts_exact << " s\n";
   }
 }
 
@@ -186,6 +190,7 @@ TEST(PaperTable1, Pid53MatchesAnExactPiecewiseSolution) {
     for (std::size_t i = 0; i < rows.size(); ++i)
       worst = std::max(worst, std::abs(rec.trace.y[rows[i]] - exact[i].x[0]));
     EXPECT_LT(worst, 1e-9) << k.name << ": worst |y − y_exact| = " << worst << " m";
+    std::cout << "  " << c.name << " " << k.name << ": worst |y - y_exact| = " << worst << " m\n";
   }
 }
 
