@@ -77,6 +77,7 @@ sampling:
 solver:
   type: cvode
   rtol: 1e-10
+  atol_scale: 1e-9          # atol = 1e-9 x typical magnitude: 1 fm on position, 10 pm/s on velocity
 
 output:
   file: results/paper_table1_plant1.h5

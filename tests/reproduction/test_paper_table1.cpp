@@ -117,7 +117,7 @@ TEST(PaperTable1, NscMatchesAnExactPiecewiseSolution) {
     std::size_t j = 0;
     for (const auto& sw : ref.switches) {
       if (sw.from / 3 == sw.to / 3) continue;
-      EXPECT_NEAR(rec.events[j].t, sw.t, 1e-8) << k.name;  // CVODE at rtol 1e-10: ns-level
+      EXPECT_NEAR(rec.events[j].t, sw.t, 1e-9) << k.name;
       EXPECT_EQ(rec.events[j].to, sw.to / 3);
       ++j;
     }

@@ -1,0 +1,135 @@
+// The runner on the example scenarios: properties that must hold whatever the
+// numbers, and agreement between the two integrator backends.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scenarios/loader.hpp"
+#include "scenarios/runner.hpp"
+
+using namespace pztsim;
+
+namespace {
+
+scenario::Scenario load(const std::string& name, const std::vector<std::string>& sets = {}) {
+  return scenario::load_scenario(std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples/" + name, sets);
+}
+
+const scenario::ControllerSpec& by_name(const scenario::Scenario& s, const std::string& n) {
+  for (const auto& c : s.controllers)
+    if (c.name == n) return c;
+  throw std::runtime_error("no controller " + n);
+}
+
+// Theorem 1: inside X_i under K_i, V_i = x_eᵀ P_i x_e decreases (dV/dt ≤ −x_eᵀQ̄x_e − rσ² < 0).
+// Checked between consecutive samples that share a level, on every NSC run of both
+// examples where the design switches and where it does not.
+TEST(Runner, LyapunovFunctionDoesNotIncreaseWithinALevel) {
+  for (const char* file : {"paper_table1.yaml", "paper_table1_printed_bound.yaml"}) {
+    const auto s = load(file);
+    const auto& c = by_name(s, "nsc");
+    for (const auto& k : s.cases) {
+      const auto rec = scenario::run_one(s, c, k);
+      ASSERT_EQ(rec.status, "ok") << rec.message;
+      const auto& tr = rec.trace;
+      ASSERT_EQ(tr.nxe, 2u);
+      long checked = 0;
+      const Eigen::Vector2d e0(tr.xe[0], tr.xe[1]);
+      const double v0 = e0.dot(rec.design[static_cast<std::size_t>(tr.mode[0])].P * e0);
+      for (std::size_t i = 0; i + 1 < tr.size(); ++i) {
+        if (tr.mode[i] != tr.mode[i + 1] || tr.t[i] == tr.t[i + 1]) continue;
+        const auto& P = rec.design[static_cast<std::size_t>(tr.mode[i])].P;
+        const Eigen::Vector2d a(tr.xe[2 * i], tr.xe[2 * i + 1]), b(tr.xe[2 * i + 2], tr.xe[2 * i + 3]);
+        const double va = a.dot(P * a), vb = b.dot(P * b);
+        // Allow the integration error: relative (rtol 1e-10), and an absolute floor once
+        // V has decayed by ten orders of magnitude and the states sit at their atol.
+        EXPECT_LE(vb, va * (1 + 1e-7) + 1e-10 * v0) << file << " " << k.name << " t = " << tr.t[i];
+        ++checked;
+      }
+      EXPECT_GT(checked, 900) << k.name;
+    }
+  }
+}
+
+TEST(Runner, MetricsOnlineWithoutTracesAreIdentical) {
+  const auto s = load("paper_table1.yaml");
+  for (const char* name : {"nsc", "pid_aw"}) {
+    const auto& c = by_name(s, name);
+    const auto& k = s.cases.back();
+    scenario::RunOptions lean;
+    lean.keep_traces = false;
+    const auto full = scenario::run_one(s, c, k);
+    const auto light = scenario::run_one(s, c, k, lean);
+    EXPECT_EQ(light.trace.size(), 0u);
+    EXPECT_EQ(light.metrics.settling_time_s, full.metrics.settling_time_s) << name;
+    EXPECT_EQ(light.metrics.iae, full.metrics.iae) << name;
+    EXPECT_EQ(light.metrics.overshoot, full.metrics.overshoot) << name;
+    EXPECT_EQ(light.metrics.saturated_time_s, full.metrics.saturated_time_s) << name;
+    EXPECT_EQ(light.metrics.switches, full.metrics.switches) << name;
+    EXPECT_EQ(light.events.size(), full.events.size()) << name;
+  }
+}
+
+TEST(Runner, RepeatedRunsAreIdenticalToTheBit) {
+  const auto s = load("paper_table1.yaml");
+  const auto& c = by_name(s, "nsc");
+  const auto a = scenario::run_one(s, c, s.cases[6]);
+  const auto b = scenario::run_one(s, c, s.cases[6]);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  EXPECT_EQ(a.trace.y, b.trace.y);
+  EXPECT_EQ(a.trace.xe, b.trace.xe);
+  EXPECT_EQ(a.trace.t, b.trace.t);
+}
+
+TEST(Runner, CvodeAndOdeintAgreeOnTheTable1Loops) {
+  const auto sc = load("paper_table1.yaml");
+  const auto so = load("paper_table1.yaml", {"solver.type=odeint"});
+  for (const char* name : {"nsc", "pid53", "lq", "pid_aw"}) {
+    for (std::size_t i : {2u, 7u}) {
+      const auto a = scenario::run_one(sc, by_name(sc, name), sc.cases[i]);
+      const auto b = scenario::run_one(so, by_name(so, name), so.cases[i]);
+      ASSERT_EQ(a.status, "ok");
+      ASSERT_EQ(b.status, "ok") << b.message;
+      EXPECT_EQ(b.solver, "odeint");
+      ASSERT_EQ(a.trace.size(), b.trace.size()) << name;
+      double worst = 0;
+      for (std::size_t j = 0; j < a.trace.size(); ++j) {
+        EXPECT_NEAR(a.trace.t[j], b.trace.t[j], 1e-9);
+        worst = std::max(worst, std::abs(a.trace.y[j] - b.trace.y[j]));
+      }
+      EXPECT_LT(worst, 1e-10) << name << " " << sc.cases[i].name;
+      if (a.metrics.settled) EXPECT_NEAR(a.metrics.settling_time_s, b.metrics.settling_time_s, 1e-8) << name;
+      EXPECT_EQ(a.events.size(), b.events.size()) << name;
+    }
+  }
+}
+
+TEST(Runner, SampledNscSwitchesOnlyAtTicksAndMaySkipLevels) {
+  const auto s = load("paper_table1.yaml",
+                      {"controllers[0].timing=sampled", "controllers[0].state_source=estimated",
+                       "controllers[0].interim_count=3"});
+  const auto& c = by_name(s, "nsc");
+  const double ts = 1.0 / s.sample_rate;
+  const auto rec = scenario::run_one(s, c, s.cases.back());
+  ASSERT_EQ(rec.status, "ok") << rec.message;
+  ASSERT_EQ(rec.design.size(), 5u);
+  ASSERT_FALSE(rec.events.empty());
+  for (const auto& e : rec.events) {
+    const double k = std::round(e.t / ts);
+    EXPECT_DOUBLE_EQ(e.t, k * ts);
+    EXPECT_LT(e.to, e.from);  // latching: inward only
+  }
+  EXPECT_EQ(rec.events.back().to, 0);
+}
+
+TEST(Runner, InfeasibleStepFailsThatRunOnlyWithAMessage) {
+  // |H y_r| > u_bar: ū_s ≤ 0, the NSC design is impossible; PID still runs.
+  const auto s = load("paper_table1.yaml", {"cases[7].step=20 um"});
+  const auto nsc = scenario::run_one(s, by_name(s, "nsc"), s.cases[7]);
+  EXPECT_EQ(nsc.status, "failed");
+  EXPECT_NE(nsc.message.find("u_s"), std::string::npos) << nsc.message;
+  const auto pid = scenario::run_one(s, by_name(s, "pid_aw"), s.cases[7]);
+  EXPECT_EQ(pid.status, "ok");
+}
+
+}  // namespace
