@@ -36,7 +36,10 @@
 ///     c = ±1: I_eff = U(e) resp. L(e) exactly (v = ±ū), and İ = (kp/ki)·ydot, which
 ///             keeps I − L on the moving bound so that it carries the value across a
 ///             later jump of e (refresh_modes re-projects it onto the new interval);
-///   on every switch L is reset so that I_eff is continuous.
+///   on every switch L is reset so that I_eff is continuous. After a discontinuity
+///   (refresh_modes) the tracked I − L is projected onto the interval of the new e;
+///   in a clamped mode a difference from the bound below 1e-6 of the integral's scale
+///   is taken as tracking error, not as a jump of e, and leaves the clamp as it is.
 /// Guards (pid_aw, continuous), all Rising, with the Saturation block's mode-dependent
 /// sign convention so that "rising" means "leaving the current region":
 /// - back_calculation: "upper_edge", "lower_edge" on u ∓ ū with discrete "sat_mode";

@@ -91,6 +91,9 @@ class Driver {
       const bool at_tick = same_instant(ctx_.t, t_tick);
       if (at_tick) {
         ctx_.t = t_tick;
+        // The integrator stopped here: bring the signals up to date before the
+        // sampled blocks read them (after an event they already are).
+        if (!out.root) dg_.evaluate(ctx_);
         effect |= apply_due_ticks();
       }
       if (out.root || at_tick) effect |= refresh_modes();

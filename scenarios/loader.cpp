@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <unordered_map>
@@ -58,6 +60,24 @@ class Reporter {
     throw ScenarioError(file_, std::nullopt, std::nullopt, message);
   }
   const std::string& file() const { return file_; }
+  /// True when the error for `path` would be reported at a --set option.
+  bool from_option(const std::string& path) const {
+    for (const auto& [p, option] : *origins_)
+      if (path_within(path, p)) return true;
+    return false;
+  }
+  /// " (with --set A, --set B)" for the options applied, or "".
+  std::string options_note() const {
+    std::vector<std::string> seen;
+    for (const auto& [p, option] : *origins_)
+      if (std::find(seen.begin(), seen.end(), option) == seen.end()) seen.push_back(option);
+    std::string note;
+    for (const auto& o : seen) {
+      note += note.empty() ? " (with " : ", ";
+      note += o;
+    }
+    return note.empty() ? note : note + ")";
+  }
 
  private:
   std::string file_;
@@ -390,7 +410,10 @@ class Reader : public VisitorBase<Reader> {
         }
         p.resize(cut);
       }
-      rep_.fail(pending_->path, mark, pending_->path + " " + pending_->message);
+      // A rule broken by a --set option may name a key of the file: say which
+      // options were applied.
+      const std::string note = rep_.from_option(pending_->path) ? "" : rep_.options_note();
+      rep_.fail(pending_->path, mark, pending_->path + " " + pending_->message + note);
     }
   }
 
@@ -774,15 +797,61 @@ class ShorthandCollector : public VisitorBase<ShorthandCollector> {
   }
 };
 
-std::vector<YAML::Node> load_all(const std::string& text, const std::string& where, bool option) {
+/// Records where each document starts. Counting documents this way (instead of
+/// YAML::LoadAll) lets the loader stop when yaml-cpp 0.7's parser no longer
+/// advances: on a ',' outside a flow collection LoadAll returns empty documents
+/// at the same position forever, until memory runs out.
+class DocumentStarts : public YAML::EventHandler {
+ public:
+  std::vector<YAML::Mark> marks;
+  void OnDocumentStart(const YAML::Mark& mark) override { marks.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+struct Parsed {
+  std::size_t documents = 0;  ///< counted up to kMaxDocuments
+  YAML::Node root;            ///< the document, when there is exactly one
+  YAML::Mark second;          ///< where the second document starts
+};
+constexpr std::size_t kMaxDocuments = 1000;
+
+/// Parses text as YAML. Throws ScenarioError for malformed YAML (at yaml-cpp's
+/// position; for a --set value without a position).
+Parsed parse_yaml(const std::string& text, const std::string& where, bool option) {
+  const std::string what = option ? "malformed YAML value: " : "malformed YAML: ";
+  const auto malformed = [&](const YAML::Mark& mark, const std::string& msg) {
+    if (option || mark.is_null()) return ScenarioError(where, std::nullopt, std::nullopt, what + msg);
+    return ScenarioError(where, mark.line + 1, mark.column + 1, what + msg);
+  };
   try {
-    return YAML::LoadAll(text);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts starts;
+    while (starts.marks.size() < kMaxDocuments && parser.HandleNextDocument(starts)) {
+      const auto& m = starts.marks;
+      if (m.size() >= 2 && m[m.size() - 1].pos == m[m.size() - 2].pos) {
+        const auto pos = static_cast<std::size_t>(m.back().pos);
+        const char c = pos < text.size() ? text[pos] : '?';
+        throw malformed(m.back(), std::string("unexpected '") + c + "'" +
+                                      (c == ',' ? " (a ',' outside [ ] or { })" : ""));
+      }
+    }
+    Parsed p;
+    p.documents = starts.marks.size();
+    if (p.documents > 1) p.second = starts.marks[1];
+    if (p.documents == 1) p.root = YAML::Load(text);
+    return p;
   } catch (const YAML::ParserException& e) {
-    const std::string what = option ? "malformed YAML value: " : "malformed YAML: ";
-    if (option || e.mark.is_null()) throw ScenarioError(where, std::nullopt, std::nullopt, what + e.msg);
-    throw ScenarioError(where, e.mark.line + 1, e.mark.column + 1, what + e.msg);
+    throw malformed(e.mark, e.msg);
   } catch (const YAML::Exception& e) {
-    throw ScenarioError(where, std::nullopt, std::nullopt, std::string("malformed YAML: ") + e.what());
+    throw malformed(e.mark, e.msg);
   }
 }
 
@@ -831,9 +900,9 @@ void apply_set(YAML::Node& root, const std::string& option, Origins& origins,
   check_size(value_text.size(), where, "the value");
   check_text(value_text, where);
   check_depth(value_text, where, true);
-  const auto docs = load_all(value_text, where, true);
-  if (docs.size() > 1) fail("the value holds " + std::to_string(docs.size()) + " YAML documents");
-  const YAML::Node value = docs.empty() ? YAML::Node(YAML::NodeType::Null) : docs.front();
+  const Parsed parsed = parse_yaml(value_text, where, true);
+  if (parsed.documents > 1) fail("the value holds " + std::to_string(parsed.documents) + " YAML documents");
+  const YAML::Node value = parsed.documents == 0 ? YAML::Node(YAML::NodeType::Null) : parsed.root;
 
   YAML::Node cur;
   cur.reset(root);
@@ -897,23 +966,24 @@ Scenario load_text(const std::string& text, const std::string& where, const std:
   check_size(text.size(), where, "the file");
   check_text(text, where);
   check_depth(text, where, false);
-  const auto docs = load_all(text, where, false);
-  if (docs.empty()) {
+  const Parsed parsed = parse_yaml(text, where, false);
+  if (parsed.documents == 0) {
     const bool blank = text.find_first_not_of(" \t\r\n") == std::string::npos;
     throw ScenarioError(where, std::nullopt, std::nullopt,
                         blank ? "the file is empty: a scenario is a mapping with keys name, plant, controllers, cases"
                               : "the file holds no YAML document (only comments): a scenario is a mapping with "
                                 "keys name, plant, controllers, cases");
   }
-  const auto at = [&](const YAML::Node& n, const std::string& msg) {
-    const YAML::Mark m = n.Mark();
+  const auto at_mark = [&](const YAML::Mark& m, const std::string& msg) {
     if (m.is_null()) return ScenarioError(where, std::nullopt, std::nullopt, msg);
     return ScenarioError(where, m.line + 1, m.column + 1, msg);
   };
-  if (docs.size() > 1)
-    throw at(docs[1], "the file holds " + std::to_string(docs.size()) +
-                          " YAML documents (separated by ---); a scenario is one document");
-  YAML::Node root = docs.front();
+  const auto at = [&](const YAML::Node& n, const std::string& msg) { return at_mark(n.Mark(), msg); };
+  if (parsed.documents > 1)
+    throw at_mark(parsed.second, "the file holds " + std::string(parsed.documents >= kMaxDocuments ? "at least " : "") +
+                                     std::to_string(parsed.documents) +
+                                     " YAML documents (separated by ---); a scenario is one document");
+  YAML::Node root = parsed.root;
   if (root.IsNull())
     throw at(root, "the document is null ('~' or empty): a scenario is a mapping with keys name, plant, "
                    "controllers, cases");

@@ -221,7 +221,7 @@ TEST(NscDesign, RhoNFromBracketingMatchesEq50) {
     // ρ_N rounded up; x0 strictly inside X_N, and on the boundary of X_{ρ*}.
     const Level& LN = d.levels.back();
     EXPECT_GT(LN.rho, d.rho_star);
-    EXPECT_NEAR(LN.rho, d.rho_star * (1 + 1e-6), 1e-10 * d.rho_star);
+    EXPECT_NEAR(LN.rho, d.rho_star * (1 + DesignSpec{}.rho_margin) + kRhoAbsoluteFloor, 1e-12 * d.rho_star);
     EXPECT_LT(level_guard(LN, d.x0), 0.0);
     const Eigen::Matrix2d Pstar = cf::P_omega_zeta(m, kOmega300, kZeta, d.rho_star);
     EXPECT_NEAR(d.x0.dot(Pstar * d.x0) / cf::mu_squared(m, Pstar, d.rho_star), 1.0, 1e-10);

@@ -257,3 +257,50 @@ TEST(Solver, StatisticsAreSummedAcrossRestarts) {
 }
 
 }  // namespace
+
+namespace {
+
+/// Holds its input at every tick (a sampler), to check what a tick reads.
+class Sampler : public pztsim::Block {
+ public:
+  Sampler(std::string n, double ts) : Block(std::move(n)) {
+    declare_input({"u", 1, ""});
+    declare_output({"y", 1, ""});
+    declare_discrete({"held", "", 0.0});
+    declare_sample_period(ts);
+  }
+  std::string kind() const override { return "test_sampler"; }
+  bool direct_feedthrough(int) const override { return false; }
+  void outputs(double, pztsim::ConstVec, pztsim::ConstVec d, const pztsim::Inputs&, pztsim::MutVec y) const override {
+    y[0] = d[0];
+  }
+  pztsim::EventEffect on_tick(std::int64_t, double, pztsim::MutVec, pztsim::MutVec d, const pztsim::Inputs& u) const override {
+    d[0] = u.scalar(0);
+    return {true, false};
+  }
+};
+
+// A tick reads the continuous signals at its own instant, not the last evaluated ones:
+// the sampler's value after tick k is the lag's exact output 1 − e^{−kTs/τ}.
+TEST(Clock, TickReadsTheSignalsAtItsInstant) {
+  for (double grid : {1e-4, 3e-5, 1e-3}) {
+    Diagram dg;
+    dg.add(std::make_shared<Constant>("src", 1.0));
+    dg.add(std::make_shared<Lag>("lag", 1e-3));
+    dg.add(std::make_shared<Sampler>("s", 1e-4));
+    dg.connect("src", "y", "lag", "u");
+    dg.connect("lag", "y", "s", "u");
+    dg.finalize();
+    SolverOptions opt;
+    opt.rtol = 1e-11;
+    opt.atol_scale = 1e-12;
+    Recorder rec(dg.signal("s", "y"));
+    simulate(dg, dg.make_context(), 2e-3, grid, opt, &rec);
+    for (std::size_t i = 0; i < rec.t.size(); ++i) {
+      const double k = std::floor(rec.t[i] / 1e-4 + 1e-9);
+      EXPECT_NEAR(rec.v[i], 1.0 - std::exp(-k * 1e-4 / 1e-3), 1e-9) << "grid " << grid << " t = " << rec.t[i];
+    }
+  }
+}
+
+}  // namespace

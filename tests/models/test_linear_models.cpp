@@ -49,13 +49,19 @@ class Trace : public Observer {
 /// 1 and 1e6) loses about 1e-7 of accuracy.
 Eigen::VectorXd affine_flow(const Eigen::MatrixXd& M, const Eigen::VectorXd& c, const Eigen::VectorXd& z0, double t,
                             const Eigen::VectorXd& scale) {
+  if (t == 0.0) return z0;
   const auto n = M.rows();
   const Eigen::VectorXd inv = scale.cwiseInverse();
+  const Eigen::MatrixXd Ms = inv.asDiagonal() * M * scale.asDiagonal();
+  const Eigen::VectorXd cs = inv.asDiagonal() * c;
+  // The constant input enters as a state ζ ≡ 1 scaled by σ, so that its column is
+  // of the size of the others (a huge column would force many squarings).
+  const double sigma = cs.norm() > 0 ? std::max(Ms.norm(), 1.0 / std::abs(t)) / cs.norm() : 1.0;
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  aug.topLeftCorner(n, n) = inv.asDiagonal() * M * scale.asDiagonal() * t;
-  aug.topRightCorner(n, 1) = inv.asDiagonal() * c * t;
+  aug.topLeftCorner(n, n) = Ms * t;
+  aug.topRightCorner(n, 1) = cs * sigma * t;
   const Eigen::MatrixXd E = aug.exp();
-  const Eigen::VectorXd zt = E.topLeftCorner(n, n) * inv.asDiagonal() * z0 + E.topRightCorner(n, 1);
+  const Eigen::VectorXd zt = E.topLeftCorner(n, n) * inv.asDiagonal() * z0 + E.topRightCorner(n, 1) / sigma;
   return scale.asDiagonal() * zt;
 }
 
@@ -210,6 +216,11 @@ TEST(TransferFunction, CoefficientRealisationsMatchPolynomialEvaluation) {
   EXPECT_EQ(mp.D(0, 0), 1.5);
   const cd s(0.3, 2.0);
   EXPECT_LE(std::abs(mp.frequency_response(s)(0, 0) - poly({3, 1, 2}, s) / poly({2, 5, 8}, s)), 1e-12);
+  // A static gain realises with no state and D only.
+  const auto gain = make_transfer_function_block("g", TransferFunction::from_coefficients({3.0}, {2.0}));
+  EXPECT_TRUE(gain->states().empty());
+  EXPECT_TRUE(gain->direct_feedthrough(0));
+  EXPECT_EQ(gain->model().D(0, 0), 1.5);
 }
 
 TEST(TransferFunction, ZpkWithComplexPairMatchesProductForm) {

@@ -35,11 +35,11 @@ PidConfig gains() {
   return c;
 }
 
-SolverOptions tight(const std::string& method, double rtol = 1e-11) {
+SolverOptions tight(const std::string& method, double rtol = 1e-11, double atol_scale = 1e-10) {
   SolverOptions o;
   o.method = method;
   o.rtol = rtol;
-  o.atol_scale = 1e-10;
+  o.atol_scale = atol_scale;
   return o;
 }
 
@@ -51,13 +51,16 @@ class Trace : public Observer {
     kind.push_back(k);
     sig.push_back(c.signals);
     x.push_back(c.x);
+    d.push_back(c.d);
   }
-  void guard_event(const Diagram& dg, const Context& c, int b, int, int) override {
+  void guard_event(const Diagram& dg, const Context& c, int b, int g, int) override {
     if (dg.block(b).name() == "sat") sat_events.push_back(c.t);
+    if (dg.block(b).name() == "pid") pid_events.push_back(g);
   }
   std::vector<double> t, sat_events;
+  std::vector<int> pid_events;
   std::vector<SampleKind> kind;
-  std::vector<std::vector<double>> sig, x;
+  std::vector<std::vector<double>> sig, x, d;
 };
 
 /// ref → pid → [sat →] m35, with m35.y fed back (and m35.ydot for continuous clamping).
@@ -85,13 +88,19 @@ struct Loop {
 /// z(t) of ż = M z + c from the exponential of the augmented matrix.
 Eigen::VectorXd affine_flow(const Eigen::MatrixXd& M, const Eigen::VectorXd& c, const Eigen::VectorXd& z0, double t,
                             const Eigen::VectorXd& scale) {
+  if (t == 0.0) return z0;
   const auto n = M.rows();
   const Eigen::VectorXd inv = scale.cwiseInverse();
+  const Eigen::MatrixXd Ms = inv.asDiagonal() * M * scale.asDiagonal();
+  const Eigen::VectorXd cs = inv.asDiagonal() * c;
+  // The constant input enters as a state ζ ≡ 1 scaled by σ, so that its column is
+  // of the size of the others (a huge column would force many squarings).
+  const double sigma = cs.norm() > 0 ? std::max(Ms.norm(), 1.0 / std::abs(t)) / cs.norm() : 1.0;
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  aug.topLeftCorner(n, n) = inv.asDiagonal() * M * scale.asDiagonal() * t;
-  aug.topRightCorner(n, 1) = inv.asDiagonal() * c * t;
+  aug.topLeftCorner(n, n) = Ms * t;
+  aug.topRightCorner(n, 1) = cs * sigma * t;
   const Eigen::MatrixXd E = aug.exp();
-  return scale.asDiagonal() * (E.topLeftCorner(n, n) * inv.asDiagonal() * z0 + E.topRightCorner(n, 1));
+  return scale.asDiagonal() * (E.topLeftCorner(n, n) * inv.asDiagonal() * z0 + E.topRightCorner(n, 1) / sigma);
 }
 
 /// The saturated loop with a continuous PID as a switched affine system in
@@ -236,10 +245,11 @@ TEST_P(PidLoops, SampledLoopMatchesZohRecurrence) {
   cfg.ts = ts;
   Loop loop(cfg, r, false);
   Trace tr;
-  simulate(loop.dg, loop.dg.make_context(), n_ticks * ts, ts, tight(GetParam(), 1e-12), &tr);
+  simulate(loop.dg, loop.dg.make_context(), n_ticks * ts, ts, tight(GetParam(), 1e-13, 1e-13), &tr);
   const auto m = model35_matrices();
   const Eigen::Vector2d scale(1e-6, 1e-3);
-  const Eigen::MatrixXd Phi = (m.A * ts).exp();
+  const Eigen::MatrixXd Phi = scale.asDiagonal() * (scale.cwiseInverse().asDiagonal() * m.A * scale.asDiagonal() * ts).exp() *
+                              scale.cwiseInverse().asDiagonal();
   const Eigen::VectorXd Gam = affine_flow(m.A, m.B.col(0), Eigen::Vector2d::Zero(), ts, scale);  // ∫e^{Aτ}dτ B
   const double a = std::exp(-ts / kTf);
   Eigen::Vector2d x = Eigen::Vector2d::Zero();
@@ -302,13 +312,15 @@ TEST_P(PidLoops, SaturatedLoopMatchesPiecewiseExactAndBackCalculationWindsUpLess
 
 // The sampled anti-windup laws against a recurrence with the saturation applied.
 TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
-  const double r = 10e-6, ts = 5e-5, tt = std::sqrt(kKd / kKi);
+  const double r = 12e-6, ts = 5e-5, tt = std::sqrt(kKd / kKi);  // near the reach 1.027 ū: long saturation
   const int n_ticks = 200;
   const auto m = model35_matrices();
-  const Eigen::MatrixXd Phi = (m.A * ts).exp();
-  const Eigen::VectorXd Gam = affine_flow(m.A, m.B.col(0), Eigen::Vector2d::Zero(), ts, Eigen::Vector2d(1e-6, 1e-3));
+  const Eigen::Vector2d scale(1e-6, 1e-3);
+  const Eigen::MatrixXd Phi = scale.asDiagonal() * (scale.cwiseInverse().asDiagonal() * m.A * scale.asDiagonal() * ts).exp() *
+                              scale.cwiseInverse().asDiagonal();
+  const Eigen::VectorXd Gam = affine_flow(m.A, m.B.col(0), Eigen::Vector2d::Zero(), ts, scale);
   const double a = std::exp(-ts / kTf);
-  for (AntiWindup aw : {AntiWindup::BackCalculation, AntiWindup::Conditional, AntiWindup::Clamping}) {
+  for (AntiWindup aw : {AntiWindup::None, AntiWindup::BackCalculation, AntiWindup::Conditional, AntiWindup::Clamping}) {
     PidConfig cfg = gains();
     cfg.timing = PidTiming::Sampled;
     cfg.ts = ts;
@@ -317,7 +329,7 @@ TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
     cfg.tracking_time = tt;
     Loop loop(cfg, r, true);
     Trace tr;
-    simulate(loop.dg, loop.dg.make_context(), n_ticks * ts, ts, tight(GetParam(), 1e-12), &tr);
+    simulate(loop.dg, loop.dg.make_context(), n_ticks * ts, ts, tight(GetParam(), 1e-13, 1e-13), &tr);
     const auto y = loop.dg.signal("m35", "y"), u = loop.dg.signal("pid", "u");
     Eigen::Vector2d x = Eigen::Vector2d::Zero();
     double I = 0, w = 0;
@@ -325,10 +337,14 @@ TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
     for (int k = 0; k <= n_ticks; ++k) {
       const double e = r - x(0);
       const double lo = (-kUbar - kKp * e) / kKi, hi = (kUbar - kKp * e) / kKi;
-      if (aw == AntiWindup::Clamping) I = std::min(std::max(I, lo), hi);
+      if (aw == AntiWindup::Clamping) {
+        const double clamped = std::min(std::max(I, lo), hi);
+        saturated += clamped != I;  // for clamping, count the ticks at which the clamp binds
+        I = clamped;
+      }
       const double uk = kKp * e + kKi * I + kKd / kTf * (e - w);
       const double us = std::min(std::max(uk, -kUbar), kUbar);
-      saturated += us != uk;
+      if (aw != AntiWindup::Clamping) saturated += us != uk;
       const auto i = static_cast<std::size_t>(k);
       EXPECT_NEAR(tr.sig[i][y.offset], x(0), 1e-9 * r) << "aw " << static_cast<int>(aw) << ", k = " << k;
       EXPECT_NEAR(tr.sig[i][u.offset], uk, 1e-9 * std::abs(uk) + 1e-9 * r) << "aw " << static_cast<int>(aw) << ", k = " << k;
@@ -336,12 +352,17 @@ TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
         I += ts * (e + (us - uk) / (kKi * tt));
       else if (aw == AntiWindup::Conditional)
         I += ((uk > kUbar && e > 0) || (uk < -kUbar && e < 0)) ? 0.0 : ts * e;
+      else if (aw == AntiWindup::Clamping) {
+        const double clamped = std::min(std::max(I + ts * e, lo), hi);
+        saturated += clamped != I + ts * e;
+        I = clamped;
+      }
       else
-        I = std::min(std::max(I + ts * e, lo), hi);
+        I += ts * e;
       w = a * w + (1 - a) * e;
       x = Phi * x + Gam * us;
     }
-    EXPECT_GT(saturated, 3) << "the test must exercise the limit";
+    EXPECT_GT(saturated, 3) << "aw " << static_cast<int>(aw) << ": the test must exercise the limit";
   }
 }
 
@@ -375,6 +396,14 @@ TEST_P(PidLoops, ContinuousConditionalAndClampingMatchFineRk4) {
       const double e = r - z(0);
       z(2) = std::min(std::max(z(2), (-kUbar - kKp * e) / kKi), (kUbar - kKp * e) / kKi);
     };
+    // The law must switch: conditional holds from t = 0 (kick into +ū with e > 0) and
+    // releases when the command leaves the limit; clamping clamps and releases.
+    if (aw == AntiWindup::Conditional) {
+      EXPECT_EQ(tr.d[0][static_cast<std::size_t>(loop.dg.discrete_index("pid", "hold"))], 1.0);
+      EXPECT_GE(tr.pid_events.size(), 1u);
+    } else {
+      EXPECT_GE(tr.pid_events.size(), 2u);
+    }
     Eigen::Vector4d z = Eigen::Vector4d::Zero();
     if (aw == AntiWindup::Clamping) project(z);
     const auto y = loop.dg.signal("m35", "y"), u = loop.dg.signal("pid", "u");
@@ -406,6 +435,44 @@ TEST_P(PidLoops, ContinuousConditionalAndClampingMatchFineRk4) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, PidLoops, ::testing::Values("cvode", "odeint"));
+
+// The conditional law's own mode logic, driven by hand: saturated at +ū, the
+// integrator holds exactly while e > 0, and "error_sign" watches the next change.
+TEST(Pid, ConditionalIntegrationModeLogic) {
+  PidConfig cfg = gains();
+  cfg.anti_windup = AntiWindup::Conditional;
+  cfg.u_bar = kUbar;
+  Pid pid("pid", cfg);
+  ASSERT_EQ(pid.guards().size(), 3u);
+  EXPECT_EQ(pid.guards()[2].name, "error_sign");
+  const int off[] = {0, 1}, w[] = {1, 1};
+  std::vector<double> x{0.02 / kKi, 0.0}, d{1.0, 0.0}, g(3), dx(2);  // ki I = 20 µm: saturated
+  for (double e : {-1e-7, 1e-7}) {
+    const std::vector<double> sig{e, 0.0};  // r, y
+    Inputs in(sig.data(), off, w, 2);
+    d = {1.0, 0.0};
+    pid.refresh_modes(0.0, x, d, in);
+    EXPECT_EQ(d[0], 1.0);
+    EXPECT_EQ(d[1], e > 0 ? 1.0 : 0.0) << "e = " << e;  // hold only while e drives further up
+    pid.derivatives(0.0, x, d, in, dx);
+    EXPECT_EQ(dx[0], e > 0 ? 0.0 : e);
+    pid.guard_values(0.0, x, d, in, g);
+    EXPECT_LT(g[2], 0.0);  // rising = e changes sign
+    EXPECT_EQ(std::abs(g[2]), std::abs(e));
+    pid.on_guard(2, 1, 0.0, x, d, in);
+    EXPECT_EQ(d[1], e > 0 ? 0.0 : 1.0);
+  }
+  // Linear region: the error_sign guard is idle and the integrator runs.
+  const std::vector<double> sig{1e-7, 0.0};
+  Inputs in(sig.data(), off, w, 2);
+  x = {0.0, 0.0};
+  d = {1.0, 1.0};
+  pid.refresh_modes(0.0, x, d, in);
+  EXPECT_EQ(d[0], 0.0);
+  EXPECT_EQ(d[1], 0.0);
+  pid.guard_values(0.0, x, d, in, g);
+  EXPECT_EQ(g[2], -1.0);
+}
 
 TEST(Pid, PortsStatesAndValidation) {
   Pid plain("p", gains());

@@ -98,7 +98,9 @@ TEST(Runner, CvodeAndOdeintAgreeOnTheTable1Loops) {
         worst = std::max(worst, std::abs(a.trace.y[j] - b.trace.y[j]));
       }
       EXPECT_LT(worst, 1e-10) << name << " " << sc.cases[i].name;
-      if (a.metrics.settled) EXPECT_NEAR(a.metrics.settling_time_s, b.metrics.settling_time_s, 1e-8) << name;
+      if (a.metrics.settled) {
+        EXPECT_NEAR(a.metrics.settling_time_s, b.metrics.settling_time_s, 1e-8) << name;
+      }
       EXPECT_EQ(a.events.size(), b.events.size()) << name;
     }
   }

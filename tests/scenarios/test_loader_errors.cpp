@@ -134,6 +134,11 @@ TEST(LoaderErrors, MalformedYamlCarriesTheParserPosition) {
   EXPECT_TRUE(contains(e, path + ":5:")) << e;
   EXPECT_TRUE(contains(e, ": error: malformed YAML: "));
   EXPECT_EQ(error_of("a: [1, 2\nb: 3\n"), "t.yaml:2:2: error: malformed YAML: end of sequence flow not found");
+  // yaml-cpp 0.7's LoadAll never returns on these (empty documents forever).
+  EXPECT_EQ(error_of(","), "t.yaml:1:1: error: malformed YAML: unexpected ',' (a ',' outside [ ] or { })");
+  EXPECT_EQ(error_of("- a\n,\n"), "t.yaml:2:1: error: malformed YAML: unexpected ',' (a ',' outside [ ] or { })");
+  EXPECT_EQ(error_of(kMinimal, {"plant.u_bar=- 1\n,"}),
+            "--set plant.u_bar=- 1\n,: error: malformed YAML value: unexpected ',' (a ',' outside [ ] or { })");
 }
 
 TEST(LoaderErrors, EmptyCommentsOnlyAndNullDocuments) {

@@ -65,6 +65,11 @@ TEST(SetOptions, BadValuesNameTheOption) {
   // A cross-field rule broken by the option is reported at the option.
   EXPECT_TRUE(contains(error_of(kMinimal, {"controllers[0].zeta=0.7"}),
                        "--set controllers[0].zeta=0.7: error: controllers[0].zeta = 0.7 violates (40)"));
+  // ... and one that names a key of the file says which options were applied.
+  EXPECT_TRUE(contains(error_of(kMinimal, {"controllers[0].omega=280 Hz"}),
+                       "t.yaml:8:11: error: controllers[0].zeta = 0.785 violates (40)"));
+  EXPECT_TRUE(contains(error_of(kMinimal, {"controllers[0].omega=280 Hz"}),
+                       "increase zeta or omega (with --set controllers[0].omega=280 Hz)"));
   EXPECT_EQ(error_of(kMinimal, {"plant.u_bar"}),
             "--set plant.u_bar: error: expected PATH=VALUE, e.g. --set plant.u_bar=\"10 um\"");
   EXPECT_EQ(error_of(kMinimal, {"plant..u_bar=1"}),
