@@ -51,6 +51,7 @@ class Driver {
       if (!known) clocks_.push_back({ts, 0});
     }
     roots_.assign(std::max(1, dg_.num_guards()), 0);
+    directions_ = sys_.directions();
     if (opt.method == "cvode")
       integ_ = make_cvode_integrator(sys_, opt);
     else if (opt.method == "odeint")
@@ -67,7 +68,7 @@ class Driver {
     apply_due_ticks();
     sample(SampleKind::Grid);
     std::int64_t j = 1;
-    integ_->restart(ctx_.t, ctx_.x.data());
+    restart();
 
     while (!same_instant(ctx_.t, t_end_) && ctx_.t < t_end_) {
       double t_grid = static_cast<double>(j) * dt_;
@@ -107,7 +108,7 @@ class Driver {
         ++j;
       }
       if (effect.vector_field_changed || effect.state_reset || (out.root && at_tick)) {
-        integ_->restart(ctx_.t, ctx_.x.data());
+        restart();
         ++stats_.restarts;
       }
     }
@@ -120,6 +121,56 @@ class Driver {
     double t = std::numeric_limits<double>::infinity();
     for (const auto& c : clocks_) t = std::min(t, c.next_time());
     return t;
+  }
+
+  /// Restarts the integrator at the current instant. Guards that are exactly zero
+  /// there are probed first: a root finder takes a guard's sign from just after the
+  /// start and so never sees such a guard leave zero. Each one is evaluated at
+  /// t + δ on the Euler predictor x + δ f(t, x) (δ = 10⁻⁶ of the grid step); one that
+  /// has left zero in an accepted direction is applied as an event at this instant.
+  /// A guard is probed once per instant, so a handler that leaves it at zero cannot
+  /// loop.
+  void restart() {
+    std::vector<int> probed;
+    for (int round = 0; round <= dg_.num_guards(); ++round) {
+      if (!probe_zero_guards(probed)) break;
+      dg_.evaluate(ctx_);
+      sample(SampleKind::EventBefore);
+      apply_guards();
+      refresh_modes();
+      sample(SampleKind::EventAfter);
+    }
+    integ_->restart(ctx_.t, ctx_.x.data());
+  }
+
+  /// Fills roots_ with the zero guards that leave zero in an accepted direction.
+  bool probe_zero_guards(std::vector<int>& probed) {
+    const int ng = dg_.num_guards();
+    if (ng == 0) return false;
+    guard_buf_.resize(ng);
+    sys_.guards(ctx_.t, ctx_.x.data(), guard_buf_.data());
+    std::vector<int> zero;
+    for (int i = 0; i < ng; ++i)
+      if (guard_buf_[i] == 0.0 && !sys_.masked(i) &&
+          std::find(probed.begin(), probed.end(), i) == probed.end())
+        zero.push_back(i);
+    if (zero.empty()) return false;
+    const double delta = 1e-6 * dt_;
+    std::vector<double> xdot(static_cast<std::size_t>(sys_.size())), x1 = ctx_.x;
+    sys_.rhs(ctx_.t, ctx_.x.data(), xdot.data());
+    for (std::size_t i = 0; i < x1.size(); ++i) x1[i] += delta * xdot[i];
+    sys_.guards(ctx_.t + delta, x1.data(), guard_buf_.data());
+    std::fill(roots_.begin(), roots_.end(), 0);
+    bool any = false;
+    for (int i : zero) {
+      probed.push_back(i);
+      const int d = guard_buf_[i] > 0 ? 1 : (guard_buf_[i] < 0 ? -1 : 0);
+      if (d != 0 && (directions_[i] == 0 || directions_[i] == d)) {
+        roots_[i] = d;
+        any = true;
+      }
+    }
+    return any;
   }
 
   void sample(SampleKind kind) {
@@ -210,6 +261,8 @@ class Driver {
   std::unique_ptr<Integrator> integ_;
   std::vector<Clock> clocks_;
   std::vector<int> roots_;
+  std::vector<int> directions_;
+  std::vector<double> guard_buf_;
   std::deque<double> recent_;
   SimulationStats stats_;
   std::vector<std::string> warnings_;

@@ -25,6 +25,14 @@
 /// an instant at which some handler reported a changed vector field or a state
 /// reset, and only then.
 ///
+/// A guard that is exactly zero at a restart (an input sitting on a saturation
+/// limit, say) and leaves zero in an accepted direction is invisible to the root
+/// finders, which take a guard's sign from just after the start. At every restart
+/// the simulator probes such guards at t + δ on the Euler predictor (δ = 10⁻⁶ of the
+/// grid step); one that leaves zero in an accepted direction is applied as an event
+/// at the restart instant (with its own before/after pair of samples). Each guard is
+/// probed once per instant, so a handler that leaves it at zero cannot loop.
+///
 /// Chattering: more than `chatter_max_events` guard events within `chatter_window`
 /// seconds is either an error naming the guard, the time and the state, or (policy
 /// latch) the offending guard is disabled for the rest of the run — its block stays

@@ -304,3 +304,72 @@ TEST(Clock, TickReadsTheSignalsAtItsInstant) {
 }
 
 }  // namespace
+
+namespace {
+
+/// y = ū + a·t with an upper limit at ū: the input starts exactly on the limit.
+class RampFrom : public pztsim::Block {
+ public:
+  RampFrom(std::string n, double start, double slope) : Block(std::move(n)), c_(start), a_(slope) {
+    declare_output({"y", 1, ""});
+  }
+  std::string kind() const override { return "test_ramp_from"; }
+  void outputs(double t, pztsim::ConstVec, pztsim::ConstVec, const pztsim::Inputs&, pztsim::MutVec y) const override {
+    y[0] = c_ + a_ * t;
+  }
+
+ private:
+  double c_, a_;
+};
+
+/// Output min(u, 1) through a mode: linear (0) or clipped (1), guard u − 1 watched
+/// rising in linear mode and 1 − u rising in clipped mode.
+class UpperLimit : public pztsim::Block {
+ public:
+  explicit UpperLimit(std::string n) : Block(std::move(n)) {
+    declare_input({"u", 1, ""});
+    declare_output({"y", 1, ""});
+    declare_discrete({"clipped", "", 0.0});
+    declare_guard({"edge", pztsim::Direction::Rising});
+  }
+  std::string kind() const override { return "test_upper_limit"; }
+  void outputs(double, pztsim::ConstVec, pztsim::ConstVec d, const pztsim::Inputs& u, pztsim::MutVec y) const override {
+    y[0] = d[0] > 0.5 ? 1.0 : u.scalar(0);
+  }
+  void guard_values(double, pztsim::ConstVec, pztsim::ConstVec d, const pztsim::Inputs& u, pztsim::MutVec g) const override {
+    g[0] = d[0] > 0.5 ? 1.0 - u.scalar(0) : u.scalar(0) - 1.0;
+  }
+  pztsim::EventEffect on_guard(int, int, double, pztsim::MutVec, pztsim::MutVec d, const pztsim::Inputs&) const override {
+    d[0] = d[0] > 0.5 ? 0.0 : 1.0;
+    return {true, false};
+  }
+};
+
+// An input that starts exactly on a limit and moves outward: the crossing happens at
+// the start instant, where no root finder can see it. The simulator applies it there.
+TEST(Events, GuardLeavingZeroAtARestartIsAnEventThere) {
+  for (const char* m : {"cvode", "odeint"}) {
+    for (double slope : {100.0, -100.0}) {
+      Diagram dg;
+      dg.add(std::make_shared<RampFrom>("u", 1.0, slope));
+      dg.add(std::make_shared<UpperLimit>("lim"));
+      dg.add(std::make_shared<Lag>("lag", 1e-3));  // something to integrate
+      dg.connect("u", "y", "lim", "u");
+      dg.connect("lim", "y", "lag", "u");
+      dg.finalize();
+      SolverOptions opt;
+      opt.method = m;
+      Recorder rec(dg.signal("lim", "y"));
+      auto res = simulate(dg, dg.make_context(), 5e-3, 1e-3, opt, &rec);
+      const double expect = slope > 0 ? 1.0 : 1.0 + slope * 5e-3;
+      EXPECT_DOUBLE_EQ(rec.v.back(), expect) << m << " slope " << slope;
+      EXPECT_EQ(res.stats.guard_events, slope > 0 ? 1 : 0) << m;
+      if (slope > 0) {
+        ASSERT_EQ(rec.event_t.size(), 1u);
+        EXPECT_EQ(rec.event_t[0], 0.0);
+      }
+    }
+  }
+}
+
+}  // namespace

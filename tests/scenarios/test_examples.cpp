@@ -44,12 +44,13 @@ void expect_common_loop(const Scenario& s) {
   const auto& aw = controller(s, "pid_aw");
   EXPECT_EQ(aw.type, "pid_aw");
   EXPECT_EQ(aw.pid.anti_windup, "back_calculation");
-  EXPECT_EQ(aw.pid.kp, 0.6);
-  EXPECT_EQ(aw.pid.ki, 1500.0);
-  EXPECT_EQ(aw.pid.kd, 1e-4);
-  EXPECT_EQ(aw.pid.tf, 2e-5);
-  EXPECT_EQ(aw.pid.tt, 0.5e-3);
-  EXPECT_EQ(tracking_time(aw.pid), 0.5e-3);
+  // The gains tuned in docs/reproduction.md, as written in the file.
+  EXPECT_DOUBLE_EQ(aw.pid.kp, 0.5184);
+  EXPECT_DOUBLE_EQ(aw.pid.ki, 483.4);
+  EXPECT_DOUBLE_EQ(aw.pid.kd, 1.091e-5);
+  EXPECT_DOUBLE_EQ(aw.pid.tf, 5.011e-5);
+  EXPECT_DOUBLE_EQ(aw.pid.tt, 2.722e-3);
+  EXPECT_DOUBLE_EQ(tracking_time(aw.pid), 2.722e-3);
 
   const double steps[] = {50e-9, 100e-9, 500e-9, 1e-6, 3e-6, 5e-6, 8e-6, 10e-6};
   const char* names[] = {"step_50nm",   "step_100nm",  "step_500nm",  "step_1000nm",

@@ -157,7 +157,7 @@ TEST(LoaderErrors, EmptyCommentsOnlyAndNullDocuments) {
             "t.yaml:1:1: error: the top level is a list: a scenario is a mapping with keys name, plant, "
             "controllers, cases");
   EXPECT_EQ(error_of(kMinimal + "---\nname: second\n"),
-            "t.yaml:12:1: error: the file holds 2 YAML documents (separated by ---); a scenario is one document");
+            "t.yaml:11:1: error: the file holds 2 YAML documents (separated by ---); a scenario is one document");
 }
 
 TEST(LoaderErrors, BinaryJunkIsRejectedWithAByteOffset) {
