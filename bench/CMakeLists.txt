@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+add_executable(bench_paper_table1 bench_paper_table1.cpp)
+target_link_libraries(bench_paper_table1 PRIVATE pztsim_scenarios pztsim_output pztsim_controllers
+  pztsim_models pztsim_core benchmark::benchmark pztsim_warnings)
+target_compile_definitions(bench_paper_table1 PRIVATE PZTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
