@@ -11,6 +11,7 @@
 
 #include "controllers/pid.hpp"
 #include "core/diagram.hpp"
+#include "tests/models/affine_flow.hpp"
 #include "core/error.hpp"
 #include "core/simulator.hpp"
 #include "models/paper_plants.hpp"
@@ -20,6 +21,8 @@
 using namespace pztsim;
 
 namespace {
+
+using pztsim::testing_exact::affine_flow;
 
 // Gains that give a fast, stable loop on (35) and clear windup under ū = 12.5 µm.
 constexpr double kKp = 1.0, kKi = 1000.0, kKd = 4e-4, kTf = 3e-5;
@@ -84,24 +87,6 @@ struct Loop {
     dg.finalize();
   }
 };
-
-/// z(t) of ż = M z + c from the exponential of the augmented matrix.
-Eigen::VectorXd affine_flow(const Eigen::MatrixXd& M, const Eigen::VectorXd& c, const Eigen::VectorXd& z0, double t,
-                            const Eigen::VectorXd& scale) {
-  if (t == 0.0) return z0;
-  const auto n = M.rows();
-  const Eigen::VectorXd inv = scale.cwiseInverse();
-  const Eigen::MatrixXd Ms = inv.asDiagonal() * M * scale.asDiagonal();
-  const Eigen::VectorXd cs = inv.asDiagonal() * c;
-  // The constant input enters as a state ζ ≡ 1 scaled by σ, so that its column is
-  // of the size of the others (a huge column would force many squarings).
-  const double sigma = cs.norm() > 0 ? std::max(Ms.norm(), 1.0 / std::abs(t)) / cs.norm() : 1.0;
-  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  aug.topLeftCorner(n, n) = Ms * t;
-  aug.topRightCorner(n, 1) = cs * sigma * t;
-  const Eigen::MatrixXd E = aug.exp();
-  return scale.asDiagonal() * (E.topLeftCorner(n, n) * inv.asDiagonal() * z0 + E.topRightCorner(n, 1) / sigma);
-}
 
 /// The saturated loop with a continuous PID as a switched affine system in
 /// z = [position, velocity, integral, filter]; mode m is the saturation region.
