@@ -193,7 +193,7 @@ struct ChatterSpec {
 struct SolverSpec {
   std::string type = "cvode";  ///< cvode | odeint
   double rtol = 1e-9;          ///< [1e-14, 1e-2]
-  double atol_scale = 1e-6;    ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
+  double atol_scale = 1e-9;    ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
   double max_step = 0;         ///< s, >= 0 (0: no limit)
   long max_steps = 1000000;    ///< >= 1
   ChatterSpec chatter;
