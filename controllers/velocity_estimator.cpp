@@ -10,7 +10,11 @@ namespace pztsim {
 VelocityEstimator::VelocityEstimator(std::string name, double cutoff_hz, double sample_period)
     : Block(std::move(name)), fc_(cutoff_hz), ts_(sample_period) {
   if (!(fc_ > 0) || !std::isfinite(fc_))
-    throw SimulationError("velocity estimator '" + this->name() + "': cutoff must be > 0 Hz");
+    throw SimulationError("velocity estimator '" + this->name() + "': cutoff = " + std::to_string(fc_) +
+                          " Hz violates cutoff > 0 (finite)");
+  if (!(ts_ >= 0) || !std::isfinite(ts_))
+    throw SimulationError("velocity estimator '" + this->name() + "': sample period = " +
+                          std::to_string(ts_) + " s violates period >= 0 (finite; 0 = continuous)");
   tau_ = 1.0 / (2.0 * std::numbers::pi * fc_);
   alpha_ = ts_ > 0 ? 1.0 - std::exp(-ts_ / tau_) : 0.0;
   declare_input({"y", 1, "m"});

@@ -79,7 +79,7 @@
 
 namespace pztsim {
 
-/// Parameters of the amplifier (defaults: /work/shared/docs/domain-defaults.md, Amplifier).
+/// Parameters of the amplifier (defaults and their sources: docs/models.md, "amplifier").
 struct AmplifierParams {
   double gain = 10.0;       ///< G, V/V, > 0
   double f_bw = 4.97e3;     ///< small-signal bandwidth, Hz, > 0 (τ = 1/(2π f_bw))

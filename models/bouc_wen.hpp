@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// Rate-independent hysteresis of a piezoelectric stack: the Bouc-Wen model in voltage
-/// form (domain-defaults.md, "PZT: Bouc-Wen hysteresis"):
+/// form (docs/models.md, "bouc_wen_pzt"):
 ///
 ///   x_p = d·V − h,
 ///   ḣ   = α·d·V̇ − β·|V̇|·|h|^(n−1)·h − γ·V̇·|h|^n
@@ -51,7 +51,7 @@
 
 namespace pztsim {
 
-/// Parameters of the Bouc-Wen PZT; defaults from domain-defaults.md.
+/// Parameters of the Bouc-Wen PZT; defaults and their sources in docs/models.md.
 struct BoucWenParams {
   double d = 0.28e-6;   ///< m/V, piezoelectric gain (linear stroke per volt)
   double alpha = 0.32;  ///< 1, hysteresis gain α (> 0)

@@ -9,8 +9,8 @@
 ///
 /// The unit step response is 1 + Σ_k w_k (1 − e^{−t/τ_k}); the DC gain 1 + Σ_k w_k.
 ///
-/// log_law_elements() fits the logarithmic law of /work/shared/docs/domain-defaults.md
-/// ("Creep"), y/x ≈ 1 + γ log10(t / t_min) on [t_min, t_max]. Derivation: a continuum
+/// log_law_elements() fits the logarithmic creep law (docs/models.md, "creep")
+/// y/x ≈ 1 + γ log10(t / t_min) on [t_min, t_max]. Derivation: a continuum
 /// of elements with weight density γ per decade of τ over [τ_a, ∞) has the step
 /// response (γ/ln10)·Ein(t/τ_a), Ein(u) = ∫₀ᵘ (1 − e^{−v})/v dv = ln u + γ_E + E1(u),
 /// so for t ≫ τ_a it is exactly γ log10(t e^{γ_E}/τ_a): the slope is γ per decade and

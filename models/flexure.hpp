@@ -5,7 +5,7 @@
 ///
 ///   G(s) = Y(s)/X(s) = Σ_i g_i ω_i² / (s² + 2ζ_i ω_i s + ω_i²),   ω_i = 2π f_i,
 ///
-/// with DC gain Σ_i g_i. Defaults (/work/shared/docs/domain-defaults.md, "Flexure
+/// with DC gain Σ_i g_i. Defaults (docs/models.md, "Flexure
 /// mechanics", both assumed): mode 1 at 2.5 kHz, ζ = 0.02, g = 0.97; mode 2 at 8 kHz,
 /// ζ = 0.02, g = 0.03 (DC gain 1).
 ///
