@@ -1,0 +1,43 @@
+#pragma once
+/// \file
+/// The physical PZT stage chain as one call that adds its blocks to a diagram:
+///
+///   u [V] → amplifier ─ v, v̇ → bouc_wen_pzt ─ x_p → [creep] → flexure ─ y [m] → sensor ─ y_meas [m]
+///
+/// The Bouc-Wen block takes V̇ from the amplifier's state equation (never from a
+/// numerical derivative). Creep, when present, acts on the hysteretic stroke x_p (a
+/// linear operator on the PZT's output, before the mechanics). Block names are
+/// PREFIX + "amp", "pzt", "creep", "flexure", "sensor". The inner loop and the DSP
+/// are added around this chain by the caller.
+
+#include <optional>
+#include <string>
+
+#include "core/diagram.hpp"
+#include "models/amplifier.hpp"
+#include "models/bouc_wen.hpp"
+#include "models/creep.hpp"
+#include "models/flexure.hpp"
+#include "models/sensor.hpp"
+
+namespace pztsim {
+
+struct StageChainParams {
+  AmplifierParams amplifier;
+  BoucWenParams pzt;
+  std::optional<CreepParams> creep;  ///< none by default
+  FlexureParams flexure;
+  SensorParams sensor;
+};
+
+/// Where the chain is fed and read: connect the command to (input_block, "u").
+struct StageChainPorts {
+  std::string input_block;     ///< the amplifier; its input port is "u" (V)
+  std::string amplifier;       ///< outputs "v" (V), "vdot" (V/s), "limited"
+  std::string position_block;  ///< the flexure; output "y" (m), the true position
+  std::string sensor;          ///< output "y_meas" (m)
+};
+
+StageChainPorts add_stage_chain(Diagram& dg, const StageChainParams& p, const std::string& prefix = "");
+
+}  // namespace pztsim

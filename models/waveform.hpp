@@ -1,0 +1,34 @@
+#pragma once
+/// \file
+/// Periodic command sources.
+///
+/// Block kind "sine": y(t) = offset + amplitude · sin(2π f t + phase), with its exact
+/// derivative ẏ(t) = 2π f · amplitude · cos(2π f t + phase). Outputs "y" and "ydot"
+/// in the block's unit (and unit/s). No states: a pure function of time.
+
+#include <string>
+
+#include "core/block.hpp"
+
+namespace pztsim {
+
+struct SineParams {
+  double offset = 0.0;
+  double amplitude = 1.0;
+  double frequency_hz = 1.0;  ///< > 0
+  double phase = 0.0;         ///< rad
+  std::string unit = "V";
+};
+
+class Sine : public Block {
+ public:
+  Sine(std::string name, SineParams p);
+  std::string kind() const override { return "sine"; }
+  using Block::outputs;
+  void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
+
+ private:
+  SineParams p_;
+};
+
+}  // namespace pztsim

@@ -1,0 +1,115 @@
+// The assembled stage chain in open loop: a 1 Hz full-range sine at the amplifier
+// input gives the hysteresis loop of the Bouc-Wen model, carried through the
+// (quasi-static at 1 Hz) flexure; measured over the last period.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "core/error.hpp"
+#include "core/simulator.hpp"
+#include "models/stage_chain.hpp"
+#include "models/waveform.hpp"
+
+using namespace pztsim;
+
+namespace {
+
+struct LoopRecorder : Observer {
+  SignalRef v, y;
+  std::vector<double> t, vs, ys;
+  LoopRecorder(SignalRef a, SignalRef b) : v(a), y(b) {}
+  void sample(const Diagram&, const Context& c, SampleKind) override {
+    t.push_back(c.t);
+    vs.push_back(c.signals[v.offset]);
+    ys.push_back(c.signals[y.offset]);
+  }
+};
+
+/// Largest vertical gap between the rising and falling branches of y(v) over one
+/// period, relative to the span of y: both branches are interpolated on a common grid
+/// of v strictly inside the swing.
+double loop_width_ratio(const LoopRecorder& r, double t0, double t1) {
+  std::vector<std::pair<double, double>> up, down;
+  for (std::size_t i = 1; i < r.t.size(); ++i) {
+    if (r.t[i] < t0 || r.t[i] > t1) continue;
+    (r.vs[i] >= r.vs[i - 1] ? up : down).push_back({r.vs[i], r.ys[i]});
+  }
+  std::sort(up.begin(), up.end());
+  std::sort(down.begin(), down.end());
+  auto at = [](const std::vector<std::pair<double, double>>& b, double v) {
+    auto it = std::lower_bound(b.begin(), b.end(), std::make_pair(v, -1e300));
+    if (it == b.begin()) return it->second;
+    if (it == b.end()) return (it - 1)->second;
+    const auto& [v1, y1] = *(it - 1);
+    const auto& [v2, y2] = *it;
+    return y1 + (y2 - y1) * (v - v1) / (v2 - v1);
+  };
+  const double vmin = std::max(up.front().first, down.front().first);
+  const double vmax = std::min(up.back().first, down.back().first);
+  double width = 0, ymin = 1e300, ymax = -1e300;
+  for (int k = 1; k < 400; ++k) {
+    const double v = vmin + (vmax - vmin) * k / 400.0;
+    width = std::max(width, std::abs(at(down, v) - at(up, v)));
+  }
+  for (const auto& p : up) ymin = std::min(ymin, p.second), ymax = std::max(ymax, p.second);
+  for (const auto& p : down) ymin = std::min(ymin, p.second), ymax = std::max(ymax, p.second);
+  return width / (ymax - ymin);
+}
+
+TEST(StageChain, OpenLoopHysteresisOfAFullRangeSine) {
+  Diagram dg;
+  // 1 Hz, amplifier output −19 … 119 V (inside the −20 … 120 V range).
+  dg.add(std::make_shared<Sine>("cmd", SineParams{5.0, 6.9, 1.0, -M_PI / 2, "V"}));
+  StageChainParams p;
+  p.sensor.sigma = 0;
+  const auto ports = add_stage_chain(dg, p);
+  dg.connect("cmd", "y", ports.input_block, "u");
+  dg.finalize();
+  LoopRecorder rec(dg.signal(ports.amplifier, "v"), dg.signal(ports.position_block, "y"));
+  SolverOptions opt;
+  opt.rtol = 1e-8;
+  opt.atol_scale = 1e-8;
+  const auto res = simulate(dg, dg.make_context(), 2.0, 1e-3, opt, &rec);
+  const double ratio = loop_width_ratio(rec, 1.0, 2.0);
+  std::cout << "  open-loop loop width: " << 100 * ratio << " % of the span\n";
+  EXPECT_GT(ratio, 0.08);
+  EXPECT_LT(ratio, 0.18);
+  // The V̇ reversals of the sine (4 in 2 s) are located; the amplifier never limits.
+  EXPECT_GE(res.stats.guard_events, 4);
+  EXPECT_LE(res.stats.guard_events, 6);
+}
+
+TEST(StageChain, CreepIsInsertedBetweenThePztAndTheFlexure) {
+  Diagram dg;
+  dg.add(std::make_shared<Sine>("cmd", SineParams{1.0, 0.0, 1.0, 0.0, "V"}));
+  StageChainParams p;
+  p.creep = CreepParams{};
+  const auto ports = add_stage_chain(dg, p, "s_");
+  dg.connect("cmd", "y", ports.input_block, "u");
+  dg.finalize();
+  EXPECT_EQ(ports.position_block, "s_flexure");
+  EXPECT_NO_THROW(dg.block_index("s_creep"));
+}
+
+TEST(Sine, OutputAndExactDerivative) {
+  Sine s("s", SineParams{1.0, 2.0, 50.0, 0.3, "V"});
+  EXPECT_EQ(s.outputs()[1].unit, "V/s");
+  double y[2];
+  const Inputs none(nullptr, nullptr, nullptr, 0);
+  for (double t : {0.0, 0.0031, 0.0125}) {
+    s.outputs(t, {}, {}, none, MutVec(y, 2));
+    const double ph = 2 * M_PI * 50 * t + 0.3;
+    EXPECT_NEAR(y[0], 1.0 + 2.0 * std::sin(ph), 1e-15);
+    // Against a central difference of the output itself.
+    double a[2], b[2];
+    const double h = 1e-7;
+    s.outputs(t + h, {}, {}, none, MutVec(a, 2));
+    s.outputs(t - h, {}, {}, none, MutVec(b, 2));
+    EXPECT_NEAR(y[1], (a[0] - b[0]) / (2 * h), 1e-5 * std::abs(2 * M_PI * 50 * 2));
+  }
+  EXPECT_THROW(Sine("bad", SineParams{0, 1, 0, 0, "V"}), SimulationError);
+}
+
+}  // namespace
