@@ -1,0 +1,156 @@
+#include "controllers/precompensator.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace pztsim {
+
+namespace {
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(12);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+void validate(const PrecompensatorParams& p, const std::string& who) {
+  const auto require = [&](bool ok, const char* param, double value, const char* unit, const char* rule) {
+    if (ok && std::isfinite(value)) return;
+    std::string msg = who;
+    msg.append(": parameter ").append(param).append(" = ").append(num(value));
+    if (unit[0] != '\0') msg.append(" ").append(unit);
+    msg.append(" violates ").append(rule);
+    throw SimulationError(msg);
+  };
+  require(p.k_i > 0.0, "k_i", p.k_i, "1/s", "k_i > 0 (finite)");
+  require(p.tau_a > 0.0, "tau_a", p.tau_a, "s", "tau_a > 0 (finite)");
+  require(p.k_p_hat > 0.0, "k_p_hat", p.k_p_hat, "m/V", "k_p_hat > 0 (finite)");
+  require(p.omega_n > 0.0, "omega_n", p.omega_n, "rad/s", "omega_n > 0 (finite)");
+  require(p.zeta_z >= 0.0, "zeta_z", p.zeta_z, "", "zeta_z >= 0 (finite)");
+  require(p.zeta_p > 0.0, "zeta_p", p.zeta_p, "", "zeta_p > 0 (finite)");
+  require(p.error_typical > 0.0, "error_typical", p.error_typical, "m", "error_typical > 0 (finite)");
+}
+
+StateSpaceModel precompensator_model(const PrecompensatorParams& p) {
+  validate(p, "precompensator_model");
+  const int n = p.notch ? 4 : 2;
+  const double K = p.k_i / p.k_p_hat, wn = p.omega_n;
+  StateSpaceModel m;
+  m.A = Eigen::MatrixXd::Zero(n, n);
+  m.B = Eigen::MatrixXd::Zero(n, 1);
+  m.C = Eigen::MatrixXd::Zero(1, n);
+  m.D = Eigen::MatrixXd::Zero(1, 1);
+  m.B(0, 0) = 1.0;                       // İ = e
+  m.A(1, 0) = 1.0 / p.tau_a;             // τ_a ẇ = I − w
+  m.A(1, 1) = -1.0 / p.tau_a;
+  m.C(0, 1) = K;
+  if (p.notch) {
+    m.A(2, 3) = wn;                      // q̇1 = ω_n q2
+    m.A(3, 1) = wn;                      // q̇2 = ω_n (w − q1) − 2ζ_p ω_n q2
+    m.A(3, 2) = -wn;
+    m.A(3, 3) = -2.0 * p.zeta_p * wn;
+    m.C(0, 3) = K * 2.0 * (p.zeta_z - p.zeta_p);
+  }
+  return m;
+}
+
+std::complex<double> precompensator_response(const PrecompensatorParams& p, double omega) {
+  const std::complex<double> s(0.0, omega);
+  std::complex<double> c = p.k_i / p.k_p_hat / (s * (p.tau_a * s + 1.0));
+  if (p.notch) {
+    const double wn = p.omega_n;
+    c *= (s * s + 2.0 * p.zeta_z * wn * s + wn * wn) / (s * s + 2.0 * p.zeta_p * wn * s + wn * wn);
+  }
+  return c;
+}
+
+Precompensator::Precompensator(std::string name, PrecompensatorParams p)
+    : Block(std::move(name)), p_(p), k_(0.0) {
+  std::string who = "precompensator block '";
+  who.append(this->name()).append("'");
+  validate(p_, who);
+  k_ = p_.k_i / p_.k_p_hat;
+
+  const double typ = p_.error_typical / p_.k_i;
+  declare_state({"integral", "m*s", typ, 0.0});
+  declare_state({"lag", "m*s", typ, 0.0});
+  if (p_.notch) {
+    declare_state({"notch1", "m*s", typ, 0.0});
+    declare_state({"notch2", "m*s", typ, 0.0});
+  }
+  declare_discrete({"hold", "", 0.0});
+  declare_input({"r", 1, "m"});
+  declare_input({"y", 1, "m"});
+  declare_input({"limited", 1, ""});
+  if (p_.limit_dir_input) declare_input({"limit_dir", 1, ""});
+  declare_output({"u", 1, "V"});
+  declare_guard({"windup", Direction::Rising});
+
+  declare_parameter({"k_i", p_.k_i, "1/s", "integral gain"});
+  declare_parameter({"tau_a", p_.tau_a, "s", "lag time constant"});
+  declare_parameter({"k_p_hat", p_.k_p_hat, "m/V", "assumed stage DC gain per volt at the amplifier input"});
+  declare_parameter({"omega_n", p_.omega_n, "rad/s", "notch centre frequency"});
+  declare_parameter({"zeta_z", p_.zeta_z, "", "notch zero damping"});
+  declare_parameter({"zeta_p", p_.zeta_p, "", "notch pole damping"});
+  declare_parameter({"notch", p_.notch ? 1.0 : 0.0, "", "1: notch enabled"});
+  declare_parameter({"limit_dir_input", p_.limit_dir_input ? 1.0 : 0.0, "",
+                     "1: saturation direction from input limit_dir, 0: from the sign of u"});
+}
+
+double Precompensator::command(ConstVec x) const {
+  double v = x[1];
+  if (p_.notch) v += 2.0 * (p_.zeta_z - p_.zeta_p) * x[3];
+  return k_ * v;
+}
+
+double Precompensator::windup_drive(ConstVec x, const Inputs& u) const {
+  const double e = u.scalar(0) - u.scalar(1);
+  const double dir = p_.limit_dir_input ? u.scalar(3) : command(x);
+  return dir * e;
+}
+
+void Precompensator::outputs(double, ConstVec x, ConstVec, const Inputs&, MutVec y) const { y[0] = command(x); }
+
+void Precompensator::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec dx) const {
+  const double e = u.scalar(0) - u.scalar(1);
+  const double wn = p_.omega_n;
+  dx[0] = d[0] != 0.0 ? 0.0 : e;
+  dx[1] = (x[0] - x[1]) / p_.tau_a;
+  if (p_.notch) {
+    dx[2] = wn * x[3];
+    dx[3] = wn * (x[1] - x[2]) - 2.0 * p_.zeta_p * wn * x[3];
+  }
+}
+
+void Precompensator::guard_values(double, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const {
+  if (!(u.scalar(2) > 0.5)) {
+    g[0] = -1.0;
+    return;
+  }
+  const double s = windup_drive(x, u);
+  g[0] = d[0] != 0.0 ? -s : s;
+}
+
+EventEffect Precompensator::on_guard(int, int, double, MutVec, MutVec d, const Inputs&) const {
+  d[0] = d[0] != 0.0 ? 0.0 : 1.0;
+  return {true, false};
+}
+
+EventEffect Precompensator::refresh_modes(double, ConstVec x, MutVec d, const Inputs& u) const {
+  const bool hold = d[0] != 0.0;
+  bool want = false;
+  if (u.scalar(2) > 0.5) {
+    const double s = windup_drive(x, u);
+    want = hold ? s >= 0.0 : s > 0.0;
+  }
+  if (want == hold) return {};
+  d[0] = want ? 1.0 : 0.0;
+  return {true, false};
+}
+
+}  // namespace pztsim
