@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 // SLICOT ships no header. Prototype of SB02MD (SLICOT 5.0):
 //   SUBROUTINE SB02MD( DICO, HINV, UPLO, SCAL, SORT, N, A, LDA, G, LDG, Q, LDQ,
@@ -34,12 +35,7 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_value(v, 6); }
 
 void require_square(const MatrixXd& M, Eigen::Index n, const char* name) {
   if (M.rows() != n || M.cols() != n) {

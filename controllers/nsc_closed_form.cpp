@@ -6,16 +6,12 @@
 
 #include "controllers/nsc_design.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace pztsim::nsc::closed_form {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_value(v, 6); }
 
 }  // namespace
 

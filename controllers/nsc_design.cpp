@@ -11,6 +11,7 @@
 #include "controllers/care.hpp"
 #include "controllers/nsc_closed_form.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace pztsim::nsc {
 namespace {
@@ -21,12 +22,7 @@ using Eigen::VectorXd;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_value(v, 6); }
 
 std::string num_full(double v) {
   std::ostringstream os;

@@ -5,18 +5,14 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "models/saturation.hpp"
 
 namespace pztsim {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_value(v); }
 
 const char* aw_name(AntiWindup a) {
   switch (a) {

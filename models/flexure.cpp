@@ -5,17 +5,13 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace pztsim {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_value(v); }
 
 double omega(const FlexureMode& m) { return 2.0 * std::numbers::pi * m.frequency_hz; }
 

@@ -4,17 +4,13 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace pztsim {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_value(v); }
 
 void require(bool ok, const std::string& who, const std::string& what, double value, const std::string& rule) {
   if (!ok) throw SimulationError(who + ": " + what + " = " + num(value) + " violates " + rule);

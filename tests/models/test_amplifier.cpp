@@ -15,6 +15,7 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
+#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/amplifier.hpp"
 #include "models/reference.hpp"
@@ -23,6 +24,8 @@
 using namespace pztsim;
 
 namespace {
+
+using pztsim::testing_util::expect_message;
 
 SolverOptions tight(const std::string& method) {
   SolverOptions o;
@@ -94,15 +97,6 @@ class Trace : public Observer {
   std::vector<Event> events;
 };
 
-void expect_message(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const SimulationError& e) {
-    const std::string m = e.what();
-    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "'" << p << "' not in: " << m;
-  }
-}
 
 /// An independent piecewise-analytic solution of the amplifier for a piecewise-constant
 /// drive target c(t) = G u(t) (a list of (t_k, c_k), t_0 = 0): in each constant segment

@@ -13,12 +13,15 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
+#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/bouc_wen.hpp"
 
 using namespace pztsim;
 
 namespace {
+
+using pztsim::testing_util::expect_message;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -252,15 +255,6 @@ Loop loop_of(const std::vector<Row>& rows, double t0, double period, double vmin
   return loop;
 }
 
-void expect_message(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const SimulationError& e) {
-    const std::string m = e.what();
-    for (const auto& s : parts) EXPECT_NE(m.find(s), std::string::npos) << "'" << s << "' not in: " << m;
-  }
-}
 
 const BoucWenParams kDefaults{};
 constexpr double kV0 = 50.0, kA = 70.0;  // full range −20…120 V

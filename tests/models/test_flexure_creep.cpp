@@ -10,6 +10,7 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
+#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/creep.hpp"
 #include "models/flexure.hpp"
@@ -21,6 +22,9 @@ using namespace pztsim::testing_blocks;
 using cd = std::complex<double>;
 
 namespace {
+
+using pztsim::testing_util::expect_message;
+using pztsim::testing_util::near_rel;
 
 using pztsim::testing_exact::affine_flow;
 constexpr double kPi = std::numbers::pi;
@@ -44,21 +48,7 @@ class GridTrace : public Observer {
   std::vector<std::vector<double>> sig;
 };
 
-::testing::AssertionResult near_rel(double got, double want, double tol, double scale) {
-  if (std::abs(got - want) <= tol * scale) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "got " << got << ", want " << want << ", diff " << got - want
-                                       << " > " << tol << " x " << scale;
-}
 
-void expect_message(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const SimulationError& e) {
-    const std::string m = e.what();
-    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "'" << p << "' not in: " << m;
-  }
-}
 
 /// Maximiser of a unimodal-near-the-peak f on [lo, hi]: a grid of n points, then golden
 /// section on the bracket around the best grid point.

@@ -12,6 +12,7 @@
 #include "core/diagram.hpp"
 #include "tests/models/affine_flow.hpp"
 #include "core/error.hpp"
+#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/paper_plants.hpp"
 #include "models/state_space.hpp"
@@ -23,6 +24,9 @@ using namespace pztsim::testing_blocks;
 using cd = std::complex<double>;
 
 namespace {
+
+using pztsim::testing_util::expect_message;
+using pztsim::testing_util::near_rel;
 
 using pztsim::testing_exact::affine_flow;
 
@@ -51,21 +55,7 @@ Eigen::VectorXd step_state(const StateSpaceModel& m, const Eigen::VectorXd& u0, 
   return affine_flow(m.A, m.B * u0, Eigen::VectorXd::Zero(m.A.rows()), t, scale);
 }
 
-::testing::AssertionResult near_rel(double got, double want, double tol, double scale) {
-  if (std::abs(got - want) <= tol * scale) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "got " << got << ", want " << want << ", diff " << got - want
-                                       << " > " << tol << " x " << scale;
-}
 
-void expect_message(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const SimulationError& e) {
-    const std::string m = e.what();
-    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "'" << p << "' not in: " << m;
-  }
-}
 
 class LinearModels : public ::testing::TestWithParam<std::string> {};
 

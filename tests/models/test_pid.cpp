@@ -13,6 +13,7 @@
 #include "core/diagram.hpp"
 #include "tests/models/affine_flow.hpp"
 #include "core/error.hpp"
+#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/paper_plants.hpp"
 #include "models/reference.hpp"
@@ -21,6 +22,8 @@
 using namespace pztsim;
 
 namespace {
+
+using pztsim::testing_util::expect_message;
 
 using pztsim::testing_exact::affine_flow;
 
@@ -178,15 +181,6 @@ std::vector<double> grid_of(double t_end, double dt) {
   return g;
 }
 
-void expect_message(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const SimulationError& e) {
-    const std::string m = e.what();
-    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "'" << p << "' not in: " << m;
-  }
-}
 
 class PidLoops : public ::testing::TestWithParam<std::string> {};
 

@@ -10,6 +10,7 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
+#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/reference.hpp"
 #include "models/saturation.hpp"
@@ -18,6 +19,8 @@
 using namespace pztsim;
 
 namespace {
+
+using pztsim::testing_util::expect_message;
 
 SolverOptions tight(const std::string& method) {
   SolverOptions o;
@@ -127,15 +130,6 @@ class Trace : public Observer {
   std::vector<Event> events;
 };
 
-void expect_message(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const SimulationError& e) {
-    const std::string m = e.what();
-    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "'" << p << "' not in: " << m;
-  }
-}
 
 class HybridModels : public ::testing::TestWithParam<std::string> {};
 
