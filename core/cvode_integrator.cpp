@@ -114,7 +114,8 @@ class CvodeIntegrator final : public Integrator {
     }
     if (flag < 0)
       throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) + " s: " +
-                            CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_));
+                                CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_),
+                            flag == CV_TOO_MUCH_WORK ? FailureReason::too_many_steps : FailureReason::solver_error);
     t_ = tret;
     std::memcpy(x, y_.data(), sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
     Outcome out;

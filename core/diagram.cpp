@@ -191,7 +191,8 @@ void Diagram::evaluate(double t, const double* x, const double* d, double* signa
     for (int k = 0; k < ny; ++k)
       if (std::isnan(signals[y_off_[b] + k]))
         throw SimulationError("block '" + blk.name() + "' (" + blk.kind() + ") left output value " +
-                              std::to_string(k) + " NaN at t = " + std::to_string(t) + " s");
+                              std::to_string(k) + " NaN at t = " + std::to_string(t) + " s",
+                              FailureReason::non_finite);
   }
 }
 

@@ -46,10 +46,19 @@ class ScenarioError : public std::runtime_error {
 };
 
 /// A controller design that cannot be carried out with the given data
-/// (for example ū_s ≤ 0 or Q̄ not positive definite).
+/// (for example ū_s ≤ 0 or Q̄ not positive definite). `parameter` names the design
+/// input to blame, so that the scenario layer can report the error at its key:
+/// "omega", "zeta", "Q", "r", "rho_n", "interim_rho", "interim_count", "rho_margin",
+/// "increase_omega", "design_model", "step" (the case's step), "u_bar"; empty when
+/// no single input is to blame.
 class DesignError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit DesignError(const std::string& message, std::string parameter = "")
+      : std::runtime_error(message), parameter_(std::move(parameter)) {}
+  const std::string& parameter() const { return parameter_; }
+
+ private:
+  std::string parameter_;
 };
 
 /// A numerical routine failed (SLICOT, LAPACK, a residual check).
@@ -58,10 +67,33 @@ class NumericalError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Why a simulation stopped, for the closed list of run failures
+/// (output/run_record.hpp, kFailureReasons): the integrator gave up, took too many
+/// steps, a guard chattered, a signal became NaN; `internal` for everything else
+/// (a bad diagram, a block given bad parameters: a pztsim bug once a scenario has
+/// loaded, since the loader builds every run's loop).
+enum class FailureReason { solver_error, too_many_steps, chattering, non_finite, internal };
+
+inline const char* failure_reason_name(FailureReason r) {
+  switch (r) {
+    case FailureReason::solver_error: return "solver_error";
+    case FailureReason::too_many_steps: return "too_many_steps";
+    case FailureReason::chattering: return "chattering";
+    case FailureReason::non_finite: return "non_finite";
+    case FailureReason::internal: return "internal";
+  }
+  return "internal";
+}
+
 /// The simulation could not go on (a SUNDIALS failure, chattering, a bad diagram).
 class SimulationError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit SimulationError(const std::string& message, FailureReason reason = FailureReason::internal)
+      : std::runtime_error(message), reason_(reason) {}
+  FailureReason reason() const { return reason_; }
+
+ private:
+  FailureReason reason_;
 };
 
 }  // namespace pztsim

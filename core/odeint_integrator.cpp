@@ -79,13 +79,14 @@ class OdeintIntegrator final : public Integrator {
       }
       if (++steps_here > options_.max_steps)
         throw SimulationError("odeint: more than " + std::to_string(options_.max_steps) +
-                              " steps before t = " + std::to_string(target) + " s");
+                              " steps before t = " + std::to_string(target) + " s",
+                              FailureReason::too_many_steps);
       auto sysfn = [this](const State& z, State& dz, double t) { this->rhs_scaled(z, dz, t); };
       dense_->do_step(sysfn);
       ++steps_;
       last_dt_ = dense_->current_time() - dense_->previous_time();
       if (!std::isfinite(dense_->current_time()) || dense_->current_time() <= t_cur)
-        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s");
+        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s", FailureReason::solver_error);
     }
   }
 

@@ -246,7 +246,7 @@ class Driver {
         << blk.guards()[k].name << "' at t = " << ctx_.t << " s; state x = [";
     for (std::size_t i = 0; i < ctx_.x.size(); ++i) msg << (i ? ", " : "") << ctx_.x[i];
     msg << "]";
-    if (opt_.chatter_policy == ChatterPolicy::Error) throw SimulationError(msg.str());
+    if (opt_.chatter_policy == ChatterPolicy::Error) throw SimulationError(msg.str(), FailureReason::chattering);
     sys_.mask_guard(dg_.guard_offset(b) + k);
     warnings_.push_back(msg.str() + "; guard latched (disabled) for the rest of the run");
     recent_.clear();

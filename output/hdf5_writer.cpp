@@ -670,7 +670,7 @@ void write_bode_hdf5(const std::filesystem::path& file, const FileInfo& info, co
     for (const auto& [k, v] : b.numbers) l.attr_double(k, v);
     write_curve(l, "linearized", b.linearized);
     if (!b.sweep.f_hz.empty()) write_curve(l, "sweep", b.sweep);
-    write_curve(l, "model1", b.model1);
+    if (!b.model1.f_hz.empty()) write_curve(l, "model1", b.model1);  // only when the scenario asks for it
   });
 }
 

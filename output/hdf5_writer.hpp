@@ -40,7 +40,8 @@ void write_hdf5(const std::filesystem::path& file, const FileInfo& info,
 
 /// Writes a frequency response (pztsim bode) to `file`, atomically as write_hdf5:
 /// root attributes as there, and group /bode with attributes input, output,
-/// operating_point and the numbers of `b`, and subgroups linearized, [sweep], model1,
+/// operating_point and the numbers of `b`, and subgroups linearized, [sweep], [model1]
+/// (each bracketed one only when its curve is not empty),
 /// each with datasets f (Hz), mag_db (dB), phase_deg (deg) [, residual (1)].
 void write_bode_hdf5(const std::filesystem::path& file, const FileInfo& info, const BodeRecord& b);
 

@@ -80,10 +80,28 @@ struct Metrics {
   double overshoot = NaN;        ///< fraction of the step (0.1 = 10 %)
   double iae = NaN;              ///< ∫|y − r| dt, m·s
   double peak_abs_u = NaN;       ///< max |u|, m
-  double saturated_time_s = NaN; ///< total time with the input saturated, s
+  /// Total time with any limit of the loop active, s (the union of the limits
+  /// below: time on two limits at once counts once).
+  double saturated_time_s = NaN;
+  /// Time on each limit, s; NaN where the loop has no such limit (no DAC and no
+  /// amplifier outside a stage_chain plant).
+  double saturated_command_s = NaN;    ///< the command clip sigma_p at +-u_bar (and the NSC's sigma_s)
+  double saturated_dac_s = NaN;        ///< the DAC held at the end of its range (stage_chain)
+  double saturated_amp_range_s = NaN;  ///< the amplifier at v_min or v_max (stage_chain)
+  double saturated_amp_slew_s = NaN;   ///< the amplifier slew-rate (current) limit (stage_chain)
   int switches = 0;              ///< number of level switches
   double band_m = NaN;           ///< settling band δ used for settling_time_s, m
 };
+
+/// Why a run failed: the closed list of numerical and physical reasons a scenario
+/// that validates can still fail for at run time (docs/hdf5-format.md).
+///   solver_error    the integrator gave up (CVODE error or Odeint step failure)
+///   too_many_steps  more than solver.max_steps internal steps in one output interval
+///   chattering      more than solver.chatter.max_events guard events within its window
+///   non_finite      a block produced NaN (or the state became non-finite)
+///   internal        anything else: a pztsim bug, reported with its message
+inline constexpr const char* kFailureReasons[] = {"solver_error", "too_many_steps", "chattering", "non_finite",
+                                                   "internal"};
 
 /// Counters reported by the ODE solver and the hybrid-event machinery.
 struct SolverStats {
@@ -98,7 +116,14 @@ struct RunRecord {
   std::string id;
   std::string controller, controller_type, case_name;
   double step_m = 0;
-  std::string status = "ok", message;  ///< status "ok" | "failed"
+  std::string status = "ok", message;  ///< status "ok" | "failed"; message: the failure, or the warnings
+  std::string failure;                 ///< status failed: one of kFailureReasons; else empty
+  /// Plausibility warnings of the run (a limit the run ends on, a step inside the
+  /// settling band, a chatter latch...), each one sentence; also joined into message.
+  std::vector<std::string> warnings;
+  /// The limit the run ends on, or empty: "command clip", "DAC range",
+  /// "amplifier v_min", "amplifier v_max", "amplifier slew".
+  std::string end_limit;
   Trace trace;
   std::vector<SwitchEvent> events;
   std::vector<LevelDesign> design;     ///< empty for controllers other than nsc

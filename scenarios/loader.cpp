@@ -21,6 +21,7 @@
 
 #include "core/error.hpp"
 #include "scenarios/params.hpp"
+#include "scenarios/preflight.hpp"
 
 namespace pztsim::scenario {
 namespace {
@@ -391,30 +392,33 @@ class Reader : public VisitorBase<Reader> {
   /// failed cross-field rule.
   void finish() {
     check_unknown();
-    if (pending_) {
-      std::string p = pending_->path;
-      YAML::Mark mark;
-      for (;;) {
-        const auto it = marks_.find(p);
-        if (it != marks_.end()) {
-          mark = it->second;
-          break;
-        }
-        const auto cut = p.find_last_of(".[");
-        if (cut == std::string::npos) {
-          if (!p.empty()) {
-            p.clear();
-            continue;
-          }
-          break;
-        }
-        p.resize(cut);
+    if (pending_) fail_at(pending_->path, pending_->path + " " + pending_->message);
+  }
+
+  /// Reports `message` at the key `path` (or, when the file does not write it, at the
+  /// nearest enclosing key that it writes); a rule broken by a --set option may name
+  /// a key of the file, so the options applied are appended then.
+  [[noreturn]] void fail_at(const std::string& path, const std::string& message) const {
+    std::string p = path;
+    YAML::Mark mark;
+    for (;;) {
+      const auto it = marks_.find(p);
+      if (it != marks_.end()) {
+        mark = it->second;
+        break;
       }
-      // A rule broken by a --set option may name a key of the file: say which
-      // options were applied.
-      const std::string note = rep_.from_option(pending_->path) ? "" : rep_.options_note();
-      rep_.fail(pending_->path, mark, pending_->path + " " + pending_->message + note);
+      const auto cut = p.find_last_of(".[");
+      if (cut == std::string::npos) {
+        if (!p.empty()) {
+          p.clear();
+          continue;
+        }
+        break;
+      }
+      p.resize(cut);
     }
+    const std::string note = rep_.from_option(path) ? "" : rep_.options_note();
+    rep_.fail(path, mark, message + note);
   }
 
   void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view,
@@ -1017,6 +1021,14 @@ Scenario load_text(const std::string& text, const std::string& where, const std:
     visit(reader, s);
     reader.finish();
     s.source_file = where;
+    // What building the runs checks (the designs, the state sources, the loops) is
+    // checked here too, so that a scenario that loads fails at run time only for a
+    // numerical or physical reason (scenarios/preflight.hpp).
+    try {
+      check_buildable(s);
+    } catch (const ConfigIssue& e) {
+      reader.fail_at(e.key_path(), e.what());
+    }
     return s;
   } catch (const YAML::Exception& e) {
     if (e.mark.is_null()) throw ScenarioError(where, std::nullopt, std::nullopt, e.msg);

@@ -295,6 +295,9 @@ struct BodeSpec {
   double settle_time = 20e-3;          ///< s, >= 0: settle at least this long
   int measure_periods = 3;             ///< >= 1
   int samples_per_period = 64;         ///< >= 8
+  /// A reference response drawn and compared beside the plant's: none, or the
+  /// paper's plant (1) with tau0 = 0.8 ms, tau1 = 32 us (Fig. 2).
+  std::string reference = "none";      ///< none | plant1
 };
 
 struct Scenario {
@@ -825,6 +828,8 @@ void visit(V& v, Scenario& s) {
     v.integer("measure_periods", b.measure_periods, Constraint::at_least(1), "whole periods measured");
     v.integer("samples_per_period", b.samples_per_period, Constraint::at_least(8),
               "uniform samples per period for the correlation");
+    v.choice("reference", b.reference, {"none", "plant1"},
+             "a reference response beside the plant's: none, or the paper's plant (1) (Fig. 2)");
   }, "the frequency response of pztsim bode");
 
   if (s.output.file.empty() && !s.name.empty()) s.output.file = "results/" + s.name + ".h5";

@@ -30,6 +30,7 @@ bode:
   settle_time: "20 ms"
   measure_periods: 3
   samples_per_period: 64
+  reference: plant1      # draw and compare the paper's plant (1) beside the chain (Fig. 2)
 solver:
   rtol: 1e-8
   atol_scale: 1e-8

@@ -1,0 +1,93 @@
+// pztsim run: every controller x case, HDF5 + CSV, the comparison table.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "cli/commands.hpp"
+#include "output/comparison.hpp"
+#include "output/hdf5_writer.hpp"
+#include "pztsim/version.hpp"
+#include "scenarios/loader.hpp"
+#include "scenarios/runner.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pztsim::cli {
+namespace {
+
+std::vector<std::string> controller_names(const scenario::Scenario& s) {
+  std::vector<std::string> v;
+  for (const auto& c : s.controllers) v.push_back(c.name);
+  return v;
+}
+std::vector<std::string> case_names(const scenario::Scenario& s) {
+  std::vector<std::string> v;
+  for (const auto& k : s.cases) v.push_back(k.name);
+  return v;
+}
+
+}  // namespace
+
+int cmd_run(const Args& a) {
+  const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  fs::path out = a.output.empty() ? fs::path(s.output.file) : fs::path(a.output);
+  if (out.extension() != ".h5") {
+    std::cerr << out.string() << ": error: the output file must end in .h5\n";
+    return kExitUsage;
+  }
+  if (out.has_parent_path() && !fs::exists(out.parent_path())) fs::create_directories(out.parent_path());
+
+  scenario::RunOptions opt;
+  const auto total = s.controllers.size() * s.cases.size();
+  if (!a.quiet)
+    std::cerr << "pztsim: " << s.name << ": " << s.controllers.size() << " controllers x "
+              << s.cases.size() << " cases = " << total << " runs, " << s.duration * 1e3
+              << " ms each, solver " << s.solver.type << "\n";
+  opt.progress = [&](std::size_t i, std::size_t n, const output::RunRecord& r) {
+    if (a.quiet) return;
+    char line[256];
+    std::snprintf(line, sizeof line, "  [%2zu/%zu] %-10s %-14s %-6s %7.1f ms wall%s%s\n", i, n,
+                  r.controller.c_str(), r.case_name.c_str(), r.status.c_str(), r.wall_time_s * 1e3,
+                  r.status == "ok" ? "" : ": ", r.status == "ok" ? "" : r.message.c_str());
+    std::cerr << line;
+  };
+  const auto runs = scenario::run_all(s, opt);
+
+  output::FileInfo info;
+  info.software_version = kVersion;
+  info.scenario_yaml = scenario::resolved_yaml(s);
+  info.created_utc = output::utc_now_iso8601();
+  info.scenario_file = s.source_file;
+  output::write_hdf5(out, info, runs);
+
+  const auto table = output::make_comparison(runs, controller_names(s), case_names(s), s.baseline);
+  fs::path csv = out;
+  csv.replace_extension(".csv");
+  output::write_csv(table, csv);
+  std::cout << output::format_table(table);
+  for (const auto& r : runs)
+    if (!std::isnan(r.loop_width_ratio)) {
+      char line[256];
+      std::snprintf(line, sizeof line, "%s on %s: hysteresis loop width %.2f %% of the span (last period, y against %s)\n",
+                    r.controller.c_str(), r.case_name.c_str(), 100 * r.loop_width_ratio,
+                    r.trace.command_unit == "V" ? "v_amp" : "r");
+      std::cout << line;
+    }
+  if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " and " << csv.string() << "\n";
+
+  bool failed = false;
+  for (const auto& r : runs) failed |= r.status != "ok";
+  return failed ? kExitRunFailed : kExitOk;
+}
+
+int cmd_validate(const Args& a) {
+  const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  std::cout << s.source_file << ": ok: scenario '" << s.name << "', " << s.controllers.size()
+            << " controllers, " << s.cases.size() << " cases, plant " << s.plant.type << "\n";
+  return kExitOk;
+}
+
+}  // namespace pztsim::cli

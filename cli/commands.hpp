@@ -1,0 +1,35 @@
+#pragma once
+/// \file
+/// The subcommands of the `pztsim` program, one source file each (cli/cmd_*.cpp);
+/// cli/main.cpp parses the command line and dispatches.
+///
+/// Exit codes: 0 success; 1 when a run failed (the file is still written, with each
+/// run's status); 2 for a usage or scenario error (nothing is written).
+
+#include <string>
+#include <vector>
+
+namespace pztsim::cli {
+
+inline constexpr int kExitOk = 0, kExitRunFailed = 1, kExitUsage = 2;
+
+/// Everything the subcommands read from the command line.
+struct Args {
+  std::string scenario;             ///< the scenario file (run, design, bode, validate)
+  std::string output;               ///< -o
+  std::vector<std::string> sets;    ///< --set PATH=VALUE
+  bool json = false;                ///< design --json
+  bool quiet = false;               ///< -q: no progress output (errors are still printed)
+  bool no_png = false;              ///< bode --no-png
+  std::string file;                 ///< plot: the result file
+  std::vector<std::string> cases;   ///< plot --cases
+};
+
+int cmd_run(const Args& a);
+int cmd_design(const Args& a);
+int cmd_bode(const Args& a);
+int cmd_validate(const Args& a);
+int cmd_plot(const Args& a);
+int cmd_list();
+
+}  // namespace pztsim::cli

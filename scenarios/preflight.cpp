@@ -1,0 +1,48 @@
+#include "scenarios/preflight.hpp"
+
+#include "core/diagram.hpp"
+#include "core/error.hpp"
+#include "output/run_record.hpp"
+#include "scenarios/block_factories.hpp"
+
+namespace pztsim::scenario {
+
+std::string controller_path(std::size_t i) { return "controllers[" + std::to_string(i) + "]"; }
+std::string case_path(std::size_t k) { return "cases[" + std::to_string(k) + "]"; }
+
+namespace {
+
+/// The key a design input of nsc::design stands for (DesignError::parameter()).
+std::string design_key(const std::string& parameter, std::size_t ci, std::size_t ki) {
+  if (parameter == "step") return case_path(ki) + ".step";
+  if (parameter == "u_bar") return "plant.u_bar";
+  if (parameter.empty()) return controller_path(ci);
+  return controller_path(ci) + "." + parameter;
+}
+
+}  // namespace
+
+void check_buildable(const Scenario& s) {
+  for (std::size_t ci = 0; ci < s.controllers.size(); ++ci) {
+    const ControllerSpec& c = s.controllers[ci];
+    for (std::size_t ki = 0; ki < s.cases.size(); ++ki) {
+      const CaseSpec& k = s.cases[ki];
+      const std::string run = "controller '" + c.name + "' on case '" + k.name + "'";
+      try {
+        Diagram dg;
+        output::RunRecord rec;
+        build_loop(s, c, k, dg, rec);
+      } catch (const ConfigIssue&) {
+        throw;
+      } catch (const DesignError& e) {
+        const std::string key = design_key(e.parameter(), ci, ki);
+        throw ConfigIssue(key, key + ": the design of " + run + " fails: " + e.what());
+      } catch (const std::exception& e) {
+        const std::string key = controller_path(ci);
+        throw ConfigIssue(key, key + ": the loop of " + run + " cannot be built: " + e.what());
+      }
+    }
+  }
+}
+
+}  // namespace pztsim::scenario
