@@ -1,6 +1,7 @@
 #include "controllers/nsc_design.hpp"
 
 #include <algorithm>
+#include <complex>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -49,18 +50,76 @@ void validate_model(const DesignModel& m) {
   const Eigen::Index n = m.A.rows();
   if (n < 1 || m.A.cols() != n || m.B.size() != n || m.C.size() != n) {
     throw DesignError("design model has inconsistent sizes: A " + std::to_string(m.A.rows()) +
-                      "x" + std::to_string(m.A.cols()) + ", B " + std::to_string(m.B.size()) +
-                      ", C " + std::to_string(m.C.size()));
+                          "x" + std::to_string(m.A.cols()) + ", B " + std::to_string(m.B.size()) +
+                          ", C " + std::to_string(m.C.size()),
+                      "design_model");
   }
   if (!m.A.allFinite() || !m.B.allFinite() || !m.C.allFinite()) {
-    throw DesignError("design model has non-finite entries");
+    throw DesignError("design model has non-finite entries", "design_model");
   }
+  // Stabilisable: every eigenvalue λ with Re λ >= 0 passes the PBH test
+  // rank [A − λI, B] = n (computed on the complex matrix by its singular values).
   const Eigen::VectorXcd ev = m.A.eigenvalues();
-  const double max_re = ev.real().maxCoeff();
-  if (!(max_re < 0.0)) {
-    throw DesignError("design model A is not Hurwitz (largest real part of an eigenvalue " +
-                      num(max_re) + "); H = -(C A^-1 B)^-1 of (4) needs a stable A");
+  const double scale = std::max(m.A.cwiseAbs().maxCoeff(), 1.0);
+  for (Eigen::Index i = 0; i < ev.size(); ++i) {
+    if (ev(i).real() < 0.0) continue;
+    Eigen::MatrixXcd pbh(n, n + 1);
+    pbh.leftCols(n) = m.A.cast<std::complex<double>>() -
+                      ev(i) * Eigen::MatrixXcd::Identity(n, n);
+    const double bmax = m.B.cwiseAbs().maxCoeff();
+    pbh.col(n) = (bmax > 0.0 ? VectorXd(m.B * (scale / bmax)) : VectorXd(m.B)).cast<std::complex<double>>();
+    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(pbh).singularValues();
+    if (!(sv(n - 1) > 1e-10 * sv(0))) {
+      throw DesignError("design model (A, B) is not stabilisable: the mode at s = " + num(ev(i).real()) +
+                            (ev(i).imag() != 0.0 ? " + " + num(ev(i).imag()) + "j" : std::string()) +
+                            " 1/s (Re >= 0) cannot be moved by the input (rank [A - sI, B] < " +
+                            std::to_string(n) + "): no state feedback stabilises it",
+                        "design_model");
+    }
   }
+}
+
+/// The steady state of a constant step y_r, from [A B; C 0]·[x_r; u_r] = [0; y_r]:
+/// x_r and u_r per unit of y_r. For a Hurwitz A this is x_r = −A⁻¹B̃H, u_r = H =
+/// −(C A⁻¹ B̃)⁻¹ of (4); it also covers integrating models (a double integrator
+/// has u_r = 0). The system is solved after scaling its rows and columns to unit
+/// largest entry, and a rank below n + 1 (relative pivot below 1e-12) means that no
+/// constant input holds the output at a step: the model has a zero at s = 0.
+struct SteadyState {
+  VectorXd x_per_m;   ///< x_r / y_r
+  double u_per_m;     ///< u_r / y_r = H
+};
+
+SteadyState steady_state(const DesignModel& m) {
+  const Eigen::Index n = m.A.rows();
+  MatrixXd M = MatrixXd::Zero(n + 1, n + 1);
+  M.topLeftCorner(n, n) = m.A;
+  M.topRightCorner(n, 1) = m.B;
+  M.bottomLeftCorner(1, n) = m.C;
+  VectorXd r = VectorXd::Zero(n + 1), c = VectorXd::Zero(n + 1);
+  for (Eigen::Index i = 0; i <= n; ++i) {
+    const double rmax = M.row(i).cwiseAbs().maxCoeff();
+    r(i) = rmax > 0.0 ? 1.0 / rmax : 1.0;
+  }
+  const MatrixXd Mr = r.asDiagonal() * M;
+  for (Eigen::Index j = 0; j <= n; ++j) {
+    const double cmax = Mr.col(j).cwiseAbs().maxCoeff();
+    c(j) = cmax > 0.0 ? 1.0 / cmax : 1.0;
+  }
+  const MatrixXd Ms = Mr * c.asDiagonal();
+  Eigen::FullPivLU<MatrixXd> lu(Ms);
+  lu.setThreshold(1e-12);
+  if (lu.rank() < n + 1) {
+    throw DesignError("the design model has no steady state for a constant step: [A B; C 0] has rank " +
+                          std::to_string(lu.rank()) + " < " + std::to_string(n + 1) +
+                          " (a zero of C (sI - A)^-1 B at s = 0, or an output that does not see the "
+                          "input): no constant input holds y at y_r",
+                      "design_model");
+  }
+  VectorXd rhs = VectorXd::Zero(n + 1);
+  rhs(n) = r(n);
+  const VectorXd z = c.asDiagonal() * lu.solve(rhs);
+  return {z.head(n), z(n)};
 }
 
 /// Validated explicit Q̄: n×n, symmetric, positive definite.
@@ -68,40 +127,51 @@ MatrixXd validate_explicit_Q(const MatrixXd& Q, Eigen::Index n) {
   if (Q.rows() != n || Q.cols() != n) {
     throw DesignError("explicit Q is " + std::to_string(Q.rows()) + "x" +
                       std::to_string(Q.cols()) + ", expected " + std::to_string(n) + "x" +
-                      std::to_string(n));
+                      std::to_string(n), "Q");
   }
-  if (!Q.allFinite()) throw DesignError("explicit Q has non-finite entries");
+  if (!Q.allFinite()) throw DesignError("explicit Q has non-finite entries", "Q");
   const double scale = Q.cwiseAbs().maxCoeff();
   const double asym = (Q - Q.transpose()).cwiseAbs().maxCoeff();
   if (asym > 1e-12 * scale) {
-    throw DesignError("explicit Q is not symmetric (max |Q - Q^T| = " + num(asym) + ")");
+    throw DesignError("explicit Q is not symmetric (max |Q - Q^T| = " + num(asym) + ")", "Q");
   }
   const MatrixXd Qs = 0.5 * (Q + Q.transpose());
   Eigen::LLT<MatrixXd> llt(Qs);
   if (llt.info() != Eigen::Success || !(scale > 0.0)) {
     Eigen::SelfAdjointEigenSolver<MatrixXd> es(Qs, Eigen::EigenvaluesOnly);
     throw DesignError("explicit Q is not positive definite (min eigenvalue " +
-                      num(es.eigenvalues().minCoeff()) + ")");
+                      num(es.eigenvalues().minCoeff()) + ")", "Q");
   }
   return Qs;
 }
 
-/// Q̄ = r·diag(q1, q2) from (36)–(38), after checking (39) and (40).
+/// Q̄ = r·diag(q1, q2) from (36)–(38), after checking (39) and (40). With
+/// `warn_only` a violated (39) or (40) is appended to `violations` instead of
+/// thrown (design option checks: warn): (39)–(40) are sufficient for Q̄ > 0, and
+/// the CARE may still have a stabilising solution with a slightly indefinite Q̄.
 MatrixXd pole_placement_Q(const CompanionData& c, double b, double omega, double zeta,
-                          double r) {
-  if (!std::isfinite(omega) || !(omega > std::sqrt(std::abs(c.a1)))) {
-    throw DesignError("omega = " + num(omega) + " violates (39): omega > sqrt|a1| = " +
-                      num(std::sqrt(std::abs(c.a1))) + " (q1 of (37) would be <= 0)");
+                          double r, bool warn_only, std::vector<std::string>* violations) {
+  const auto violated = [&](const std::string& message, const char* parameter) {
+    if (!warn_only) throw DesignError(message, parameter);
+    if (violations) violations->push_back(message);
+  };
+  if (!std::isfinite(omega) || !(omega > 0.0)) {
+    throw DesignError("omega = " + num(omega) + " rad/s must be finite and > 0", "omega");
+  }
+  if (!(omega > std::sqrt(std::abs(c.a1)))) {
+    violated("omega = " + num(omega) + " violates (39): omega > sqrt|a1| = " +
+                 num(std::sqrt(std::abs(c.a1))) + " (q1 of (37) is <= 0)",
+             "omega");
   }
   const double bound = closed_form::eq40_zeta_squared_bound(omega, c.a1, c.a2);
   if (!std::isfinite(zeta) || !(zeta > 0.0) || !(zeta <= 1.0)) {
-    throw DesignError("zeta = " + num(zeta) + " violates (40): 0 < zeta <= 1 required");
+    throw DesignError("zeta = " + num(zeta) + " violates (40): 0 < zeta <= 1 required", "zeta");
   }
   if (!(zeta * zeta > bound)) {
-    throw DesignError("zeta = " + num(zeta) +
-                      " violates (40): zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
-                      num(bound) + " (zeta^2 = " + num(zeta * zeta) + ", omega = " +
-                      num(omega) + "; q2 of (38) would be <= 0)");
+    violated("zeta = " + num(zeta) + " violates (40): zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
+                 num(bound) + " (zeta^2 = " + num(zeta * zeta) + ", omega = " + num(omega) +
+                 "; q2 of (38) is <= 0)",
+             "zeta");
   }
   MatrixXd Q = MatrixXd::Zero(2, 2);
   Q(0, 0) = r * closed_form::q1(omega, c.a1, b);
@@ -264,28 +334,25 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
     throw DesignError("give either interim_rho or interim_count, not both");
   }
 
-  // (4), (5), (7), (34).
-  const auto lu = A.partialPivLu();
-  const VectorXd Ainv_B = lu.solve(Bt);
-  const double dc = model.C.dot(Ainv_B);  // C A⁻¹ B̃
-  if (!(std::abs(dc) > 0.0) || !std::isfinite(dc)) {
-    throw DesignError("C A^-1 B = " + num(dc) + ": H = -(C A^-1 B)^-1 of (4) is undefined");
-  }
+  // (4), (5), (7), (34), with the feedforward from the steady-state equations.
+  const SteadyState ss = steady_state(model);
   Design d;
   d.step = y_r;
-  d.H = -1.0 / dc;
+  d.H = ss.u_per_m;
   d.u_bar = u_bar;
   d.u_s_bar = u_bar - std::abs(d.H * y_r);
   if (!(d.u_s_bar > 0.0)) {
     throw DesignError("u_s_bar = u_bar - |H y_r| = " + num(d.u_s_bar) +
-                      " <= 0 (5): u_bar = " + num(u_bar) + " m, H = " + num(d.H) +
-                      ", y_r = " + num(y_r) + " m, |H y_r| = " + num(std::abs(d.H * y_r)) +
-                      " m; the step is beyond the actuator range");
+                          " <= 0 (5): u_bar = " + num(u_bar) + " m, H = " + num(d.H) +
+                          ", y_r = " + num(y_r) + " m, |H y_r| = " + num(std::abs(d.H * y_r)) +
+                          " m; the step is beyond the actuator range (|y_r| < " +
+                          num(u_bar / std::abs(d.H)) + " m is reachable)",
+                      "step");
   }
   d.r = spec.r;
   d.B = Bt * d.u_s_bar;
   const VectorXd Bn = d.B.col(0);
-  d.x_r = -Ainv_B * (d.H * y_r);
+  d.x_r = ss.x_per_m * y_r;
   d.x0 = -d.x_r;  // x_p0 = 0
   d.rho_star = kNaN;
 
@@ -293,33 +360,38 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   const std::optional<CompanionData> comp = as_companion(model);
   const bool from_omega = spec.omega.has_value() || spec.zeta.has_value();
   double omega = kNaN, zeta = kNaN;
+  std::vector<std::string> violations;  // (39), (40) with checks: warn
   if (from_omega) {
-    if (spec.Q) throw DesignError("give either Q or omega/zeta, not both");
+    if (spec.Q) throw DesignError("give either Q or omega/zeta, not both", "Q");
     if (!spec.omega || !spec.zeta) {
-      throw DesignError("Q from (36)-(38) needs both omega and zeta");
+      throw DesignError("Q from (36)-(38) needs both omega and zeta", spec.omega ? "zeta" : "omega");
     }
     if (!comp) {
       throw DesignError("omega/zeta (Q from (36)-(38)) apply to the 2nd-order companion "
                         "model [[0,1],[a1,a2]], B=[0;b], C=[1,0] only; give Q explicitly "
-                        "for this " + std::to_string(n) + "-state model");
+                        "for this " + std::to_string(n) + "-state model",
+                        "omega");
     }
     omega = *spec.omega;
     zeta = *spec.zeta;
-    d.Q = pole_placement_Q(*comp, comp->b_tilde * d.u_s_bar, omega, zeta, spec.r);
+    d.Q = pole_placement_Q(*comp, comp->b_tilde * d.u_s_bar, omega, zeta, spec.r, spec.warn_only, &violations);
   } else if (spec.Q) {
     d.Q = validate_explicit_Q(*spec.Q, n);
   } else {
-    throw DesignError("no weighting given: set omega and zeta, or Q");
+    throw DesignError("no weighting given: set omega and zeta, or Q", "omega");
   }
   if (spec.increase_omega) {
-    if (!from_omega) throw DesignError("increase_omega needs omega/zeta, not an explicit Q");
+    if (!from_omega) throw DesignError("increase_omega needs omega/zeta, not an explicit Q", "increase_omega");
     if (!(spec.omega_growth > 1.0) || !std::isfinite(spec.omega_growth)) {
-      throw DesignError("omega_growth = " + num(spec.omega_growth) + " must be > 1");
+      throw DesignError("omega_growth = " + num(spec.omega_growth) + " must be > 1", "increase_omega");
     }
     if (spec.omega_max_iterations < 0) {
       throw DesignError("omega_max_iterations = " + std::to_string(spec.omega_max_iterations) +
-                        " must be >= 0");
+                        " must be >= 0", "increase_omega");
     }
+  }
+  if (spec.rho_n && !(std::isfinite(*spec.rho_n) && *spec.rho_n > 0.0)) {
+    throw DesignError("rho_n = " + num(*spec.rho_n) + " must be finite and > 0", "rho_n");
   }
 
   std::vector<double> residuals;
@@ -335,11 +407,13 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
         throw DesignError("(49) x0' P0 x0 > mu0^2 still fails after " +
                           std::to_string(omega_iterations) + " increases of omega (from " +
                           num(omega_initial) + " to " + num(omega) + " rad/s, factor " +
-                          num(spec.omega_growth) + "); y_r = " + num(y_r) + " m");
+                          num(spec.omega_growth) + "); y_r = " + num(y_r) + " m",
+                          "increase_omega");
       }
       omega *= spec.omega_growth;
       ++omega_iterations;
-      d.Q = pole_placement_Q(*comp, comp->b_tilde * d.u_s_bar, omega, zeta, spec.r);
+      violations.clear();
+      d.Q = pole_placement_Q(*comp, comp->b_tilde * d.u_s_bar, omega, zeta, spec.r, spec.warn_only, &violations);
       level0 = make_level(A, Bn, d.Q, spec.r, 0.0, d.u_s_bar);
       g0 = relative_guard(level0.level, d.x0);
     }
@@ -356,32 +430,51 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   std::string levels_note;
   if (spec.levels_only_zero) {
     levels_note = "; levels_only_zero: the lq baseline, level 0 only";
-  } else if (!eq49) {
+  } else if (!eq49 && !spec.rho_n) {
     levels_note = "; x(0) lies inside X_0: the NSC is the single LQ gain K_0, no switching";
   } else {
-    // ρ_N: least root of f(ρ) = x0ᵀP̄_ρx0/μ_ρ² − 1 by bracketing.
-    const auto f = [&](double rho) {
-      return relative_guard(make_level(A, Bn, d.Q, spec.r, rho, d.u_s_bar).level, d.x0);
-    };
-    double lo = 0.0, hi = 0.125;
-    double fhi = f(hi);
-    while (fhi > 0.0) {
-      lo = hi;
-      hi *= 2.0;
-      if (hi > 1e12) {
-        throw NumericalError("rho_N search: x0' P_rho x0 > mu_rho^2 up to rho = 1e12 "
-                             "(no bracket); y_r = " + num(y_r) + " m");
+    double rho_N = 0.0;
+    LevelSolve levelN;
+    if (spec.rho_n) {
+      // ρ_N given (step 5 allows any ρ_N at or above the least one): x0 must lie inside X_N.
+      rho_N = *spec.rho_n;
+      levelN = make_level(A, Bn, d.Q, spec.r, rho_N, d.u_s_bar);
+      if (!(level_guard(levelN.level, d.x0) < 0.0)) {
+        throw DesignError("rho_n = " + num_full(rho_N) + ": x(0) = -x_r lies outside X_N (x0' P x0 / mu^2 - 1 = " +
+                              num(relative_guard(levelN.level, d.x0)) +
+                              "): rho_n must be at least the least rho with x(0) in X_rho; leave rho_n out to "
+                              "have it computed",
+                          "rho_n");
       }
-      fhi = f(hi);
-    }
-    d.rho_star = find_root_bracketed(f, lo, hi, 1e-13);
-    const double rho_N = d.rho_star * (1.0 + spec.rho_margin) + kRhoAbsoluteFloor;
-    LevelSolve levelN = make_level(A, Bn, d.Q, spec.r, rho_N, d.u_s_bar);
-    if (!(level_guard(levelN.level, d.x0) < 0.0)) {
-      throw NumericalError("rho_N = " + num_full(rho_N) + " (root " + num_full(d.rho_star) +
-                           "): x0 is not strictly inside X_N (x0' P x0 / mu^2 - 1 = " +
-                           num(relative_guard(levelN.level, d.x0)) +
-                           "); increase rho_margin");
+      if (!eq49) levels_note = "; x(0) lies inside X_0: the outer level rho_n is never used";
+    } else {
+      // ρ_N: least root of f(ρ) = x0ᵀP̄_ρx0/μ_ρ² − 1 by bracketing.
+      const auto f = [&](double rho) {
+        return relative_guard(make_level(A, Bn, d.Q, spec.r, rho, d.u_s_bar).level, d.x0);
+      };
+      double lo = 0.0, hi = 0.125;
+      double fhi = f(hi);
+      while (fhi > 0.0) {
+        lo = hi;
+        hi *= 2.0;
+        if (hi > 1e12) {
+          throw DesignError("x(0) = -x_r lies outside every invariant set X_rho up to rho = 1e12 (x0' P_rho x0 > "
+                            "mu_rho^2): the step y_r = " + num(y_r) +
+                                " m cannot be reached with the saturated input (for an unstable design model the "
+                                "sets X_rho stay bounded)",
+                            "step");
+        }
+        fhi = f(hi);
+      }
+      d.rho_star = find_root_bracketed(f, lo, hi, 1e-13);
+      rho_N = d.rho_star * (1.0 + spec.rho_margin) + kRhoAbsoluteFloor;
+      levelN = make_level(A, Bn, d.Q, spec.r, rho_N, d.u_s_bar);
+      if (!(level_guard(levelN.level, d.x0) < 0.0)) {
+        throw DesignError("rho_N = " + num_full(rho_N) + " (root " + num_full(d.rho_star) +
+                              "): x0 is not strictly inside X_N (x0' P x0 / mu^2 - 1 = " +
+                              num(relative_guard(levelN.level, d.x0)) + "); increase rho_margin",
+                          "rho_margin");
+      }
     }
 
     // Interim levels.
@@ -391,15 +484,16 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
                         static_cast<double>(spec.interim_count + 1));
     }
     std::sort(interim.begin(), interim.end());
+    const char* interim_key = spec.interim_count > 0 ? "interim_count" : "interim_rho";
     for (std::size_t k = 0; k < interim.size(); ++k) {
       const double rho = interim[k];
       if (!(rho > 0.0 && rho < rho_N)) {
         throw DesignError("interim rho = " + num_full(rho) +
                           " is not strictly inside (0, rho_N) = (0, " + num_full(rho_N) +
-                          ") for y_r = " + num(y_r) + " m");
+                          ") for y_r = " + num(y_r) + " m", interim_key);
       }
       if (k > 0 && !(rho > interim[k - 1])) {
-        throw DesignError("interim rho = " + num_full(rho) + " is given twice");
+        throw DesignError("interim rho = " + num_full(rho) + " is given twice", interim_key);
       }
     }
     for (const double rho : interim) {
@@ -410,7 +504,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
     d.levels.push_back(levelN.level);
     residuals.push_back(levelN.residual);
   }
-  if (!eq49 && !spec.levels_only_zero &&
+  if (!eq49 && !spec.levels_only_zero && !spec.rho_n &&
       (!spec.interim_rho.empty() || spec.interim_count > 0)) {
     levels_note += " (interim levels ignored)";
   }
@@ -424,16 +518,22 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   }
 
   // ---- checks ----
-  auto add = [&d](std::string name, bool passed, std::string detail) {
-    d.checks.push_back({std::move(name), passed, std::move(detail)});
+  auto add = [&d](std::string name, bool passed, std::string detail,
+                  Check::Severity severity = Check::Severity::required) {
+    d.checks.push_back({std::move(name), passed, std::move(detail), severity});
   };
   if (from_omega) {
-    add("eq39_omega", true,
-        "omega = " + num(omega) + " > sqrt|a1| = " + num(std::sqrt(std::abs(comp->a1))));
-    add("eq40_zeta", true,
-        "zeta^2 = " + num(zeta * zeta) + " > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
-            num(closed_form::eq40_zeta_squared_bound(omega, comp->a1, comp->a2)) +
-            ", zeta <= 1");
+    const double sq = std::sqrt(std::abs(comp->a1));
+    const double bound = closed_form::eq40_zeta_squared_bound(omega, comp->a1, comp->a2);
+    const bool ok39 = omega > sq, ok40 = zeta * zeta > bound;
+    const char* warned = " (checks: warn: allowed; Q-bar is not positive definite)";
+    add("eq39_omega", ok39,
+        "omega = " + num(omega) + (ok39 ? " > " : " <= ") + "sqrt|a1| = " + num(sq) + (ok39 ? "" : warned),
+        ok39 ? Check::Severity::required : Check::Severity::warning);
+    add("eq40_zeta", ok40,
+        "zeta^2 = " + num(zeta * zeta) + (ok40 ? " > " : " <= ") + "(2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
+            num(bound) + ", zeta <= 1; q2 = " + num(d.Q(1, 1)) + (ok40 ? "" : warned),
+        ok40 ? Check::Severity::required : Check::Severity::warning);
   } else {
     add("eq39_omega", true, "not applicable: explicit Q");
     add("eq40_zeta", true, "not applicable: explicit Q");
@@ -445,7 +545,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
       det += "; omega increased " + std::to_string(omega_iterations) + " times from " +
              num(omega_initial) + " to " + num(omega) + " rad/s";
     }
-    add("eq49_x0_outside_X0", eq49, det + levels_note);
+    add("eq49_x0_outside_X0", eq49, det + levels_note, Check::Severity::info);
   }
   {
     const double worst = *std::max_element(residuals.begin(), residuals.end());
@@ -516,7 +616,8 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
     std::string det = "x0' P_N x0 / mu_N^2 - 1 = " + num(g) + " at rho_N = " +
                       num_full(LN.rho);
     if (spec.levels_only_zero) det += " (lq baseline: reports whether x0 is inside X_0)";
-    add("x0_inside_XN", level_guard(LN, d.x0) < 0.0, det);
+    add("x0_inside_XN", level_guard(LN, d.x0) < 0.0, det,
+        spec.levels_only_zero ? Check::Severity::info : Check::Severity::required);
   }
   return d;
 }

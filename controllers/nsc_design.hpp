@@ -5,7 +5,8 @@
 ///
 /// Sign convention. The design model is in POSITIVE-gain form
 ///   ẋ_p = A x_p + B̃ σ_p(ũ),   y = C x_p,
-/// with A Hurwitz. The paper's (35) enters the input with −b̃ (DC gain −1.027).
+/// with (A, B̃) stabilisable; A need not be Hurwitz (integrating models, such as the
+/// double integrator of a fast positioning stage, are designed as any other). The paper's (35) enters the input with −b̃ (DC gain −1.027).
 /// Flipping the sign of B̃ flips H of (4) and every gain K_ρ and leaves P̄_ρ, μ_ρ,
 /// the sets X_ρ and the closed loop unchanged; use companion_model(a1, a2, +b̃).
 ///
@@ -16,8 +17,10 @@
 ///   κ₀ = κ₂/κ₁ = ρ/(2+ρ) sector_ratio.
 ///
 /// Design steps (Section 3.1–3.4), all in SI units:
-///   H = −(C A⁻¹ B̃)⁻¹ (4),  ū_s = ū − |H y_r| (5),  B = B̃ ū_s (7),
-///   x_r = −A⁻¹ B̃ H y_r,  x(0) = x_p0 − x_r with x_p0 = 0 (34);
+///   the steady state of the step from [A B̃; C 0]·[x_r; u_r] = [0; y_r],
+///   H = u_r / y_r (for a Hurwitz A this is −(C A⁻¹ B̃)⁻¹ of (4), and x_r = −A⁻¹ B̃ H y_r;
+///   a double integrator has H = 0); no solution (a zero at s = 0) is a DesignError;
+///   ū_s = ū − |H y_r| (5),  B = B̃ ū_s (7),  x(0) = x_p0 − x_r with x_p0 = 0 (34);
 ///   for each level ρ: R = r/(1−κ₀²), G = B R⁻¹ Bᵀ, P̄_ρ from (21) (solve_care),
 ///   K_ρ = −κ₁⁻¹ r⁻¹ Bᵀ P̄_ρ (23), μ_ρ = r / ((1−κ₀) √(Bᵀ P̄_ρ B)) (24),
 ///   X_ρ = {x : xᵀ P̄_ρ x ≤ μ_ρ²} (20).
@@ -30,16 +33,22 @@
 ///
 /// ρ_N (step 4) is found for any n as the least root of
 ///   f(ρ) = x0ᵀ P̄_ρ x0 / μ_ρ² − 1
-/// (f(0) > 0 when (49) holds, f → −∞ as ρ → ∞ because μ_ρ → ∞ while P̄_ρ tends to
-/// the Lyapunov solution): an upper bracket is grown geometrically from ρ = 1/8 by
-/// factors of 2 and the root refined by a safeguarded Illinois iteration to
-/// ~1e-13 relative. The root ρ* is then rounded up,
+/// (f(0) > 0 when (49) holds; for a Hurwitz A, f → −∞ as ρ → ∞ because μ_ρ → ∞
+/// while P̄_ρ tends to the Lyapunov solution, and for a double integrator
+/// x0ᵀP̄_ρx0/μ_ρ² still falls like 1/ρ; for an exponentially unstable A it may level
+/// off, the sets X_ρ staying inside the bounded null-controllable region): an upper
+/// bracket is grown geometrically from ρ = 1/8 by factors of 2 up to 1e12 (beyond:
+/// DesignError "step", x(0) outside every X_ρ) and the root refined by a
+/// safeguarded Illinois iteration to ~1e-13 relative. The root ρ* is then rounded up,
 ///   ρ_N = ρ* (1 + rho_margin) + kRhoAbsoluteFloor,
-/// and x0 is required to be strictly inside X_N (NumericalError otherwise).
+/// and x0 is required to be strictly inside X_N (DesignError otherwise). With
+/// DesignSpec::rho_n the outer level is that ρ instead (x0 must lie inside X_N).
 ///
-/// Checks reported in Design::checks (name → meaning). Failing (39), (40) and the
-/// input checks throw DesignError instead; a check that does not apply to the
-/// model is reported passed with a detail starting "not applicable".
+/// Checks reported in Design::checks (name → meaning; Check::Severity says how a
+/// failure reads). Failing (39), (40) and the input checks throw DesignError
+/// instead, unless DesignSpec::warn_only (checks: warn), which reports (39) and
+/// (40) as failed warning checks; a check that does not apply to the model is
+/// reported passed with a detail starting "not applicable".
 ///   eq39_omega          (39) ω > √|a1|  (Q̄ from ω, ζ)
 ///   eq40_zeta           (40) 0 < ζ ≤ 1 and ζ² > (2a1 + a2²)/(4ω²) + 0.5
 ///   eq49_x0_outside_X0  (49) x0ᵀ P̄_0 x0 > μ_0². NOT an error when it fails (and
@@ -76,7 +85,7 @@ inline constexpr double kClosedFormTolerance = 1e-8;
 inline constexpr double kRhoAbsoluteFloor = 1e-12;
 
 struct DesignModel {
-  Eigen::MatrixXd A;      ///< n×n, Hurwitz
+  Eigen::MatrixXd A;      ///< n×n, (A, B) stabilisable
   Eigen::VectorXd B;      ///< B̃, n
   Eigen::RowVectorXd C;   ///< 1×n
 };
@@ -97,6 +106,12 @@ struct DesignSpec {
   double omega_growth = 1.01;             ///< factor per iteration of that loop
   int omega_max_iterations = 1000;
   double rho_margin = 1e-8;               ///< ρ_N = rho_star*(1+rho_margin) + kRhoAbsoluteFloor, so x(0) is strictly inside X_N
+  /// ρ_N given instead of the least root (step 5 of Section 3.4 allows a larger one,
+  /// as the paper's ρ₁ = 13); x(0) must lie strictly inside X_N.
+  std::optional<double> rho_n;
+  /// checks: warn — a violated (39) or (40) is reported as a warning check instead of
+  /// a DesignError (they are sufficient, not necessary, for a stabilising CARE solution).
+  bool warn_only = false;
 };
 
 struct Level {
@@ -109,10 +124,28 @@ struct Level {
 };
 
 struct Check {
+  /// How a failed check reads: `required` is a property the design must have (a
+  /// failure is a defect, shown FAIL); `warning` a requirement relaxed by the
+  /// design option checks: warn (shown warn); `info` a condition that only
+  /// describes the design (shown info when it does not hold: (49) failing means a
+  /// single level, not an error).
+  enum class Severity { required, warning, info };
   std::string name;
   bool passed;
   std::string detail;
+  Severity severity = Severity::required;
 };
+
+/// "pass" for a passed check, else "FAIL", "warn" or "info" by its severity.
+inline const char* check_label(const Check& c) {
+  if (c.passed) return "pass";
+  switch (c.severity) {
+    case Check::Severity::required: return "FAIL";
+    case Check::Severity::warning: return "warn";
+    case Check::Severity::info: return "info";
+  }
+  return "FAIL";
+}
 
 struct Design {
   double step;         ///< y_r, m
@@ -133,8 +166,9 @@ struct Design {
 
 /// Carries out the design. Throws pztsim::DesignError for data that cannot be
 /// designed for (ū_s ≤ 0, (39)/(40) violated, Q̄ not SPD, interim ρ outside
-/// (0, ρ_N), ω/ζ on a non-companion model, A not Hurwitz, ...), and
-/// pztsim::NumericalError when a Riccati solve or the ρ_N search fails.
+/// (0, ρ_N), ω/ζ on a non-companion model, (A, B) not stabilisable, no steady state,
+/// x(0) outside every X_ρ, ...; DesignError::parameter() names the input to blame),
+/// and pztsim::NumericalError when a Riccati solve fails.
 Design design(const DesignModel& model, double u_bar, double y_r, const DesignSpec& spec);
 
 /// V_i(x) − μ_i² : the guard of level i (negative strictly inside X_i).

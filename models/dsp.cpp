@@ -103,11 +103,18 @@ DspDac::DspDac(std::string name, DspParams p) : Block(std::move(name)), p_(std::
   declare_sample_period(1.0 / p_.f_sample);
   declare_input({"u", 1, p_.unit});
   declare_output({"u_held", 1, p_.unit});
+  declare_output({"clipped", 1, ""});
   declare_discrete({"u_held", p_.unit, 0.0});
   for (int i = 0; i < p_.delay_samples; ++i) {
     std::string s = "delay_";
     s.append(std::to_string(i));
     declare_discrete({s, p_.unit, 0.0});
+  }
+  declare_discrete({"clipped", "", 0.0});
+  for (int i = 0; i < p_.delay_samples; ++i) {
+    std::string s = "clip_delay_";
+    s.append(std::to_string(i));
+    declare_discrete({s, "", 0.0});
   }
   declare_parameter({"f_sample", p_.f_sample, "Hz", "sample rate, Ts = 1/f_sample"});
   declare_parameter({"bits", static_cast<double>(p_.bits), "", "DAC resolution, 2^bits codes"});
@@ -117,10 +124,18 @@ DspDac::DspDac(std::string name, DspParams p) : Block(std::move(name)), p_(std::
                      "computation delay in whole samples"});
 }
 
-void DspDac::outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const { y[0] = d[0]; }
+void DspDac::outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const {
+  y[0] = d[0];
+  y[1] = d[1 + static_cast<std::size_t>(p_.delay_samples)];
+}
 
 EventEffect DspDac::on_tick(std::int64_t k, double, MutVec, MutVec d, const Inputs& u) const {
-  const double out = delay_.shift(k, q_.quantise(u.scalar(0)), d.subspan(1));
+  const double v = u.scalar(0);
+  const std::size_t D = static_cast<std::size_t>(p_.delay_samples);
+  const double half = 0.5 * q_.step();
+  const double clip = (v < q_.min - half || v > q_.max - half) ? 1.0 : 0.0;
+  const double out = delay_.shift(k, q_.quantise(v), d.subspan(1, D));
+  d[1 + D] = delay_.shift(k, clip, d.subspan(2 + D, D));
   const bool changed = out != d[0];
   d[0] = out;
   return {changed, false};

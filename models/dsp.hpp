@@ -33,8 +33,13 @@
 ///           u_held(t) = 0              for t in [t_k, t_{k+1}), k < D (and before tick 0)
 ///           with t_k = k·Ts and D = delay_samples (computation delay, default 1 as
 ///           in the paper's DSP).
+///   output  "clipped" (1 or 0): whether the held value came from an input beyond
+///           the converter's range (u < min − q/2 or u > max − q/2, so that Q(u) is
+///           an end code and differs from u by more than half a step), delayed with it.
 ///   discrete states: "u_held" (the held output), then "delay_0" … "delay_{D−1}"
-///           (the ring buffer, values already quantised), all initially 0.
+///           (the ring buffer, values already quantised), then "clipped" and
+///           "clip_delay_0" … "clip_delay_{D−1}" (the same for the clip flag), all
+///           initially 0.
 ///   No continuous states. The output does not depend on u at the same instant
 ///   (direct_feedthrough is false), so a DAC breaks an algebraic loop.
 ///   on_tick reports a changed vector field when the held output changes, so the

@@ -174,6 +174,9 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
   rec.step_m = r.attr_double("step_m");
   rec.status = r.attr_string("status");
   rec.message = r.attr_string("message");
+  if (r.has_attr("failure")) rec.failure = r.attr_string("failure");
+  if (r.has_attr("end_limit")) rec.end_limit = r.attr_string("end_limit");
+  if (r.has_attr("warnings")) rec.warnings = r.attr_strings("warnings");
   rec.solver = r.attr_string("solver");
   rec.wall_time_s = r.attr_double("wall_time_s");
   if (r.has_attr("loop_width_ratio")) rec.loop_width_ratio = r.attr_double("loop_width_ratio");
@@ -250,6 +253,12 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     mt.iae = m.attr_double("iae");
     mt.peak_abs_u = m.attr_double("peak_abs_u");
     mt.saturated_time_s = m.attr_double("saturated_time_s");
+    const std::pair<const char*, double*> limits[] = {{"saturated_command_s", &mt.saturated_command_s},
+                                                      {"saturated_dac_s", &mt.saturated_dac_s},
+                                                      {"saturated_amp_range_s", &mt.saturated_amp_range_s},
+                                                      {"saturated_amp_slew_s", &mt.saturated_amp_slew_s}};
+    for (const auto& [key, field] : limits)
+      if (m.has_attr(key)) *field = m.attr_double(key);
     mt.switches = m.attr_int("switches");
     if (m.has_attr("band_m")) mt.band_m = m.attr_double("band_m");
   }

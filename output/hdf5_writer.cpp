@@ -170,12 +170,6 @@ std::string unit_inverse_product(const std::string& a, const std::string& b) {
   return "1/((" + a + ")*(" + b + "))";
 }
 
-std::string design_state_unit(std::size_t j) {
-  if (j == 0) return "m";
-  if (j == 1) return "m/s";
-  return "m/s^" + std::to_string(j);
-}
-
 std::string utc_now_iso8601() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -362,6 +356,9 @@ void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
   r.attr_double("step_m", run.step_m);
   r.attr_string("status", run.status);
   r.attr_string("message", run.message);
+  r.attr_string("failure", run.failure);
+  r.attr_string("end_limit", run.end_limit);
+  r.attr_strings("warnings", run.warnings);
   r.attr_string("solver", run.solver);
   r.attr_double("wall_time_s", run.wall_time_s);
 
@@ -404,12 +401,18 @@ void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
     const Loc d(dg.get(), r.child("design"), r.file());
     const std::size_t levels = run.design.size();
     const auto dim = static_cast<std::size_t>(run.design.front().P.rows());
-    std::vector<std::string> state_units(dim), k_units(dim), kp_units(dim), p_units(dim * dim);
-    for (std::size_t j = 0; j < dim; ++j) state_units[j] = design_state_unit(j);
+    // The design state is x_e, whose units the trace carries (unknown where no form
+    // of the model makes them certain, and then so are those derived from them).
+    std::vector<std::string> state_units(dim, kUnknownUnit), k_units(dim), kp_units(dim), p_units(dim * dim);
+    if (tr.xe_units.size() == dim) state_units = tr.xe_units;
+    const auto known = [](const std::string& u) { return u != kUnknownUnit; };
     for (std::size_t j = 0; j < dim; ++j) {
-      k_units[j] = unit_quotient("1", state_units[j]);
-      kp_units[j] = unit_quotient("m", state_units[j]);
-      for (std::size_t i = 0; i < dim; ++i) p_units[i * dim + j] = unit_inverse_product(state_units[i], state_units[j]);
+      k_units[j] = known(state_units[j]) ? unit_quotient("1", state_units[j]) : kUnknownUnit;
+      kp_units[j] = known(state_units[j]) ? unit_quotient("m", state_units[j]) : kUnknownUnit;
+      for (std::size_t i = 0; i < dim; ++i)
+        p_units[i * dim + j] = known(state_units[i]) && known(state_units[j])
+                                   ? unit_inverse_product(state_units[i], state_units[j])
+                                   : kUnknownUnit;
     }
     d.attr_strings("state_units", state_units);
     d.attr_string("input_units", "m");
@@ -450,6 +453,10 @@ void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
     dbl("iae", mt.iae, "m*s");
     dbl("peak_abs_u", mt.peak_abs_u, "m");
     dbl("saturated_time_s", mt.saturated_time_s, "s");
+    dbl("saturated_command_s", mt.saturated_command_s, "s");
+    dbl("saturated_dac_s", mt.saturated_dac_s, "s");
+    dbl("saturated_amp_range_s", mt.saturated_amp_range_s, "s");
+    dbl("saturated_amp_slew_s", mt.saturated_amp_slew_s, "s");
     in("switches", mt.switches, "1");
     dbl("band_m", mt.band_m, "m");
   }

@@ -55,9 +55,6 @@ std::string utc_now_iso8601();
 std::string unit_quotient(const std::string& num, const std::string& den);
 std::string unit_inverse_product(const std::string& a, const std::string& b);
 
-/// Units of column j of the NSC design state, which is in companion form
-/// [e, ė, ë, …] with e = y − y_r in m: "m", "m/s", "m/s^2", …
-std::string design_state_unit(std::size_t j);
 
 // ---------------------------------------------------------------------------
 // RAII over the HDF5 C API (shared by writer, reader and tests)

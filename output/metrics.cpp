@@ -6,7 +6,8 @@
 
 namespace pztsim::output {
 
-OnlineMetrics::OnlineMetrics(double step_m, double band_m) : step_(step_m), band_(band_m) {
+OnlineMetrics::OnlineMetrics(double step_m, double band_m, Limits present)
+    : step_(step_m), band_(band_m), present_(present) {
   if (!(std::isfinite(band_m) && band_m > 0)) {
     std::ostringstream s;
     s << "OnlineMetrics: the settling band must be positive and finite, got " << band_m;
@@ -19,7 +20,7 @@ OnlineMetrics::OnlineMetrics(double step_m, double band_m) : step_(step_m), band
   }
 }
 
-void OnlineMetrics::add(double t, double y, double r, double u, bool saturated) {
+void OnlineMetrics::add(double t, double y, double r, double u, Limits limits) {
   if (!std::isfinite(t)) {
     std::ostringstream s;
     s << "OnlineMetrics::add: sample " << n_ << " has a non-finite time " << t;
@@ -47,7 +48,11 @@ void OnlineMetrics::add(double t, double y, double r, double u, bool saturated) 
     } else {
       iae_ += dt * (a * a + b * b) / (2 * (a + b));
     }
-    if (sat_prev_) sat_time_ += dt;
+    if (lim_prev_.any()) sat_time_ += dt;
+    if (lim_prev_.command) sat_command_ += dt;
+    if (lim_prev_.dac) sat_dac_ += dt;
+    if (lim_prev_.amp_range) sat_amp_range_ += dt;
+    if (lim_prev_.amp_slew) sat_amp_slew_ += dt;
 
     if (inside && !inside_prev_) {
       // Entry into the band between the last sample outside and this one.
@@ -70,7 +75,7 @@ void OnlineMetrics::add(double t, double y, double r, double u, bool saturated) 
 
   t_prev_ = t;
   e_prev_ = e;
-  sat_prev_ = saturated;
+  lim_prev_ = limits;
   inside_prev_ = inside;
   ++n_;
 }
@@ -91,6 +96,10 @@ Metrics OnlineMetrics::finish() const {
   m.iae = iae_;
   m.peak_abs_u = peak_u_;
   m.saturated_time_s = sat_time_;
+  m.saturated_command_s = present_.command ? sat_command_ : NaN;
+  m.saturated_dac_s = present_.dac ? sat_dac_ : NaN;
+  m.saturated_amp_range_s = present_.amp_range ? sat_amp_range_ : NaN;
+  m.saturated_amp_slew_s = present_.amp_slew ? sat_amp_slew_ : NaN;
   return m;
 }
 

@@ -33,7 +33,9 @@
 ///   has s_k = true. At an event the before/after pair shares one t, so the
 ///   flag that holds on the following interval is the one of the second
 ///   sample (right-continuous): this is exact for a flag that changes only at
-///   samples.
+///   samples. With Limits, s_k is the union of the loop's limits (command clip,
+///   DAC range, amplifier range, amplifier slew), and the same sum is kept for
+///   each limit alone; a limit the loop does not have (Limits::present) is NaN.
 ///
 /// - Switches: the number of add_switch() calls.
 ///
@@ -50,18 +52,32 @@ namespace pztsim::output {
 /// The settling band of the paper: ±30 nm around the set point.
 inline constexpr double kDefaultBand_m = 30e-9;
 
+/// Which limits of the loop are active at a sample (and, in `present`, which the
+/// loop has at all).
+struct Limits {
+  bool command = false;    ///< the command clip σ_p at ±ū (or the NSC's σ_s)
+  bool dac = false;        ///< the DAC held at the end of its range
+  bool amp_range = false;  ///< the amplifier at v_min or v_max
+  bool amp_slew = false;   ///< the amplifier at its slew-rate limit
+  bool any() const { return command || dac || amp_range || amp_slew; }
+};
+
 class OnlineMetrics {
  public:
   /// \param step_m the step amplitude s (m), from rest.
   /// \param band_m the settling band δ (m), > 0.
   /// \throws std::invalid_argument for a band that is not positive and finite,
   ///         or a step that is not finite.
-  explicit OnlineMetrics(double step_m, double band_m = kDefaultBand_m);
+  /// \param present the limits the loop has (default: the command clip only);
+  ///        the others are NaN in finish().
+  explicit OnlineMetrics(double step_m, double band_m = kDefaultBand_m, Limits present = {true, false, false, false});
 
   /// Adds one sample. \param saturated whether the plant input is saturated
   /// from this sample on. \throws std::invalid_argument if t is not finite or
   /// smaller than the previous sample's t.
-  void add(double t, double y, double r, double u, bool saturated);
+  void add(double t, double y, double r, double u, bool saturated) { add(t, y, r, u, Limits{saturated}); }
+  /// Adds one sample with the limits active from this sample on.
+  void add(double t, double y, double r, double u, Limits limits);
 
   /// Counts one level switch.
   void add_switch() { ++switches_; }
@@ -77,14 +93,17 @@ class OnlineMetrics {
   int switches_ = 0;
 
   // previous sample
+  Limits present_;
   double t_prev_ = 0, e_prev_ = 0;
-  bool sat_prev_ = false, inside_prev_ = false;
+  Limits lim_prev_;
+  bool inside_prev_ = false;
 
   double entry_t_ = 0;   ///< time of the last entry into the band (valid when inside_prev_)
   double max_dev_ = -std::numeric_limits<double>::infinity();  ///< max (y − s)·sgn(s)
   double iae_ = 0;
   double peak_u_ = NaN;
   double sat_time_ = 0;
+  double sat_command_ = 0, sat_dac_ = 0, sat_amp_range_ = 0, sat_amp_slew_ = 0;
 };
 
 }  // namespace pztsim::output

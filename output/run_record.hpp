@@ -20,6 +20,10 @@ namespace pztsim::output {
 
 inline constexpr double NaN = std::numeric_limits<double>::quiet_NaN();
 
+/// The unit written for a state whose unit no form of the model makes certain (a
+/// general state-space model without declared state_units): never a guess.
+inline constexpr const char* kUnknownUnit = "unknown";
+
 /// Writing or reading a result file (HDF5 or CSV) failed. what() names the
 /// call that failed and the path. Derives from SimulationError so that code
 /// catching the simulator's errors sees it too.

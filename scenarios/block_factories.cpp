@@ -19,6 +19,7 @@
 #include "models/state_space.hpp"
 #include "models/transfer_function.hpp"
 #include "models/waveform.hpp"
+#include "scenarios/preflight.hpp"
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario {
@@ -154,8 +155,18 @@ PlantInfo add_plant(const Scenario& s, Diagram& dg, bool amplifier_input = false
     }
   } else if (p.type == "state_space") {
     Eigen::MatrixXd D = p.D ? *p.D : Eigen::MatrixXd::Zero(p.C->rows(), p.B->cols());
-    auto b = std::make_shared<StateSpace>("plant", *p.A, *p.B, *p.C, D);
-    info.order = static_cast<int>(p.A->rows());
+    const int n = static_cast<int>(p.A->rows());
+    // Units as declared (state_names, state_units), else unknown: nothing in a general
+    // (A, B, C) says what its states are.
+    StateSpaceOptions so;
+    so.states = numbered_states(n, output::kUnknownUnit);
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (k < p.state_names.size()) so.states[k].name = p.state_names[k];
+      if (k < p.state_units.size()) so.states[k].unit = p.state_units[k];
+    }
+    auto b = std::make_shared<StateSpace>("plant", *p.A, *p.B, *p.C, D, so);
+    info.order = n;
     for (const auto& st : b->states()) {
       info.names.push_back(st.name);
       info.units.push_back(st.unit);
@@ -169,9 +180,12 @@ PlantInfo add_plant(const Scenario& s, Diagram& dg, bool amplifier_input = false
     }();
     auto b = make_transfer_function_block("plant", tf);
     info.order = tf.order();
+    // The controllable canonical form (models/transfer_function.hpp): x_k = w^(k-1) with
+    // w^(n) + ... = u (m), so w is in m s^n and x_k in m s^(n-k+1).
     for (const auto& st : b->states()) {
+      const int power = info.order - static_cast<int>(info.names.size());
       info.names.push_back(st.name);
-      info.units.push_back(st.unit);
+      info.units.push_back(power == 1 ? std::string("m*s") : "m*s^" + std::to_string(power));
     }
     dg.add(b);
   } else {
@@ -228,9 +242,60 @@ SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m) {
   return fit_second_order(w, g, g0);
 }
 
+namespace {
+
+/// "controllers[i]" of the controller named like c (names are unique).
+std::string path_of(const Scenario& s, const ControllerSpec& c) {
+  for (std::size_t i = 0; i < s.controllers.size(); ++i)
+    if (s.controllers[i].name == c.name) return controller_path(i);
+  return "controllers";
+}
+
+/// The hint for a design model of order n whose state the plant cannot give.
+std::string state_source_hint(Eigen::Index n) {
+  if (n == 2)
+    return "use state_source: estimated (the measured position and a filtered backward-difference velocity), "
+           "or state_source: observer with timing: sampled";
+  return "use state_source: observer with timing: sampled (a sampled observer on the " + std::to_string(n) +
+         "-state design model; state_source: estimated needs a 2-state design model)";
+}
+
+/// Names and units of the design state x_e = x − x_r: [position_error (m),
+/// velocity_error (m/s)] for a companion form (its C = [1 0] and first row [0 1]
+/// make x = [y, ẏ]); else the design model's declared ones; else the plant's, when
+/// the design model is the state_space plant itself; else unknown.
+void design_state_names(const Scenario& s, const ControllerSpec& c, const nsc::DesignModel& m,
+                        std::vector<std::string>& names, std::vector<std::string>& units) {
+  const auto n = static_cast<std::size_t>(m.A.rows());
+  names.clear();
+  units.clear();
+  const bool companion = n == 2 && m.A(0, 0) == 0.0 && m.A(0, 1) == 1.0 && m.B(0) == 0.0 && m.C(0) == 1.0 &&
+                         m.C(1) == 0.0;
+  if (companion) {
+    names = {"position_error", "velocity_error"};
+    units = {"m", "m/s"};
+    return;
+  }
+  const DesignModelSpec& dm = c.nsc.design_model;
+  std::vector<std::string> base_names = dm.state_names, base_units = dm.state_units;
+  const PlantSpec& p = s.plant;
+  if (base_names.empty() && base_units.empty() && p.type == "state_space" && p.A && dm.A && dm.B && dm.C &&
+      *p.A == *dm.A && *p.B == *dm.B && *p.C == *dm.C) {
+    base_names = p.state_names;
+    base_units = p.state_units;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    names.push_back(i < base_names.size() ? base_names[i] + "_error" : "xe" + std::to_string(i + 1));
+    units.push_back(i < base_units.size() ? base_units[i] : std::string(output::kUnknownUnit));
+  }
+}
+
+}  // namespace
+
 LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg,
                       output::RunRecord& rec) {
   LoopLayout lay;
+  const std::string cpath = path_of(s, c);
   const bool chain = s.plant.type == "stage_chain";
   const bool is_nsc = c.type == "nsc" || c.type == "lq";
   const bool open = c.type == "open_loop";
@@ -260,7 +325,12 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
     lay.y = dg.signal(plant.y_block, plant.y_port);
     lay.y_meas = dg.signal(plant.meas_block, plant.meas_port);
     lay.plant_x = dg.signal(plant.x_block, plant.x_port);
-    if (!plant.amp_block.empty()) lay.v_amp = dg.signal(plant.amp_block, "v");
+    if (!plant.amp_block.empty()) {
+      lay.v_amp = dg.signal(plant.amp_block, "v");
+      lay.amp_mode = dg.discrete_index(plant.amp_block, "mode");
+      lay.amp_v_min = s.plant.chain.amplifier.v_min;
+      lay.amp_v_max = s.plant.chain.amplifier.v_max;
+    }
     lay.command_unit = amp ? "V" : "m";
     lay.drive_period = 1.0 / o.frequency;
     return lay;
@@ -270,12 +340,17 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
   if (is_nsc) {
     const nsc::Design design = design_for(s, c, k);
     for (const auto& l : design.levels) rec.design.push_back({l.rho, l.P, l.K, l.K_physical, l.mu});
+    for (const auto& ch : design.checks)
+      if (!ch.passed && ch.severity == nsc::Check::Severity::warning)
+        rec.warnings.push_back("design: " + ch.name + ": " + ch.detail);
     const int n = static_cast<int>(design.x0.size());
     std::string state_from;  // "block.port" feeding the controller's x input
     if (c.nsc.state_source == "estimated") {
       if (n != 2)
-        throw SimulationError("controller '" + c.name +
-                              "': state_source estimated needs the 2nd-order design model [position, velocity]");
+        throw ConfigIssue(cpath + ".state_source",
+                          cpath + ".state_source = estimated needs a 2-state design model [position, velocity], "
+                                  "but the design model of controller '" + c.name + "' has " + std::to_string(n) +
+                              " states; " + state_source_hint(n));
       dg.add(std::make_shared<VelocityEstimator>("estimator", c.nsc.velocity_filter_hz, ts));
       state_from = "estimator.x";
     } else if (c.nsc.state_source == "observer") {
@@ -289,9 +364,11 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
       oo.design = c.nsc.observer_design == "luenberger" ? ObserverDesign::Luenberger : ObserverDesign::Kalman;
       oo.q = c.nsc.observer_process_rms * c.nsc.observer_process_rms;
       const double noise = c.nsc.observer_noise_rms.value_or(chain ? s.plant.chain.sensor.sigma : 4.7e-9);
-      if (!(noise > 0))
-        throw SimulationError("controller '" + c.name + "': the observer needs measurement noise > 0; the sensor's "
-                              "noise is 0, so give observer.measurement_noise");
+      if (oo.design == ObserverDesign::Kalman && !(noise > 0))
+        throw ConfigIssue(cpath + ".observer.measurement_noise",
+                          cpath + ".observer.measurement_noise is not given and plant.sensor.noise = 0: the Kalman "
+                                  "observer of controller '" + c.name + "' needs a measurement noise > 0; give "
+                                  "observer.measurement_noise (e.g. \"1 nm\"), or use observer.design: luenberger");
       oo.r = noise * noise;
       oo.omega_o = c.nsc.observer_omega;
       oo.zeta_o = c.nsc.observer_zeta;
@@ -312,10 +389,10 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
     dg.add(std::make_shared<Saturation>("sat", s.plant.u_bar));
     if (!chain) plant = add_plant(s, dg);
     if (state_from.empty()) {
-      if (s.plant.type == "model35" || (s.plant.type == "state_space" && plant.order == n)) {
-        if (plant.order != n)
-          throw SimulationError("controller '" + c.name + "': the design model has " + std::to_string(n) +
-                                " states, the plant " + std::to_string(plant.order));
+      // The exact state: the plant's own state where it is the design model's state
+      // (model35 for a 2-state model, a state_space plant of the design order), or
+      // [y, ẏ] from the exact output derivative of plants that have one.
+      if ((s.plant.type == "model35" && n == 2) || (s.plant.type == "state_space" && plant.order == n)) {
         state_from = "plant.x";
       } else if (plant.has_ydot && n == 2) {
         dg.add(std::make_shared<Mux>("state", 2));
@@ -323,8 +400,19 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
         dg.connect("plant", "ydot", "state", "in1");
         state_from = "state.y";
       } else {
-        throw SimulationError("controller '" + c.name + "': state_source exact needs plant model35, plant1, "
-                              "or a state_space plant of the design order; use state_source: estimated");
+        std::string have = "plant " + s.plant.type;
+        if (s.plant.type == "state_space" || s.plant.type == "model35")
+          have += " has " + std::to_string(plant.order) + " states";
+        else if (s.plant.type == "transfer_function")
+          have += "'s states are those of its canonical form, not the design model's";
+        else if (s.plant.type == "plant1")
+          have += " gives [y, dy/dt] only";
+        else
+          have += " has no state of the design model";
+        throw ConfigIssue(cpath + ".state_source",
+                          cpath + ".state_source = exact needs the plant to hold the design model's state, but the "
+                                  "design model of controller '" + c.name + "' has " + std::to_string(n) +
+                              " states and " + have + "; " + state_source_hint(n));
       }
     }
     const auto dot = state_from.find('.');
@@ -333,13 +421,7 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
     if (c.nsc.state_source == "observer") dg.connect("sat", "y", "estimator", "u");
     dg.connect("controller", "u", "sat", "u");
     lay.level = SignalRef{0, 0};  // set after finalize
-    lay.xe_names = {"position_error", "velocity_error"};
-    lay.xe_units = {"m", "m/s"};
-    if (n != 2) {
-      lay.xe_names.clear();
-      lay.xe_units.assign(static_cast<std::size_t>(n), "");
-      for (int i = 0; i < n; ++i) lay.xe_names.push_back("xe" + std::to_string(i + 1));
-    }
+    design_state_names(s, c, design_model_for(s, c), lay.xe_names, lay.xe_units);
     lay.mode_fixed = 0;
   } else if (c.type == "pid" || c.type == "pid_aw") {
     const PidConfig cfg = pid_config(s, c);
@@ -352,7 +434,11 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
     dg.connect(plant.meas_block, plant.meas_port, "controller", "y");
     if (wants_ydot) {
       if (!plant.has_ydot)
-        throw SimulationError("controller '" + c.name + "': continuous clamping needs a plant with an exact ydot");
+        throw ConfigIssue(cpath + ".anti_windup",
+                          cpath + ".anti_windup = clamping with timing: continuous needs the exact output "
+                                  "derivative of the plant, which plant " + s.plant.type +
+                              " does not give; use timing: sampled, or anti_windup: back_calculation or "
+                              "conditional");
       dg.connect("plant", "ydot", "controller", "ydot");
     }
     dg.connect("controller", "u", "sat", "u");
@@ -384,7 +470,13 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
   lay.u = dg.signal("sat", "y");
   lay.clipped = dg.signal("sat", "clipped");
   lay.plant_x = dg.signal(plant.x_block, plant.x_port);
-  if (!plant.amp_block.empty()) lay.v_amp = dg.signal(plant.amp_block, "v");
+  if (!plant.amp_block.empty()) {
+    lay.v_amp = dg.signal(plant.amp_block, "v");
+    lay.amp_mode = dg.discrete_index(plant.amp_block, "mode");
+    lay.amp_v_min = s.plant.chain.amplifier.v_min;
+    lay.amp_v_max = s.plant.chain.amplifier.v_max;
+  }
+  if (chain) lay.dac_clipped = dg.signal("dac", "clipped");
   return lay;
 }
 

@@ -27,10 +27,17 @@ struct LoopLayout {
   int mode_fixed = -1;  ///< mode written for controllers without levels
   int switch_count = -1, last_switch_t = -1, last_switch_from = -1;  ///< indices in Context::d
   std::vector<std::string> x_names, x_units, xe_names, xe_units;
+  // The limits of the loop beyond the command clip (stage_chain only):
+  SignalRef dac_clipped{-1, 0};  ///< the DAC's "clipped" output (1 at the end of its range)
+  int amp_mode = -1;             ///< index in Context::d of the amplifier's mode (±1 slew, ±2 range)
+  double amp_v_min = 0, amp_v_max = 0;  ///< V, the amplifier's range (for messages)
 };
 
+
 /// Adds the blocks of the loop to `dg`, connects and finalizes it. For nsc/lq the
-/// design goes into rec.design.
+/// design goes into rec.design. A configuration no loop can be built with throws
+/// ConfigIssue (scenarios/preflight.hpp) at the key to blame, with a hint that works;
+/// the loader calls this for every run before any run starts.
 LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg,
                       output::RunRecord& rec);
 

@@ -56,7 +56,9 @@ nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpe
     spec.interim_count = n.interim_count;
     spec.increase_omega = n.increase_omega;
     spec.rho_margin = n.rho_margin;
+    spec.rho_n = n.rho_n;
   }
+  spec.warn_only = n.checks == "warn";
   return nsc::design(design_model_for(s, c), s.plant.u_bar, k.step, spec);
 }
 
@@ -67,8 +69,12 @@ class RunObserver : public Observer {
  public:
   RunObserver(const Diagram& dg, const LoopLayout& lay, output::RunRecord& rec, double step,
               double band, bool keep)
-      : lay_(lay), rec_(rec), metrics_(step, band), keep_(keep) {
+      : lay_(lay), rec_(rec), metrics_(step, band, present_limits(lay)), keep_(keep) {
     (void)dg;
+  }
+
+  static output::Limits present_limits(const LoopLayout& lay) {
+    return {lay.clipped.offset >= 0, lay.dac_clipped.offset >= 0, lay.amp_mode >= 0, lay.amp_mode >= 0};
   }
 
   void sample(const Diagram& dg, const Context& c, SampleKind) override {
@@ -76,6 +82,7 @@ class RunObserver : public Observer {
     const double r = c.signals[lay_.r.offset];
     const double u = c.signals[lay_.u.offset];
     bool clipped = lay_.clipped.offset >= 0 && c.signals[lay_.clipped.offset] != 0.0;
+    output::Limits lim;
     int mode = lay_.mode_fixed;
     if (lay_.level.offset >= 0) {
       mode = static_cast<int>(c.signals[lay_.level.offset]);
@@ -89,7 +96,14 @@ class RunObserver : public Observer {
         switches_seen_ += 1.0;
       }
     }
-    metrics_.add(c.t, y, r, u, clipped);
+    lim.command = clipped;
+    lim.dac = lay_.dac_clipped.offset >= 0 && c.signals[lay_.dac_clipped.offset] != 0.0;
+    if (lay_.amp_mode >= 0) {
+      const double m = std::abs(c.d[lay_.amp_mode]);
+      lim.amp_range = m == 2.0;
+      lim.amp_slew = m == 1.0;
+    }
+    metrics_.add(c.t, y, r, u, lim);
     if (!keep_) return;
     auto& tr = rec_.trace;
     tr.t.push_back(c.t);
@@ -127,7 +141,60 @@ SolverOptions solver_options(const SolverSpec& s) {
   return o;
 }
 
+/// The limit the run ends on ("" for none), nearest the stage first, with a sentence.
+std::pair<std::string, std::string> end_limit(const LoopLayout& lay, const Context& c, const output::Metrics& m,
+                                              double duration) {
+  const auto ms = [](double t) { return format_value(t * 1e3, 4) + " ms"; };
+  const std::string of_run = " of the " + ms(duration) + " run";
+  if (lay.amp_mode >= 0) {
+    const double mode = c.d[lay.amp_mode];
+    if (mode == 2.0 || mode == -2.0) {
+      const bool low = mode < 0;
+      return {low ? "amplifier v_min" : "amplifier v_max",
+              std::string("the run ends with the amplifier at its ") + (low ? "lower" : "upper") + " limit " +
+                  (low ? "v_min = " + format_value(lay.amp_v_min) : "v_max = " + format_value(lay.amp_v_max)) +
+                  " V (on its range limits for " + ms(m.saturated_amp_range_s) + of_run +
+                  "): the position it asks for is beyond the stage's travel"};
+    }
+    if (mode == 1.0 || mode == -1.0)
+      return {"amplifier slew", "the run ends with the amplifier at its slew-rate (current) limit (on it for " +
+                                    ms(m.saturated_amp_slew_s) + of_run + ")"};
+  }
+  if (lay.dac_clipped.offset >= 0 && c.signals[lay.dac_clipped.offset] != 0.0)
+    return {"DAC range", "the run ends with the DAC at the end of its range (for " + ms(m.saturated_dac_s) + of_run +
+                             "): plant.dac.min/max bound the command"};
+  bool clipped = lay.clipped.offset >= 0 && c.signals[lay.clipped.offset] != 0.0;
+  if (lay.ctrl_clipped.offset >= 0) clipped = clipped || c.signals[lay.ctrl_clipped.offset] != 0.0;
+  if (clipped)
+    return {"command clip", "the run ends with the command clipped at +-u_bar (clipped for " +
+                                ms(m.saturated_command_s) + of_run + ")"};
+  return {"", ""};
+}
+
 }  // namespace
+
+std::vector<std::string> plausibility_warnings(const Scenario& s, const ControllerSpec& c, const CaseSpec& k) {
+  std::vector<std::string> w;
+  const auto um = [](double x) { return format_value(x * 1e6, 4) + " um"; };
+  if (c.type != "open_loop" && k.step != 0 && std::abs(k.step) <= s.settle_band)
+    w.push_back("the step of " + format_value(k.step * 1e9, 4) + " nm is not larger than the settling band of +-" +
+                format_value(s.settle_band * 1e9, 4) +
+                " nm: the run is inside the band from its start and counts as settled at t = 0");
+  if (s.plant.type == "stage_chain") {
+    const StageChainSpec& ch = s.plant.chain;
+    double g = 0;
+    for (const auto& mode : ch.flexure.modes) g += mode.gain;
+    const double travel = ch.pzt.d * std::max(std::abs(ch.amplifier.v_min), std::abs(ch.amplifier.v_max)) * std::abs(g);
+    if (s.plant.u_bar > 10 * travel)
+      w.push_back("plant.u_bar = " + format_value(s.plant.u_bar) + " m is more than ten times the stage's reachable "
+                  "travel (at most d max|v| = " + um(travel) + "): the command clip never acts; is the unit right "
+                  "(e.g. \"12.5 um\")?");
+  } else if (s.plant.u_bar > 1e-2) {
+    w.push_back("plant.u_bar = " + format_value(s.plant.u_bar) + " m is more than 1 cm, far beyond the travel of a "
+                "nanopositioning stage: is the unit right (a bare number is in metres; e.g. \"12.5 um\")?");
+  }
+  return w;
+}
 
 output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const CaseSpec& k,
                           const RunOptions& options) {
@@ -139,6 +206,7 @@ output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const Case
   rec.step_m = k.step;
   rec.solver = s.solver.type;
   const auto t0 = std::chrono::steady_clock::now();
+  rec.warnings = plausibility_warnings(s, c, k);
   try {
     Diagram dg;
     LoopLayout lay = build_loop(s, c, k, dg, rec);
@@ -176,9 +244,18 @@ output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const Case
         if (tr.t[i] >= s.duration - lay.drive_period * (1 + 1e-12)) xs.push_back(lay.command_unit == "V" ? tr.v_amp[i] : tr.r[i]), ys.push_back(tr.y[i]);
       rec.loop_width_ratio = output::loop_width(xs, ys).ratio;
     }
-    for (const auto& w : res.warnings) rec.message += (rec.message.empty() ? "" : "; ") + w;
+    for (const auto& w : res.warnings) rec.warnings.push_back(w);
+    const auto [limit, sentence] = end_limit(lay, res.final_context, rec.metrics, s.duration);
+    rec.end_limit = limit;
+    if (!limit.empty()) rec.warnings.push_back(sentence);
+    for (const auto& w : rec.warnings) rec.message += (rec.message.empty() ? "" : "; ") + w;
+  } catch (const SimulationError& e) {
+    rec.status = "failed";
+    rec.failure = failure_reason_name(e.reason());
+    rec.message = e.what();
   } catch (const std::exception& e) {
     rec.status = "failed";
+    rec.failure = failure_reason_name(FailureReason::internal);
     rec.message = e.what();
   }
   rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

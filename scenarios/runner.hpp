@@ -15,8 +15,11 @@
 ///   design order), and [y, ẏ] from the exact derivative of the output for plant (1);
 ///   `estimated` uses controllers/velocity_estimator.hpp on the measured position.
 /// - `pid` and `pid_aw` get r and y_meas.
-/// A design error (for example ū_s ≤ 0) or a solver failure makes that run
-/// "failed" with the message; the other runs go on.
+/// The loader has built every run's loop before (scenarios/preflight.hpp), so a run
+/// fails only for a numerical or physical reason: status "failed", failure one of
+/// output::kFailureReasons, and the message; the other runs go on. A run that ends on
+/// a limit of the loop (end_limit) and the plausibility warnings are recorded in
+/// RunRecord::warnings (and joined into its message); the run stays "ok".
 
 #include <functional>
 #include <string>
@@ -43,6 +46,13 @@ nsc::DesignModel design_model_of(const NscSpec& spec);
 /// The design model a controller uses: fitted to the plant (design_model.fit: plant,
 /// block_factories.hpp) or the one written in the scenario.
 nsc::DesignModel design_model_for(const Scenario& s, const ControllerSpec& c);
+
+/// Warnings about numbers that are legal but most likely a mistake, for controller c
+/// on case k: a step not larger than the settling band; on a stage_chain a u_bar of
+/// more than ten times the stage's reachable travel (d · max|v|, times the flexure's
+/// DC gain), on other plants a u_bar above 1 cm (a unit slip, such as a bare 12.5).
+/// run_one stores them with the run; `pztsim validate` prints them.
+std::vector<std::string> plausibility_warnings(const Scenario& s, const ControllerSpec& c, const CaseSpec& k);
 
 output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const CaseSpec& k,
                           const RunOptions& options = {});

@@ -114,6 +114,9 @@ struct DesignModelSpec {
   /// [fit_f_min, fit_f_max]); then H of (4) is 1/DC gain of the plant.
   std::string fit = "none";
   double fit_f_min = 1.0, fit_f_max = 1000.0;  ///< Hz, 0 < f_min < f_max
+  /// A general (A, B, C): the name and unit of each state, when declared (else the
+  /// units are derived where the form makes them certain, or marked unknown).
+  std::vector<std::string> state_names, state_units;
 };
 
 /// Optional creep of the stage chain: a log-law fit (models/creep.hpp,
@@ -172,6 +175,8 @@ struct PlantSpec {
   DesignModelSpec model35;
   double tau0 = 8.0e-4, tau1 = 3.2e-5;  ///< s, > 0
   std::optional<Eigen::MatrixXd> A, B, C, D;  ///< D optional (default 0)
+  /// state_space: the name and unit of each state, when declared (n entries each).
+  std::vector<std::string> state_names, state_units;
   std::vector<double> num, den, zeros, poles;  ///< zeros/poles real, in rad/s
   std::optional<double> gain;
   StageChainSpec chain;  ///< type stage_chain
@@ -190,6 +195,8 @@ struct NscSpec {
   int interim_count = 0;                      ///< nsc only, >= 0, exclusive with interim_rho
   bool increase_omega = false;                ///< nsc only
   double rho_margin = 1e-8;                   ///< nsc only, (0, 0.1]
+  std::optional<double> rho_n;                ///< nsc only, > 0: the outer level's rho instead of the least one
+  std::string checks = "strict";              ///< strict | warn: (39), (40) as errors or as warnings
   std::string timing = "continuous";          ///< continuous | sampled
   std::string state_source = "exact";         ///< exact | estimated | observer
   double velocity_filter_hz = 2000;           ///< Hz (not angular), > 0; state_source estimated only
@@ -627,7 +634,7 @@ void visit(V& v, NscSpec& s, const std::string& type) {
              "natural frequency of the level-0 closed-loop poles (-zeta +- j sqrt(1 - zeta^2)) omega; (39)");
     v.number("zeta", s.zeta, Unit::Dimensionless, Constraint::open_closed(0, 1),
              "damping ratio of the level-0 closed-loop poles; (40)");
-    if (!s.design_model.A && s.design_model.fit == "none") {
+    if (!s.design_model.A && s.design_model.fit == "none" && s.checks == "strict") {
       const double a1 = s.design_model.a1, a2 = s.design_model.a2;
       const double omega_min = std::sqrt(std::abs(a1));
       v.check(s.omega > omega_min, "omega", [&] {
@@ -646,6 +653,9 @@ void visit(V& v, NscSpec& s, const std::string& type) {
       }
     }
   }
+  v.choice("checks", s.checks, {"strict", "warn"},
+           "strict: (39) and (40) are errors; warn: they are warnings (they are sufficient for Q-bar > 0, "
+           "not necessary for a stabilising Riccati solution), e.g. to reproduce the paper's omega = 2 pi 280");
   v.number("r", s.r, Unit::Dimensionless, Constraint::positive(), "input weight r of the quadratic cost");
   if (nsc) {
     v.numbers("interim_rho", s.interim_rho, Unit::Dimensionless, Constraint::positive(),
@@ -658,6 +668,9 @@ void visit(V& v, NscSpec& s, const std::string& type) {
     v.boolean("increase_omega", s.increase_omega, "raise omega until (49) holds, as in step 2 of Section 3.5");
     v.number("rho_margin", s.rho_margin, Unit::Dimensionless, Constraint::open_closed(0, 0.1),
              "relative margin by which rho_N is rounded up above the root of x0' P x0 = mu^2");
+    v.optional_number("rho_n", s.rho_n, Unit::Dimensionless, Constraint::positive(),
+                      "over-saturation level of the outer controller K_N instead of the least rho with x(0) "
+                      "in X_rho (step 5 allows a larger one; the paper takes 13 at 500 nm); x(0) must lie in X_N");
   }
   v.choice("timing", s.timing, {"continuous", "sampled"}, "continuous law, or sampled at sampling.rate with ZOH");
   v.choice("state_source", s.state_source, {"exact", "estimated", "observer"},
@@ -779,6 +792,8 @@ void visit(V& v, SolverSpec& s) {
 template <class V>
 void visit(V& v, OutputSpec& s) {
   v.text("file", s.file, Charset::nonempty, "HDF5 result file; default results/<scenario name>.h5");
+  v.check(s.file.empty() || (s.file.size() > 3 && s.file.compare(s.file.size() - 3, 3, ".h5") == 0), "file",
+          [&] { return "= " + s.file + " violates file ends in .h5 (an HDF5 result file; the CSV goes beside it)"; });
   v.number("grid", s.grid, Unit::Time, Constraint::positive(), "output time grid; <= duration");
 }
 

@@ -57,9 +57,9 @@ Trace make_trace(std::size_t n, double step, bool with_xe, int mode_value) {
   tr.x_names = {"y", "ydot"};
   tr.x_units = {"m", "m/s"};
   if (with_xe) {
-    tr.nxe = 3;
-    tr.xe_names = {"y_hat", "ydot_hat", "filter"};
-    tr.xe_units = {"m", "m/s", "m"};
+    tr.nxe = 2;  // the design state of the sample's 2-state design
+    tr.xe_names = {"position_error", "velocity_error"};
+    tr.xe_units = {"m", "m/s"};
   }
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -74,9 +74,8 @@ Trace make_trace(std::size_t n, double step, bool with_xe, int mode_value) {
       tr.x.push_back(y);
       tr.x.push_back(step / 3e-4 * std::exp(-tt / 3e-4));
       if (with_xe) {
-        tr.xe.push_back(y * 0.99);
+        tr.xe.push_back(y * 0.99 - step);
         tr.xe.push_back(1.0 + tt);
-        tr.xe.push_back(-tt);
       }
     };
     push(t, mode_value);
@@ -407,7 +406,7 @@ TEST(Hdf5, DesignAndStateUnits) {
   EXPECT_EQ(units("/runs/nsc__step_500nm/design/K_physical"), (V{"1", "s"}));
   EXPECT_EQ(units("/runs/nsc__step_500nm/design/rho"), (V{"1"}));
   EXPECT_EQ(units("/runs/nsc__step_500nm/x"), (V{"m", "m/s"}));
-  EXPECT_EQ(units("/runs/nsc__step_500nm/xe"), (V{"m", "m/s", "m"}));
+  EXPECT_EQ(units("/runs/nsc__step_500nm/xe"), (V{"m", "m/s"}));
   EXPECT_EQ(units("/runs/nsc__step_500nm/t"), (V{"s"}));
   EXPECT_EQ(units("/runs/nsc__step_500nm/mode"), (V{"1"}));
   h5::Id x(H5Dopen2(f.get(), "/runs/nsc__step_500nm/x", H5P_DEFAULT), H5Dclose);
@@ -427,7 +426,6 @@ TEST(Hdf5, UnitAlgebra) {
   EXPECT_EQ(unit_inverse_product("m/s", "m/s"), "s^2/m^2");
   EXPECT_EQ(unit_inverse_product("m", "V"), "1/(m*V)");
   EXPECT_EQ(unit_quotient("m", "weird unit"), "(m)/(weird unit)");
-  EXPECT_EQ(design_state_unit(2), "m/s^2");
 }
 
 TEST(Hdf5, SummaryHasOneRowPerRunWithUnits) {
@@ -529,7 +527,7 @@ TEST(Hdf5, RejectsBadRuns) {
   expect_error(runs, "nondecreasing at row 5");
   runs = sample_runs();
   runs[0].trace.xe_units.pop_back();
-  expect_error(runs, "xe has 3 names and 2 units");
+  expect_error(runs, "xe has 2 names and 1 units");
   runs = sample_runs();
   runs[0].design[1].K.resize(3);
   expect_error(runs, "design level 1");
@@ -594,7 +592,7 @@ TEST(Hdf5, RealisticFileIsSmallAndFast) {
   ASSERT_EQ(back.size(), 32u);
   expect_same_run(runs[7], back[7]);
   EXPECT_LT(write_s, 2.0);
-  // ~ (5 columns + mode/2 + x 2 + xe 3) × 8 B × 5000 rows × 32 runs ≈ 12 MB at most
+  // ~ (5 columns + mode/2 + x 2 + xe 2) × 8 B × 5000 rows × 32 runs ≈ 12 MB at most
   EXPECT_LT(fs::file_size(dir / "big.h5"), 16u << 20);
 }
 

@@ -124,14 +124,22 @@ TEST(Runner, SampledNscSwitchesOnlyAtTicksAndMaySkipLevels) {
   EXPECT_EQ(rec.events.back().to, 0);
 }
 
-TEST(Runner, InfeasibleStepFailsThatRunOnlyWithAMessage) {
-  // |H y_r| > u_bar: ū_s ≤ 0, the NSC design is impossible; PID still runs.
-  const auto s = load("paper_table1.yaml", {"cases[7].step=20 um"});
-  const auto nsc = scenario::run_one(s, by_name(s, "nsc"), s.cases[7]);
-  EXPECT_EQ(nsc.status, "failed");
-  EXPECT_NE(nsc.message.find("u_s"), std::string::npos) << nsc.message;
-  const auto pid = scenario::run_one(s, by_name(s, "pid_aw"), s.cases[7]);
-  EXPECT_EQ(pid.status, "ok");
+TEST(Runner, InfeasibleStepIsAScenarioErrorAtTheStep) {
+  // |H y_r| > u_bar: ū_s ≤ 0, the NSC design is impossible. The loader builds every
+  // run before any starts, so this is an error at the case's step (exit 2), not a
+  // failed run; the message gives the reachable step, u_bar / |H| = u_bar · 1.027.
+  try {
+    (void)load("paper_table1.yaml", {"cases[7].step=20 um"});
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("--set cases[7].step=20 um: error: cases[7].step: the design of controller 'nsc'", 0), 0u) << m;
+    EXPECT_NE(m.find("u_s_bar = u_bar - |H y_r|"), std::string::npos) << m;
+    const double reachable = 12.5e-6 * 1.1409e6 / 1.1109e6;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "|y_r| < %.6g m is reachable", reachable);
+    EXPECT_NE(m.find(buf), std::string::npos) << m << "\nexpected " << buf;
+  }
 }
 
 }  // namespace

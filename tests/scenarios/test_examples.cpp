@@ -132,7 +132,7 @@ controllers:
     interim_count: 3
   - {name: l, type: lq, r: 2, design_model: {a1: -2e6, a2: -3e3, b_tilde: 2e6}, omega: 600 Hz}
   - {name: p, type: pid, kp: 0.5, ki: 100 1/s, timing: sampled}
-  - {name: a, type: pid_aw, ki: 10, anti_windup: clamping}
+  - {name: a, type: pid_aw, ki: 10, anti_windup: clamping, timing: sampled}
 cases:
   - {name: up, step: 1 um}
   - -3 um
@@ -156,7 +156,7 @@ seed: 18446744073709551615
 
   const std::string tf = with(kMinimal, "  type: model35\n",
                               "  type: transfer_function\n  zeros: []\n  poles: [-1000, -2000]\n  gain: 2e6\n");
-  expect_round_trip(load_scenario_text(tf, "tf.yaml"));
+  expect_round_trip(load_scenario_text(tf, "tf.yaml", {"controllers[0].state_source=estimated"}));
   const std::string tf2 = with(kMinimal, "  type: model35\n", "  type: transfer_function\n  num: [1]\n  den: [1e-3, 1]\n");
   expect_round_trip(load_scenario_text(tf2, "tf2.yaml"));
 }

@@ -311,7 +311,12 @@ TEST(LoaderErrors, StateSpaceAndTransferFunctionShapes) {
             "zeros/poles/gain");
   EXPECT_EQ(error_of(plant("  type: transfer_function\n  zeros: [-1]\n  poles: [-2]\n")),
             "t.yaml:3:3: error: plant.gain is missing: the zeros/poles form needs gain");
-  EXPECT_NO_THROW(load_scenario_text(plant("  type: transfer_function\n  num: [0, 0, 2e6]\n  den: [1, 3e3, 2e6]\n"), "t"));
+  // The canonical-form states of a transfer function are not the design model's [y, dy/dt]:
+  // the NSC needs the state source its hint names.
+  const std::string tf = plant("  type: transfer_function\n  num: [0, 0, 2e6]\n  den: [1, 3e3, 2e6]\n");
+  EXPECT_NE(error_of(tf).find("state_source = exact needs the plant to hold the design model's state"),
+            std::string::npos);
+  EXPECT_NO_THROW(load_scenario_text(tf, "t", {"controllers[0].state_source=estimated"}));
 }
 
 }  // namespace

@@ -452,6 +452,7 @@ TEST(StageChainErrors, DesignModelFitPlantExcludesA1) {
       "    type: nsc\n"                                   // line 39
       "    timing: sampled\n"                             // line 40
       "    design_model: {fit: plant, a1: -1e6}\n"        // line 41, key a1 at col 32
+      "    state_source: estimated\n"
       "cases:\n";                                         // line 42
   const std::string text = with(kChain, "controllers:\n  - name: pid\n    type: pid\n    kp: 0.5\n    ki: 400 1/s\n"
                                         "    timing: sampled\ncases:\n",
