@@ -228,9 +228,11 @@ double parse_quantity(std::string_view text, Unit unit) {
     throw UnitError("takes no unit ('" + std::string(symbol) + "'): expected a plain number");
   }
   const auto scale = unit_scale(symbol, unit);
-  if (!scale)
+  if (!scale) {
+    const auto near = closest_unit(symbol, unit);
     throw UnitError("unit '" + std::string(symbol) + "' is not " + std::string(kind_name(unit)) +
-                    "; accepted: " + accepted_units(unit));
+                    "; accepted: " + accepted_units(unit) + (near ? "; did you mean '" + *near + "'?" : ""));
+  }
   parse_number(number);  // reports NaN, overflow and syntax on the text as written
   const double si = parse_number(shift_exponent(number, scale->exponent)) * scale->factor;
   if (!std::isfinite(si)) throw UnitError("overflows a double when converted to " + std::string(si_symbol(unit)));
@@ -276,8 +278,12 @@ std::string Constraint::describe(std::string_view name) const {
 
 namespace {
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  const auto lower = [](char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; };
+/// Optimal string alignment distance; with ignore_case, letters that differ only in
+/// case are equal.
+std::size_t edit_distance(std::string_view a, std::string_view b, bool ignore_case = true) {
+  const auto lower = [ignore_case](char c) {
+    return (ignore_case && c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
+  };
   const std::size_t n = a.size(), m = b.size();
   std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1, 0));
   for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
@@ -292,11 +298,16 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return d[n][m];
 }
 
+/// The edit distance up to which closest_match suggests a word.
+std::size_t match_limit(std::string_view word) {
+  return word.size() <= 2 ? 0 : word.size() <= 4 ? 1 : word.size() <= 8 ? 2 : 3;
+}
+
 }  // namespace
 
 std::optional<std::string> closest_match(std::string_view word, const std::vector<std::string>& candidates) {
   if (word.size() > 200) return std::nullopt;
-  const std::size_t limit = word.size() <= 2 ? 0 : word.size() <= 4 ? 1 : word.size() <= 8 ? 2 : 3;
+  const std::size_t limit = match_limit(word);
   std::optional<std::string> best;
   std::size_t best_d = limit + 1;
   for (const auto& c : candidates) {
@@ -305,6 +316,53 @@ std::optional<std::string> closest_match(std::string_view word, const std::vecto
     if (dist < best_d) {
       best_d = dist;
       best = c;
+    }
+  }
+  return best;
+}
+
+std::vector<std::string> unit_spellings(Unit unit) {
+  std::vector<std::string> out;
+  const auto with_prefixes = [&](std::string_view base) {
+    out.emplace_back(base);
+    for (const auto& prefix : kPrefixes) out.push_back(std::string(prefix.symbol) + std::string(base));
+  };
+  switch (unit) {
+    case Unit::Dimensionless: break;
+    case Unit::Length: with_prefixes("m"); break;
+    case Unit::Time: with_prefixes("s"); break;
+    case Unit::Frequency:
+      with_prefixes("Hz");
+      out.emplace_back("1/s");
+      break;
+    case Unit::AngularFrequency:
+      with_prefixes("rad/s");
+      with_prefixes("Hz");
+      out.emplace_back("1/s");
+      break;
+    case Unit::InverseTime: out.emplace_back("1/s"); break;
+    case Unit::InverseTimeSquared: out.emplace_back("1/s^2"); break;
+    case Unit::Voltage: with_prefixes("V"); break;
+    case Unit::Current: with_prefixes("A"); break;
+    case Unit::Capacitance: with_prefixes("F"); break;
+    case Unit::LengthPerVoltage: with_prefixes("m/V"); break;
+    case Unit::InverseVoltage: out.emplace_back("1/V"); break;
+  }
+  return out;
+}
+
+std::optional<std::string> closest_unit(std::string_view symbol, Unit unit) {
+  if (symbol.size() > 200) return std::nullopt;
+  // Ranked by (distance ignoring case, distance with case): a spelling that differs
+  // only in case has distance 0 and is preferred to any other.
+  const std::size_t limit = match_limit(symbol);
+  std::optional<std::string> best;
+  std::pair<std::size_t, std::size_t> best_rank{limit + 1, 0};
+  for (const auto& spelling : unit_spellings(unit)) {
+    const std::pair rank{edit_distance(symbol, spelling), edit_distance(symbol, spelling, false)};
+    if (rank.first <= limit && (!best || rank < best_rank)) {
+      best_rank = rank;
+      best = spelling;
     }
   }
   return best;

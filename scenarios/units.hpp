@@ -25,6 +25,13 @@
 /// Prefixes: p (1e-12), n (1e-9), u, µ (U+00B5), μ (U+03BC) (1e-6), m (1e-3),
 /// k (1e3), M (1e6), G (1e9).
 ///
+/// A unit that the kind does not accept gets a "did you mean" when one accepted
+/// spelling is close (closest_unit): first a spelling that differs only in case
+/// ("hz" → "Hz", "khz" → "kHz", "uM" → "um"; of several, the one with the fewest
+/// letters changed: "mhz" → "mHz", "MHZ" → "MHz"), else the closest by edit distance
+/// within the limits of closest_match ("Hzz" → "Hz", "rad/sec" → "rad/s"; ties go
+/// to fewer case changes, then to the order of unit_spellings).
+///
 /// Numbers are decimal: `[+-]digits[.digits][e[+-]digits]` (also `.5` and `5.`).
 /// NaN and infinity are rejected in every spelling (`.nan`, `.inf`, `nan`, `inf`,
 /// `infinity`, ...), and so is a value that overflows a double (`1e999`) or whose
@@ -61,6 +68,15 @@ std::string_view si_symbol(Unit unit);
 std::string_view kind_name(Unit unit);
 /// The accepted spellings, for messages ("m with a prefix p n u µ μ m k M G, e.g. \"500 nm\"").
 std::string accepted_units(Unit unit);
+
+/// Every unit spelling a kind accepts, in the order of the table above with the
+/// unprefixed base first ("m", "pm", "nm", "um", "µm", "μm", "mm", "km", "Mm",
+/// "Gm"); empty for Dimensionless.
+std::vector<std::string> unit_spellings(Unit unit);
+
+/// The accepted spelling of `unit` that `symbol` most likely means (see above), or
+/// nullopt when none is close.
+std::optional<std::string> closest_unit(std::string_view symbol, Unit unit);
 
 /// A text that is not a valid quantity of the requested kind. what() is the reason
 /// without the key or the position (the loader adds those).

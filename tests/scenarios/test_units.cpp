@@ -4,7 +4,9 @@
 
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "scenario_test_util.hpp"
 #include "scenarios/units.hpp"
@@ -91,6 +93,74 @@ TEST(Units, WrongUnitsNameTheKindAndTheAcceptedUnits) {
   EXPECT_EQ(error_of(with(kMinimal, "  - 500 nm", "  - 5 s")),
             "t.yaml:10:5: error: cases[0].step = \"5 s\": unit 's' is not a length; accepted: m with prefixes p n u "
             "\u00b5 \u03bc m k M G (e.g. \"500 nm\", \"12.5 um\"), or a plain number in m");
+}
+
+TEST(Units, EverySpellingOfAKindIsAccepted) {
+  for (const Unit unit : {Unit::Length, Unit::Time, Unit::Frequency, Unit::AngularFrequency, Unit::InverseTime,
+                          Unit::InverseTimeSquared, Unit::Voltage, Unit::Current, Unit::Capacitance,
+                          Unit::LengthPerVoltage, Unit::InverseVoltage}) {
+    const std::vector<std::string> spellings = unit_spellings(unit);
+    ASSERT_FALSE(spellings.empty());
+    EXPECT_EQ(spellings.front(), si_symbol(unit));  // the unprefixed SI unit first
+    for (const auto& s : spellings) EXPECT_NO_THROW(parse_quantity("2 " + s, unit)) << s;
+  }
+  EXPECT_TRUE(unit_spellings(Unit::Dimensionless).empty());
+  // m with the 9 prefixes (three spellings of micro)
+  EXPECT_EQ(unit_spellings(Unit::Length).size(), 10u);
+  // rad/s and Hz with prefixes, and 1/s
+  EXPECT_EQ(unit_spellings(Unit::AngularFrequency).size(), 21u);
+}
+
+TEST(Units, AUnitInTheWrongCaseSuggestsTheAcceptedSpelling) {
+  const auto hint = [](const std::string& text, Unit unit) {
+    const std::string e = unit_error(text, unit);
+    const auto at = e.find("; did you mean ");
+    return at == std::string::npos ? std::string() : e.substr(at);
+  };
+  EXPECT_EQ(hint("300 hz", Unit::AngularFrequency), "; did you mean 'Hz'?");
+  EXPECT_EQ(hint("300 RAD/S", Unit::AngularFrequency), "; did you mean 'rad/s'?");
+  EXPECT_EQ(hint("300 hz", Unit::Frequency), "; did you mean 'Hz'?");
+  EXPECT_EQ(hint("20 khz", Unit::Frequency), "; did you mean 'kHz'?");
+  EXPECT_EQ(hint("20 KHZ", Unit::Frequency), "; did you mean 'kHz'?");  // K is no prefix
+  EXPECT_EQ(hint("12.5 uM", Unit::Length), "; did you mean 'um'?");
+  EXPECT_EQ(hint("500 NM", Unit::Length), "; did you mean 'nm'?");
+  EXPECT_EQ(hint("10 S", Unit::Time), "; did you mean 's'?");
+  EXPECT_EQ(hint("32 US", Unit::Time), "; did you mean 'us'?");
+  EXPECT_EQ(hint("120 v", Unit::Voltage), "; did you mean 'V'?");
+  EXPECT_EQ(hint("500 mv", Unit::Voltage), "; did you mean 'mV'?");
+  EXPECT_EQ(hint("0.3 a", Unit::Current), "; did you mean 'A'?");
+  EXPECT_EQ(hint("3 uf", Unit::Capacitance), "; did you mean 'uF'?");
+  EXPECT_EQ(hint("0.28 um/v", Unit::LengthPerVoltage), "; did you mean 'um/V'?");
+  EXPECT_EQ(hint("17.5 1/S", Unit::InverseTime), "; did you mean '1/s'?");
+  // Of two spellings that differ only in case, the one with fewer letters changed:
+  // "mS" is one change from ms (milli) and two from Ms (mega).
+  EXPECT_EQ(hint("10 mS", Unit::Time), "; did you mean 'ms'?");
+  EXPECT_EQ(hint("2 mhz", Unit::Frequency), "; did you mean 'mHz'?");
+  EXPECT_EQ(hint("2 MHZ", Unit::Frequency), "; did you mean 'MHz'?");
+  // Otherwise a small edit, within the limits of closest_match.
+  EXPECT_EQ(hint("300 Hzz", Unit::Frequency), "; did you mean 'Hz'?");
+  EXPECT_EQ(hint("300 rad/sec", Unit::AngularFrequency), "; did you mean 'rad/s'?");
+  EXPECT_EQ(hint("1e6 1/s2", Unit::InverseTimeSquared), "; did you mean '1/s^2'?");
+  // No hint for a unit of another kind or one that is not close.
+  EXPECT_EQ(hint("300 m", Unit::AngularFrequency), "");
+  EXPECT_EQ(hint("5 s", Unit::Length), "");
+  EXPECT_EQ(hint("5 xm", Unit::Length), "");
+  EXPECT_EQ(hint("0.28 um", Unit::LengthPerVoltage), "");
+  EXPECT_EQ(hint("12.5 apples", Unit::Length), "");
+  EXPECT_EQ(closest_unit("hz", Unit::Dimensionless), std::nullopt);
+}
+
+TEST(Units, TheSuggestionEndsTheMessageOfTheLoaderAndOfSet) {
+  const std::string omega =
+      "controllers[0].omega = \"300 hz\": unit 'hz' is not an angular frequency; accepted: rad/s (prefixes p n u "
+      "\u00b5 \u03bc m k M G on rad), Hz with a prefix (multiplied by 2 pi, e.g. \"300 Hz\"), 1/s (taken as rad/s), "
+      "or a plain number in rad/s; did you mean 'Hz'?";
+  EXPECT_EQ(error_of(with(kMinimal, "omega: 300 Hz", "omega: 300 hz")), "t.yaml:7:12: error: " + omega);
+  EXPECT_EQ(error_of(kMinimal, {"controllers[0].omega=300 hz"}), "--set controllers[0].omega=300 hz: error: " + omega);
+  EXPECT_EQ(error_of(kMinimal, {"cases[0].step=500 NM"}),
+            "--set cases[0].step=500 NM: error: cases[0].step = \"500 NM\": unit 'NM' is not a length; accepted: m "
+            "with prefixes p n u \u00b5 \u03bc m k M G (e.g. \"500 nm\", \"12.5 um\"), or a plain number in m; did you "
+            "mean 'nm'?");
 }
 
 TEST(Units, NonFiniteAndNonNumbers) {
