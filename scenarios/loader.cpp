@@ -11,6 +11,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -492,11 +493,7 @@ class Reader : public VisitorBase<Reader> {
     const std::string path = path_of(key);
     expect_scalar(path, f->key, f->value, "expected a string");
     const std::string& s = f->value.Scalar();
-    if (!charset_allows(cs, s))
-      rep_.fail(path, f->value.Mark(),
-                path + " = " + quoted(s) +
-                    (cs == Charset::nonempty ? std::string(" must not be empty")
-                                             : " must match " + std::string(charset_rule(cs))));
+    check_charset(path, f->value, cs);
     x = s;
     record(path, f->value.Mark());
   }
@@ -529,12 +526,34 @@ class Reader : public VisitorBase<Reader> {
     if (f->value.IsNull()) rep_.fail(path, f->key.Mark(), path + " has no value (write [] for an empty list)");
     if (!f->value.IsSequence())
       rep_.fail(path, f->value.Mark(),
-                path + ": expected a list of numbers such as [1, 2], got " + node_kind(f->value) + " " +
-                    (f->value.IsScalar() ? shown(f->value) : ""));
+                path + ": expected a list of numbers such as [1, 2], got " + node_kind(f->value) +
+                    (f->value.IsScalar() ? " " + shown(f->value) : ""));
     std::vector<double> out;
     std::size_t i = 0;
     for (auto it = f->value.begin(); it != f->value.end(); ++it, ++i)
       out.push_back(read_quantity(path + "[" + std::to_string(i) + "]", key, *it, *it, unit, c));
+    x = std::move(out);
+    record(path, f->value.Mark());
+  }
+
+  void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view) {
+    const auto f = lookup(key);
+    if (!f) return;
+    const std::string path = path_of(key);
+    if (f->value.IsNull()) rep_.fail(path, f->key.Mark(), path + " has no value (write [] for an empty list)");
+    if (!f->value.IsSequence())
+      rep_.fail(path, f->value.Mark(),
+                path + ": expected a list of text such as [a, b], got " + node_kind(f->value) +
+                    (f->value.IsScalar() ? " " + shown(f->value) : ""));
+    std::vector<std::string> out;
+    std::size_t i = 0;
+    for (auto it = f->value.begin(); it != f->value.end(); ++it, ++i) {
+      const std::string entry = path + "[" + std::to_string(i) + "]";
+      expect_scalar(entry, *it, *it, "expected a string");
+      check_charset(entry, *it, cs);
+      out.push_back(it->Scalar());
+      record(entry, it->Mark());
+    }
     x = std::move(out);
     record(path, f->value.Mark());
   }
@@ -738,6 +757,16 @@ class Reader : public VisitorBase<Reader> {
     if (!value.IsScalar()) rep_.fail(path, value.Mark(), path + ": " + expectation + ", got " + node_kind(value));
   }
 
+  /// A text value (of a key or a list entry) must use the characters of its Charset.
+  void check_charset(const std::string& path, const YAML::Node& value, Charset cs) {
+    const std::string& s = value.Scalar();
+    if (!charset_allows(cs, s))
+      rep_.fail(path, value.Mark(),
+                path + " = " + quoted(s) +
+                    (cs == Charset::nonempty ? std::string(" must not be empty")
+                                             : " must match " + std::string(charset_rule(cs))));
+  }
+
   double read_quantity(const std::string& path, std::string_view key, const YAML::Node& key_node,
                        const YAML::Node& value, Unit unit, const Constraint& c) {
     expect_scalar(path, key_node, value,
@@ -795,6 +824,164 @@ class Reader : public VisitorBase<Reader> {
 };
 
 // ---------------------------------------------------------------------------------
+// The writing visitor
+// ---------------------------------------------------------------------------------
+
+std::string yaml_quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(u));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+/// A text as an entry of a flow list: plain when that reads back as the same string
+/// (a letter, digit or '_' first, then also . / + ^ -, and no null spelling:
+/// `position`, `m/s`, `1/s^2`), else double-quoted.
+std::string flow_scalar(const std::string& s) {
+  const auto word = [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+  };
+  bool plain = !s.empty() && word(s.front()) && s != "null" && s != "Null" && s != "NULL";
+  for (char c : s) plain = plain && (word(c) || c == '.' || c == '/' || c == '+' || c == '^' || c == '-');
+  return plain ? s : yaml_quoted(s);
+}
+
+std::string unit_comment(Unit unit, double x) {
+  if (unit == Unit::Dimensionless) return "";
+  std::string c = "  # " + std::string(si_symbol(unit));
+  if (unit == Unit::AngularFrequency) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, " (%.6g Hz)", x / (2 * std::numbers::pi));
+    c += buf;
+  }
+  return c;
+}
+
+std::string list_text(const std::vector<double>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) out += ", ";
+    out += format_number(v[i]);
+  }
+  return out + "]";
+}
+
+class Writer : public VisitorBase<Writer> {
+ public:
+  std::string out;
+
+  void number(std::string_view key, double& x, Unit unit, const Constraint&, std::string_view, Need = Need::optional) {
+    line(std::string(key) + ": " + format_number(x) + unit_comment(unit, x));
+  }
+  void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint&,
+                       std::string_view) {
+    if (x) line(std::string(key) + ": " + format_number(*x) + unit_comment(unit, *x));
+  }
+  template <class Int>
+  void integer(std::string_view key, Int& x, const Constraint&, std::string_view) {
+    line(std::string(key) + ": " + std::to_string(x));
+  }
+  void boolean(std::string_view key, bool& x, std::string_view) {
+    line(std::string(key) + ": " + (x ? "true" : "false"));
+  }
+  void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional) {
+    line(std::string(key) + ": " + yaml_quoted(x));
+  }
+  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view>, std::string_view,
+              Need = Need::optional) {
+    line(std::string(key) + ": " + x);
+  }
+  void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint&, std::string_view) {
+    line(std::string(key) + ": " + list_text(x) + (x.empty() ? "" : unit_comment(unit, x.front())));
+  }
+  void texts(std::string_view key, std::vector<std::string>& x, Charset, std::string_view) {
+    std::string l = "[";
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (i) l += ", ";
+      l += flow_scalar(x[i]);
+    }
+    line(std::string(key) + ": " + l + "]");
+  }
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
+              Need = Need::optional) {
+    if (!x) return;
+    std::string m = "[";
+    for (Eigen::Index r = 0; r < x->rows(); ++r) {
+      std::vector<double> row(static_cast<std::size_t>(x->cols()));
+      for (Eigen::Index c = 0; c < x->cols(); ++c) row[static_cast<std::size_t>(c)] = (*x)(r, c);
+      if (r) m += ", ";
+      m += list_text(row);
+    }
+    line(std::string(key) + ": " + m + "]");
+  }
+
+  template <class F>
+  void section(std::string_view key, F&& body, std::string_view, Need = Need::optional) {
+    const std::size_t before = out.size();
+    const bool dash = dash_;
+    line(std::string(key) + ":");
+    const std::size_t header_end = out.size();
+    indent_ += 2;
+    enter(key);
+    body();
+    leave();
+    indent_ -= 2;
+    if (out.size() == header_end) {
+      out.resize(before);
+      dash_ = dash;
+      line(std::string(key) + ": {}");
+    }
+  }
+
+  template <class Item>
+  void list(std::string_view key, std::vector<Item>& items, ListRule, std::string_view, Need = Need::optional) {
+    if (items.empty()) {
+      line(std::string(key) + ": []");
+      return;
+    }
+    line(std::string(key) + ":");
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      indent_ += 4;
+      dash_ = true;
+      enter(key, index_text(i));
+      visit(*this, items[i]);
+      leave();
+      if (dash_) line("{}");
+      indent_ -= 4;
+    }
+  }
+
+ private:
+  void line(const std::string& s) {
+    if (dash_) {
+      out += std::string(static_cast<std::size_t>(indent_ - 2), ' ') + "- " + s + "\n";
+      dash_ = false;
+    } else {
+      out += std::string(static_cast<std::size_t>(indent_), ' ') + s + "\n";
+    }
+  }
+  int indent_ = 0;
+  bool dash_ = false;
+};
+
+// ---------------------------------------------------------------------------------
 // --set
 // ---------------------------------------------------------------------------------
 
@@ -809,6 +996,193 @@ class ShorthandCollector : public VisitorBase<ShorthandCollector> {
     VisitorBase<ShorthandCollector>::list(key, items, rule, doc, need);
   }
 };
+
+/// The YAML of one key as the resolved-YAML writer writes it; an empty list when it
+/// writes nothing (a matrix that is not given).
+template <class F>
+YAML::Node written(std::string_view key, F&& write) {
+  Writer w;
+  write(w);
+  if (w.out.empty()) return YAML::Node(YAML::NodeType::Sequence);
+  const YAML::Node doc = YAML::Load(w.out);
+  return doc[std::string(key)];
+}
+
+/// What the schema declares at the key `parent.key` (or `key` at the top level), for
+/// a --set option that indexes a list the tree does not hold. The visit runs on a
+/// default object and takes from the tree what the reader would read and branch on
+/// (the choices, the presence of a matrix, every valid value; a value the reader
+/// rejects stays the default, since the reader reports it first). If the visit
+/// reaches the section `parent` and it declares `key`, declared is set, with what
+/// the key is and, for a list of entries, numbers or text (or a matrix), its default
+/// value as resolved_yaml writes it.
+class Prober : public VisitorBase<Prober> {
+ public:
+  Prober(const YAML::Node& root, std::string parent, std::string key)
+      : parent_(std::move(parent)), key_(std::move(key)) {
+    frames_.push_back(Frame{root, nullptr});
+  }
+
+  bool declared = false;
+  bool is_list = false;
+  std::string what;         ///< for a key that is not a list: "a length", "a section", ...
+  YAML::Node default_list;  ///< for a list: its default value (a sequence)
+
+  void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view,
+              Need = Need::optional) {
+    note(key, std::string(kind_name(unit)));
+    if (const auto q = quantity(key, unit, c)) x = *q;
+  }
+  void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint& c,
+                       std::string_view) {
+    note(key, std::string(kind_name(unit)));
+    if (const auto q = quantity(key, unit, c)) x = *q;
+  }
+  template <class Int>
+  void integer(std::string_view key, Int& x, const Constraint& c, std::string_view) {
+    note(key, "an integer");
+    const auto n = scalar(key);
+    if (!n) return;
+    std::string_view t = n->Scalar();
+    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+    Int v{};
+    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec == std::errc() && ptr == t.data() + t.size() && c.allows(static_cast<double>(v))) x = v;
+  }
+  void boolean(std::string_view key, bool& x, std::string_view) {
+    note(key, "a boolean");
+    if (const auto n = scalar(key); n && (n->Scalar() == "true" || n->Scalar() == "false")) x = n->Scalar() == "true";
+  }
+  void text(std::string_view key, std::string& x, Charset cs, std::string_view, Need = Need::optional) {
+    note(key, "text");
+    if (const auto n = scalar(key); n && charset_allows(cs, n->Scalar())) x = n->Scalar();
+  }
+  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view> options,
+              std::string_view, Need = Need::optional) {
+    note(key, "a choice");
+    if (const auto n = scalar(key); n && std::find(options.begin(), options.end(), n->Scalar()) != options.end())
+      x = n->Scalar();
+  }
+  void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view) {
+    note_list(key, [&](Writer& w) { w.numbers(key, x, unit, c, ""); });
+    const auto n = find(key);
+    if (!n || !n->IsSequence()) return;
+    std::vector<double> out;
+    for (auto it = n->begin(); it != n->end(); ++it) {
+      const auto q = it->IsScalar() ? parsed(it->Scalar(), unit, c) : std::nullopt;
+      if (!q) return;
+      out.push_back(*q);
+    }
+    x = std::move(out);
+  }
+  void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view) {
+    note_list(key, [&](Writer& w) { w.texts(key, x, cs, ""); });
+    const auto n = find(key);
+    if (!n || !n->IsSequence()) return;
+    std::vector<std::string> out;
+    for (auto it = n->begin(); it != n->end(); ++it) {
+      if (!it->IsScalar() || !charset_allows(cs, it->Scalar())) return;
+      out.push_back(it->Scalar());
+    }
+    x = std::move(out);
+  }
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view,
+              Need = Need::optional) {
+    note_list(key, [&](Writer& w) { w.matrix(key, x, shape, ""); });
+    // the visit functions branch on whether a matrix is given, not on its entries
+    if (const auto n = find(key); n && !n->IsNull()) x = Eigen::MatrixXd::Zero(1, 1);
+  }
+
+  template <class F>
+  void section(std::string_view key, F&& body, std::string_view, Need = Need::optional) {
+    note(key, "a section");
+    const auto n = find(key);
+    enter(key);
+    frames_.push_back(Frame{n && n->IsMap() ? *n : YAML::Node(), nullptr});
+    body();
+    frames_.pop_back();
+    leave();
+  }
+  template <class Item>
+  void list(std::string_view key, std::vector<Item>& items, ListRule rule, std::string_view, Need = Need::optional) {
+    note_list(key, [&](Writer& w) { w.list(key, items, rule, ""); });
+    const auto n = find(key);
+    std::vector<YAML::Node> entries;
+    if (n && n->IsSequence()) {
+      for (auto it = n->begin(); it != n->end(); ++it) entries.push_back(*it);
+      items.assign(entries.size(), Item{});
+    }
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      enter(key, index_text(i));
+      const YAML::Node e = i < entries.size() ? entries[i] : YAML::Node();
+      if (e.IsScalar() && rule.scalar_key != nullptr)
+        frames_.push_back(Frame{e, rule.scalar_key});
+      else
+        frames_.push_back(Frame{e.IsMap() ? e : YAML::Node(), nullptr});
+      visit(self(), items[i]);
+      frames_.pop_back();
+      leave();
+    }
+  }
+
+ private:
+  struct Frame {
+    YAML::Node node;         ///< the mapping, or the scalar of a shorthand entry; else null
+    const char* scalar_key;  ///< the key a shorthand entry stands for
+  };
+
+  bool is_target(std::string_view key) const { return current_path() == parent_ && key == key_; }
+  void note(std::string_view key, std::string kind) {
+    if (!is_target(key)) return;
+    declared = true;
+    what = std::move(kind);
+  }
+  template <class F>
+  void note_list(std::string_view key, F&& write) {
+    if (!is_target(key)) return;
+    declared = true;
+    is_list = true;
+    default_list = written(key, write);
+  }
+
+  std::optional<YAML::Node> find(std::string_view key) const {
+    const Frame& fr = frames_.back();
+    if (fr.scalar_key != nullptr) return key == fr.scalar_key ? std::optional(fr.node) : std::nullopt;
+    if (!fr.node.IsMap()) return std::nullopt;
+    for (auto it = fr.node.begin(); it != fr.node.end(); ++it)
+      if (it->first.Scalar() == key) return it->second;
+    return std::nullopt;
+  }
+  std::optional<YAML::Node> scalar(std::string_view key) const {
+    const auto n = find(key);
+    return n && n->IsScalar() ? n : std::nullopt;
+  }
+  static std::optional<double> parsed(const std::string& text, Unit unit, const Constraint& c) {
+    try {
+      const double si = parse_quantity(text, unit);
+      if (c.allows(si)) return si;
+    } catch (const UnitError&) {
+    }
+    return std::nullopt;
+  }
+  std::optional<double> quantity(std::string_view key, Unit unit, const Constraint& c) const {
+    const auto n = scalar(key);
+    return n ? parsed(n->Scalar(), unit, c) : std::nullopt;
+  }
+
+  std::string parent_, key_;
+  std::vector<Frame> frames_;
+};
+
+/// The Prober's answer for the key of steps[i] (its section: the steps before it),
+/// with the tree as it stands.
+template <class Declare>
+Prober probe(const YAML::Node& root, const std::vector<PathStep>& steps, std::size_t i, const Declare& declare) {
+  const std::vector<PathStep> parent(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(i));
+  Prober p(root, path_text(parent), steps[i].key);
+  declare(p);
+  return p;
+}
 
 /// Records where each document starts. Counting documents this way (instead of
 /// YAML::LoadAll) lets the loader stop when yaml-cpp 0.7's parser no longer
@@ -891,8 +1265,19 @@ bool has_key(const YAML::Node& map, const std::string& key) {
   return false;
 }
 
+/// An option left to the reader: it indexes a node of the file that is not a list,
+/// under a key that the schema does not declare there, so the reader reports that
+/// key of the file (unknown, or not allowed here); `message` stands if it does not.
+struct Deferred {
+  std::string where, message;
+};
+
+/// Applies one --set option to the tree. `declare(v)` visits a default object with
+/// the visitor v (the scenario, or the keys of read_keys).
+template <class Declare>
 void apply_set(YAML::Node& root, const std::string& option, Origins& origins,
-               std::map<std::string, std::string>& set_paths, const std::map<std::string, std::string>& shorthand) {
+               std::map<std::string, std::string>& set_paths, const std::map<std::string, std::string>& shorthand,
+               const Declare& declare, std::vector<Deferred>& deferred) {
   const std::string where = "--set " + option;
   const auto fail = [&](const std::string& msg) { throw ScenarioError(where, std::nullopt, std::nullopt, msg); };
   const auto eq = option.find('=');
@@ -935,15 +1320,36 @@ void apply_set(YAML::Node& root, const std::string& option, Origins& origins,
         cur[st.key] = value;
       } else {
         if (!has_key(cur, st.key)) {
-          cur[st.key] = YAML::Node(YAML::NodeType::Map);
+          if (steps[i + 1].index) {
+            // A list the tree does not hold is first filled with its default entries.
+            const Prober p = probe(root, steps, i, declare);
+            if (!p.declared) {
+              // No such key here (unknown, or in a section that does not apply): the
+              // value goes in as it is and the reader reports the key at this option.
+              cur[st.key] = value;
+              created.push_back(here);
+              break;
+            }
+            if (!p.is_list) fail("cannot set " + canonical + ": " + here + " is " + p.what + ", not a list");
+            cur[st.key] = p.default_list;
+          } else {
+            cur[st.key] = YAML::Node(YAML::NodeType::Map);
+          }
           created.push_back(here);
         }
         YAML::Node next = cur[st.key];
         cur.reset(next);
       }
     } else {
-      if (!cur.IsSequence())
-        fail("cannot set " + canonical + ": " + walked + " is " + node_kind(cur) + ", not a list");
+      if (!cur.IsSequence()) {
+        const std::string message =
+            "cannot set " + canonical + ": " + walked + " is " + node_kind(cur) + ", not a list";
+        if (!steps[i - 1].index && !probe(root, steps, i - 1, declare).declared) {
+          deferred.push_back(Deferred{where, message});
+          return;
+        }
+        fail(message);
+      }
       if (*st.index >= cur.size())
         fail("cannot set " + canonical + ": index " + std::to_string(*st.index) + " is out of range (" + walked +
              " has " + std::to_string(cur.size()) + (cur.size() == 1 ? " entry)" : " entries)"));
@@ -975,7 +1381,9 @@ void apply_set(YAML::Node& root, const std::string& option, Origins& origins,
 // Loading
 // ---------------------------------------------------------------------------------
 
-Scenario load_text(const std::string& text, const std::string& where, const std::vector<std::string>& set_options) {
+/// The document of a scenario text, after the checks before parsing and those of the
+/// top level (one document, a mapping).
+YAML::Node parse_document(const std::string& text, const std::string& where) {
   check_size(text.size(), where, "the file");
   check_text(text, where);
   check_depth(text, where, false);
@@ -1003,23 +1411,51 @@ Scenario load_text(const std::string& text, const std::string& where, const std:
   if (!root.IsMap())
     throw at(root, "the top level is " + node_kind(root) +
                        ": a scenario is a mapping with keys name, plant, controllers, cases");
+  return root;
+}
 
+/// Applies the --set options in order (and checks the tree again); returns the
+/// options left to the reader. `declare` as for apply_set.
+template <class Declare>
+std::vector<Deferred> apply_options(YAML::Node& root, const std::vector<std::string>& set_options, Origins& origins,
+                                    const Reporter& rep, const Declare& declare) {
+  std::vector<Deferred> deferred;
+  if (set_options.empty()) return deferred;
+  ShorthandCollector sc;
+  declare(sc);
+  std::map<std::string, std::string> set_paths;
+  for (const auto& option : set_options) apply_set(root, option, origins, set_paths, sc.keys, declare, deferred);
+  TreeWalker(rep).walk(root, "", 1);
+  return deferred;
+}
+
+/// When the reader has found no error, an option left to it still fails.
+void check_deferred(const std::vector<Deferred>& deferred) {
+  if (!deferred.empty())
+    throw ScenarioError(deferred.front().where, std::nullopt, std::nullopt, deferred.front().message);
+}
+
+ScenarioError yaml_error(const std::string& where, const YAML::Exception& e) {
+  if (e.mark.is_null()) return ScenarioError(where, std::nullopt, std::nullopt, e.msg);
+  return ScenarioError(where, e.mark.line + 1, e.mark.column + 1, e.msg);
+}
+
+Scenario load_text(const std::string& text, const std::string& where, const std::vector<std::string>& set_options) {
+  YAML::Node root = parse_document(text, where);
   Origins origins;
   const Reporter rep(where, origins);
   try {
     TreeWalker(rep).walk(root, "", 1);
-    if (!set_options.empty()) {
-      ShorthandCollector sc;
-      Scenario empty;
-      visit(sc, empty);
-      std::map<std::string, std::string> set_paths;
-      for (const auto& option : set_options) apply_set(root, option, origins, set_paths, sc.keys);
-      TreeWalker(rep).walk(root, "", 1);
-    }
+    const auto declare = [](auto& v) {
+      Scenario fresh;
+      visit(v, fresh);
+    };
+    const std::vector<Deferred> deferred = apply_options(root, set_options, origins, rep, declare);
     Scenario s;
     Reader reader(rep, root);
     visit(reader, s);
     reader.finish();
+    check_deferred(deferred);
     s.source_file = where;
     // What building the runs checks (the designs, the state sources, the loops) is
     // checked here too, so that a scenario that loads fails at run time only for a
@@ -1031,148 +1467,16 @@ Scenario load_text(const std::string& text, const std::string& where, const std:
     }
     return s;
   } catch (const YAML::Exception& e) {
-    if (e.mark.is_null()) throw ScenarioError(where, std::nullopt, std::nullopt, e.msg);
-    throw ScenarioError(where, e.mark.line + 1, e.mark.column + 1, e.msg);
+    throw yaml_error(where, e);
   }
 }
 
-// ---------------------------------------------------------------------------------
-// The writing visitor
-// ---------------------------------------------------------------------------------
-
-std::string yaml_quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (u < 0x20 || u == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(u));
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
+/// KeyVisitor calls of a test's `declare`, forwarded to the visitor v.
+template <class V>
+void declare_with(V& v, const std::function<void(KeyVisitor&)>& declare) {
+  KeyVisitorFor<V> k(v);
+  declare(k);
 }
-
-std::string unit_comment(Unit unit, double x) {
-  if (unit == Unit::Dimensionless) return "";
-  std::string c = "  # " + std::string(si_symbol(unit));
-  if (unit == Unit::AngularFrequency) {
-    char buf[48];
-    std::snprintf(buf, sizeof buf, " (%.6g Hz)", x / (2 * std::numbers::pi));
-    c += buf;
-  }
-  return c;
-}
-
-std::string list_text(const std::vector<double>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i) out += ", ";
-    out += format_number(v[i]);
-  }
-  return out + "]";
-}
-
-class Writer : public VisitorBase<Writer> {
- public:
-  std::string out;
-
-  void number(std::string_view key, double& x, Unit unit, const Constraint&, std::string_view, Need = Need::optional) {
-    line(std::string(key) + ": " + format_number(x) + unit_comment(unit, x));
-  }
-  void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint&,
-                       std::string_view) {
-    if (x) line(std::string(key) + ": " + format_number(*x) + unit_comment(unit, *x));
-  }
-  template <class Int>
-  void integer(std::string_view key, Int& x, const Constraint&, std::string_view) {
-    line(std::string(key) + ": " + std::to_string(x));
-  }
-  void boolean(std::string_view key, bool& x, std::string_view) {
-    line(std::string(key) + ": " + (x ? "true" : "false"));
-  }
-  void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional) {
-    line(std::string(key) + ": " + yaml_quoted(x));
-  }
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view>, std::string_view,
-              Need = Need::optional) {
-    line(std::string(key) + ": " + x);
-  }
-  void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint&, std::string_view) {
-    line(std::string(key) + ": " + list_text(x) + (x.empty() ? "" : unit_comment(unit, x.front())));
-  }
-  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
-              Need = Need::optional) {
-    if (!x) return;
-    std::string m = "[";
-    for (Eigen::Index r = 0; r < x->rows(); ++r) {
-      std::vector<double> row(static_cast<std::size_t>(x->cols()));
-      for (Eigen::Index c = 0; c < x->cols(); ++c) row[static_cast<std::size_t>(c)] = (*x)(r, c);
-      if (r) m += ", ";
-      m += list_text(row);
-    }
-    line(std::string(key) + ": " + m + "]");
-  }
-
-  template <class F>
-  void section(std::string_view key, F&& body, std::string_view, Need = Need::optional) {
-    const std::size_t before = out.size();
-    const bool dash = dash_;
-    line(std::string(key) + ":");
-    const std::size_t header_end = out.size();
-    indent_ += 2;
-    enter(key);
-    body();
-    leave();
-    indent_ -= 2;
-    if (out.size() == header_end) {
-      out.resize(before);
-      dash_ = dash;
-      line(std::string(key) + ": {}");
-    }
-  }
-
-  template <class Item>
-  void list(std::string_view key, std::vector<Item>& items, ListRule, std::string_view, Need = Need::optional) {
-    if (items.empty()) {
-      line(std::string(key) + ": []");
-      return;
-    }
-    line(std::string(key) + ":");
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      indent_ += 4;
-      dash_ = true;
-      enter(key, index_text(i));
-      visit(*this, items[i]);
-      leave();
-      if (dash_) line("{}");
-      indent_ -= 4;
-    }
-  }
-
- private:
-  void line(const std::string& s) {
-    if (dash_) {
-      out += std::string(static_cast<std::size_t>(indent_ - 2), ' ') + "- " + s + "\n";
-      dash_ = false;
-    } else {
-      out += std::string(static_cast<std::size_t>(indent_), ' ') + s + "\n";
-    }
-  }
-  int indent_ = 0;
-  bool dash_ = false;
-};
 
 /// The file's text, checking that it can be opened, is not a directory and is not
 /// larger than the limit before reading it.
@@ -1212,6 +1516,31 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 Scenario load_scenario_text(const std::string& text, const std::string& name_for_messages,
                             const std::vector<std::string>& set_options) {
   return load_text(text, name_for_messages, set_options);
+}
+
+void read_keys(const std::string& text, const std::string& name_for_messages,
+               const std::function<void(KeyVisitor&)>& declare, const std::vector<std::string>& set_options) {
+  const std::string& where = name_for_messages;
+  YAML::Node root = parse_document(text, where);
+  Origins origins;
+  const Reporter rep(where, origins);
+  try {
+    TreeWalker(rep).walk(root, "", 1);
+    const auto each = [&](auto& v) { declare_with(v, declare); };
+    const std::vector<Deferred> deferred = apply_options(root, set_options, origins, rep, each);
+    Reader reader(rep, root);
+    declare_with(reader, declare);
+    reader.finish();
+    check_deferred(deferred);
+  } catch (const YAML::Exception& e) {
+    throw yaml_error(where, e);
+  }
+}
+
+std::string write_keys(const std::function<void(KeyVisitor&)>& declare) {
+  Writer w;
+  declare_with(w, declare);
+  return w.out;
 }
 
 std::string resolved_yaml(const Scenario& s) {

@@ -108,6 +108,13 @@ class Checker : public VisitorBase<Checker> {
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint& c, std::string_view) {
     for (std::size_t i = 0; i < x.size(); ++i) limit(element(path_of(key), i), key, x[i], c);
   }
+  void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view) {
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (!charset_allows(cs, x[i]))
+        fail(element(path_of(key), i) + " = \"" + x[i] + "\"" +
+             (cs == Charset::nonempty ? std::string(" must not be empty")
+                                      : " must match " + std::string(charset_rule(cs))));
+  }
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view,
               Need need = Need::optional) {
     if (!x) {
@@ -197,6 +204,15 @@ class PathAccess : public VisitorBase<PathAccess> {
     other(key, "a list; give an entry such as " + element(path_of(key), 0));
     for (std::size_t i = 0; i < x.size(); ++i) real(element(path_of(key), i), key, x[i], c);
   }
+  /// Text lists are not parameters: their path and entries are named as text.
+  void texts(std::string_view key, std::vector<std::string>& x, Charset, std::string_view) {
+    other(key, "a list of text");
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (element(path_of(key), i) == target_) {
+        found = true;
+        problem = "is text, not a number";
+      }
+  }
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
               Need = Need::optional) {
     if (!x) return;
@@ -278,6 +294,11 @@ class Flattener : public VisitorBase<Flattener> {
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint&, std::string_view) {
     std::string v = "[";
     for (double d : x) v += format_number(d) + ",";
+    add(key, v + "]");
+  }
+  void texts(std::string_view key, std::vector<std::string>& x, Charset, std::string_view) {
+    std::string v = "[";
+    for (const auto& t : x) v += std::to_string(t.size()) + ":" + t + ",";  // lengths keep it unambiguous
     add(key, v + "]");
   }
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
@@ -378,6 +399,14 @@ class Describer : public VisitorBase<Describer> {
       def += short_number(x[i]);
     }
     add(key, "list of " + std::string(si_symbol(unit)), def + "]", c.describe(std::string(key) + "[i]"), doc);
+  }
+  void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view doc) {
+    std::string def = "[";
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (i) def += ", ";
+      def += x[i];
+    }
+    add(key, "list of text", def + "]", cs == Charset::any ? "" : "each " + std::string(charset_rule(cs)), doc);
   }
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view doc,
               Need need = Need::optional) {
@@ -540,6 +569,16 @@ bool equivalent(const Scenario& a, const Scenario& b) {
   visit(fa, ca);
   visit(fb, cb);
   return fa.items == fb.items;
+}
+
+std::vector<std::string> describe_keys(const std::function<void(KeyVisitor&)>& declare) {
+  const std::map<std::string, std::string> no_overrides;
+  Describer d(no_overrides);
+  KeyVisitorFor<Describer> k(d);
+  declare(k);
+  std::vector<std::string> out;
+  for (const auto& r : d.rows) out.push_back(r.path + " | " + r.type + " | " + r.def + " | " + r.rule + " | " + r.doc);
+  return out;
 }
 
 std::string describe_parameters() {

@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstddef>
 #include <numbers>
 
+#include "models/flexure.hpp"
 #include "scenario_test_util.hpp"
+#include "scenarios/params.hpp"
 
 namespace pztsim::scenario::testing {
 namespace {
@@ -81,6 +84,115 @@ TEST(SetOptions, BadValuesNameTheOption) {
             "--set plant.u_bar=2 um: error: plant.u_bar is set twice (also by --set plant.u_bar=1 um)");
   EXPECT_TRUE(contains(error_of(kMinimal, {"plant.u_bar=" + std::string(100, '[')}),
                        "--set plant.u_bar=" + std::string(100, '[') + ": error: nesting deeper than 64 levels"));
+}
+
+/// A stage_chain scenario that writes no chain key: the flexure has its default modes.
+const std::string kBareChain =
+    "name: sc\n"
+    "plant: {type: stage_chain}\n"
+    "controllers:\n"
+    "  - {name: pid, type: pid, kp: 0.5, ki: 400}\n"
+    "cases: [\"1 um\"]\n";
+
+TEST(SetOptions, AnUnknownKeyBeforeAListIndexIsReportedWithTheClosestKey) {
+  // The option does not create a mapping 'controller' to index: the key is unknown.
+  EXPECT_EQ(error_of(kMinimal, {"controller[0].omega=300 Hz"}),
+            "--set controller[0].omega=300 Hz: error: unknown key 'controller' at the top level; did you mean "
+            "'controllers'?");
+  EXPECT_EQ(error_of(kBareChain, {"plant.amplifer[0].gain=2"}),
+            "--set plant.amplifer[0].gain=2: error: unknown key 'amplifer' in plant (type stage_chain); did you "
+            "mean 'amplifier'?");
+  EXPECT_EQ(error_of(kBareChain, {"plant.flexure.mode[0].frequency=4kHz"}),
+            "--set plant.flexure.mode[0].frequency=4kHz: error: unknown key 'mode' in plant.flexure; did you mean "
+            "'modes'?");
+  // Which keys exist depends on the types: model35 has no flexure.
+  EXPECT_EQ(error_of(kMinimal, {"plant.flexure.modes[0].frequency=4kHz"}),
+            "--set plant.flexure.modes[0].frequency=4kHz: error: unknown key 'flexure' in plant (type model35); "
+            "valid keys here: type, a1, a2, b_tilde, u_bar");
+  // ... also when an earlier option chose the type.
+  EXPECT_EQ(error_of(kBareChain, {"plant.type=model35", "plant.flexure.modes[0].frequency=4kHz"}),
+            "--set plant.flexure.modes[0].frequency=4kHz: error: unknown key 'flexure' in plant (type model35); "
+            "valid keys here: type, a1, a2, b_tilde, u_bar");
+  // A section that does not apply is reported as the reader reports it in a file.
+  EXPECT_EQ(error_of(kMinimal, {"controllers[0].observer.x[0]=1"}),
+            "--set controllers[0].observer.x[0]=1: error: controllers[0].observer is not allowed here: it applies "
+            "only with state_source: observer");
+}
+
+TEST(SetOptions, AnUnknownKeyWithoutAListIndexIsReportedWithTheClosestKey) {
+  EXPECT_EQ(error_of(kBareChain, {"plant.amplifer.gain=2"}),
+            "--set plant.amplifer.gain=2: error: unknown key 'amplifer' in plant (type stage_chain); did you mean "
+            "'amplifier'?");
+  EXPECT_EQ(error_of(kMinimal, {"solver.rtoll=1e-8"}),
+            "--set solver.rtoll=1e-8: error: unknown key 'rtoll' in solver; did you mean 'rtol'?");
+}
+
+TEST(SetOptions, AnUnknownKeyOfTheFileIndexedByAnOptionIsReportedInTheFile) {
+  // The file's key is the error (line 11), not the option that indexes it.
+  EXPECT_EQ(error_of(kMinimal + "controller:\n  omega: 1\n", {"controller[0].omega=300 Hz"}),
+            "t.yaml:11:1: error: unknown key 'controller' at the top level; did you mean 'controllers'?");
+}
+
+TEST(SetOptions, AnIndexIntoAKeyThatIsNotAList) {
+  EXPECT_EQ(error_of(kMinimal, {"plant.u_bar[0]=1 um"}),
+            "--set plant.u_bar[0]=1 um: error: cannot set plant.u_bar[0]: plant.u_bar is a length, not a list");
+  EXPECT_EQ(error_of(kMinimal, {"solver[0].rtol=1e-8"}),
+            "--set solver[0].rtol=1e-8: error: cannot set solver[0].rtol: solver is a section, not a list");
+  EXPECT_EQ(error_of(kMinimal, {"plant[0].u_bar=1 um"}),
+            "--set plant[0].u_bar=1 um: error: cannot set plant[0].u_bar: plant is a mapping, not a list");
+}
+
+TEST(SetOptions, AListTheFileDoesNotWriteIsFirstFilledWithItsDefaultEntries) {
+  const FlexureParams defaults;
+  ASSERT_GE(defaults.modes.size(), 2u);
+  const Scenario s = load_scenario_text(kBareChain, "sc.yaml", {"plant.flexure.modes[0].frequency=4kHz"});
+  const auto& modes = s.plant.chain.flexure.modes;
+  ASSERT_EQ(modes.size(), defaults.modes.size());
+  EXPECT_EQ(modes[0].frequency_hz, 4000.0);
+  EXPECT_EQ(modes[0].damping, defaults.modes[0].damping);
+  EXPECT_EQ(modes[0].gain, defaults.modes[0].gain);
+  for (std::size_t i = 1; i < modes.size(); ++i) {
+    EXPECT_EQ(modes[i].frequency_hz, defaults.modes[i].frequency_hz) << i;
+    EXPECT_EQ(modes[i].damping, defaults.modes[i].damping) << i;
+    EXPECT_EQ(modes[i].gain, defaults.modes[i].gain) << i;
+  }
+  // The same as writing the default list with the one change into the file.
+  Scenario expected = load_scenario_text(kBareChain, "sc.yaml");
+  expected.plant.chain.flexure.modes[0].frequency_hz = 4000.0;
+  EXPECT_TRUE(equivalent(s, expected));
+  EXPECT_TRUE(contains(resolved_yaml(s), "      - frequency: 4000  # Hz\n"));
+}
+
+TEST(SetOptions, SeveralOptionsIntoOneDefaultListAndAfterATypeOption) {
+  const Scenario s = load_scenario_text(with(kBareChain, "type: stage_chain", "type: plant1"), "t.yaml",
+                                        {"plant.type=stage_chain", "plant.flexure.modes[1].damping=0.05",
+                                         "plant.flexure.modes[0].gain=0.9", "plant.flexure.modes[1].gain=0.1"});
+  const FlexureParams defaults;
+  const auto& modes = s.plant.chain.flexure.modes;
+  ASSERT_EQ(modes.size(), defaults.modes.size());
+  EXPECT_EQ(modes[0].frequency_hz, defaults.modes[0].frequency_hz);
+  EXPECT_EQ(modes[0].gain, 0.9);
+  EXPECT_EQ(modes[1].damping, 0.05);
+  EXPECT_EQ(modes[1].gain, 0.1);
+}
+
+TEST(SetOptions, AnIndexIntoADefaultListMustExist) {
+  EXPECT_EQ(error_of(kBareChain, {"plant.flexure.modes[2].frequency=4kHz"}),
+            "--set plant.flexure.modes[2].frequency=4kHz: error: cannot set plant.flexure.modes[2].frequency: "
+            "index 2 is out of range (plant.flexure.modes has 2 entries)");
+  // A list of numbers is empty by default.
+  EXPECT_EQ(error_of(kMinimal, {"controllers[0].interim_rho[0]=2"}),
+            "--set controllers[0].interim_rho[0]=2: error: cannot set controllers[0].interim_rho[0]: index 0 is out "
+            "of range (controllers[0].interim_rho has 0 entries)");
+}
+
+TEST(SetOptions, AnErrorInADefaultListEntryNamesTheOption) {
+  EXPECT_EQ(error_of(kBareChain, {"plant.flexure.modes[1].damping=-1"}),
+            "--set plant.flexure.modes[1].damping=-1: error: plant.flexure.modes[1].damping = -1 violates damping > 0");
+  // Replacing a whole entry of the default list: its keys are required.
+  EXPECT_EQ(error_of(kBareChain, {"plant.flexure.modes[0]={frequency: 3 kHz}"}),
+            "--set plant.flexure.modes[0]={frequency: 3 kHz}: error: missing required key "
+            "'plant.flexure.modes[0].damping'");
 }
 
 }  // namespace
