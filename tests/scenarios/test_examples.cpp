@@ -158,7 +158,7 @@ seed: 18446744073709551615
                               "  type: transfer_function\n  zeros: []\n  poles: [-1000, -2000]\n  gain: 2e6\n");
   expect_round_trip(load_scenario_text(tf, "tf.yaml", {"controllers[0].state_source=estimated"}));
   const std::string tf2 = with(kMinimal, "  type: model35\n", "  type: transfer_function\n  num: [1]\n  den: [1e-3, 1]\n");
-  expect_round_trip(load_scenario_text(tf2, "tf2.yaml"));
+  expect_round_trip(load_scenario_text(tf2, "tf2.yaml", {"controllers[0].state_source=estimated"}));
 }
 
 }  // namespace
