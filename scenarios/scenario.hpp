@@ -19,6 +19,7 @@
 ///   v.text(key, std::string&, Charset, doc, Need = optional)
 ///   v.choice(key, std::string&, {options...}, doc, Need = optional)
 ///   v.numbers(key, std::vector<double>&, Unit, Constraint (each), doc)
+///   v.texts(key, std::vector<std::string>&, Charset (each), doc)
 ///   v.matrix(key, std::optional<Eigen::MatrixXd>&, Shape, doc, Need = optional)
 ///   v.section(key, body, doc, Need = optional)     body(): visits the keys of a nested mapping
 ///   v.list(key, std::vector<Item>&, ListRule, doc, Need = optional)   visit(v, item) per entry
@@ -352,6 +353,22 @@ void check_state_space_shapes(V& v, const std::optional<Eigen::MatrixXd>& A, con
     v.check((*D)->rows() == 1 && (*D)->cols() == 1, "D", [&] { return "is " + shape_text(**D) + ": D must be 1x1"; });
 }
 
+/// state_names and state_units of an n-state model (a state_space plant, a general
+/// design model): each list empty (not declared) or of n entries.
+template <class V>
+void visit_state_labels(V& v, std::vector<std::string>& names, std::vector<std::string>& units, Eigen::Index n) {
+  v.texts("state_names", names, Charset::identifier,
+          "name of each state, in order (n entries); default x1 ... xn");
+  v.texts("state_units", units, Charset::nonempty,
+          "unit of each state, in order (n entries), e.g. [m, m/s, A]; default unknown");
+  for (const auto& [key, list] : {std::pair{"state_names", &names}, std::pair{"state_units", &units}})
+    if (n > 0)
+      v.check(list->empty() || static_cast<Eigen::Index>(list->size()) == n, key, [&, list = list] {
+        return "has " + std::to_string(list->size()) + " entries but the model has " + std::to_string(n) +
+               " states: give one per state, or leave it out";
+      });
+}
+
 /// A derived value for messages, to 6 significant digits.
 inline std::string g6(double x) {
   char buf[32];
@@ -403,7 +420,10 @@ void visit(V& v, DesignModelSpec& s) {
     for (const auto& [key, m] : {std::pair{"A", &s.A}, std::pair{"B", &s.B}, std::pair{"C", &s.C}})
       v.check(m->has_value(), key, [] { return "is missing: a general design model needs all of A, B and C"; });
     detail::check_state_space_shapes(v, s.A, s.B, s.C, nullptr);
+    detail::visit_state_labels(v, s.state_names, s.state_units, s.A ? s.A->rows() : 0);
   } else {
+    for (const char* k : {"state_names", "state_units"})
+      v.excluded(k, "the companion form's states are [position (m), velocity (m/s)]; they apply to A, B, C");
     visit_companion(v, s);
   }
 }
@@ -561,6 +581,7 @@ void visit(V& v, PlantSpec& s) {
     v.matrix("C", s.C, Shape::row, "output matrix (1 x n)", Need::required);
     v.matrix("D", s.D, Shape::row, "feedthrough (1 x 1); default 0");
     detail::check_state_space_shapes(v, s.A, s.B, s.C, &s.D);
+    detail::visit_state_labels(v, s.state_names, s.state_units, s.A ? s.A->rows() : 0);
   } else if (s.type == "transfer_function") {
     v.numbers("num", s.num, Unit::Dimensionless, Constraint::any(),
               "numerator coefficients, descending powers of s (SI)");
