@@ -1,13 +1,12 @@
 // pztsim bode: the frequency response of a scenario's plant.
 #include <chrono>
-#include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
 #include "cli/commands.hpp"
 #include "output/hdf5_writer.hpp"
+#include "output/result_kind.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/bode.hpp"
 #include "scenarios/loader.hpp"
@@ -16,18 +15,42 @@ namespace fs = std::filesystem;
 
 namespace pztsim::cli {
 
+namespace {
+
+/// The default bode file: the scenario's output.file (the run file of `pztsim run`)
+/// with "_bode" before its .h5, so it never names the run file.
+fs::path default_bode_file(const scenario::Scenario& s) {
+  std::string run_file = s.output.file;
+  if (run_file.size() >= 3 && run_file.compare(run_file.size() - 3, 3, ".h5") == 0)
+    run_file.resize(run_file.size() - 3);
+  return fs::path(run_file + "_bode.h5");
+}
+
+}  // namespace
+
 int cmd_bode(const Args& a) {
   const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
-  fs::path out = a.output.empty() ? fs::path("results") / (s.name + "_bode.h5") : fs::path(a.output);
+  fs::path out = a.output.empty() ? default_bode_file(s) : fs::path(a.output);
   if (out.extension() != ".h5") {
     std::cerr << out.string() << ": error: the output file must end in .h5\n";
     return kExitUsage;
   }
+  // Checked before the computation and again just before writing (a run may have
+  // written the file meanwhile).
+  const auto holds_runs = [&] {
+    if (output::result_file_kind(out) != "runs") return false;
+    std::cerr << out.string()
+              << ": error: the file holds the runs of pztsim run (group /runs); pztsim bode does not overwrite a "
+                 "run file: give another -o FILE.h5, or remove it\n";
+    return true;
+  };
+  if (holds_runs()) return kExitUsage;
   if (out.has_parent_path() && !fs::exists(out.parent_path())) fs::create_directories(out.parent_path());
   if (!a.quiet)
     std::cerr << "pztsim: bode of " << s.name << " (plant " << s.plant.type << "): linearised on "
               << s.bode.points << " points, " << s.bode.f_min << " ... " << s.bode.f_max << " Hz"
-              << (s.bode.sweep ? "; sine sweep on " + std::to_string(s.bode.sweep_points) + " points" : "") << "\n";
+              << (s.bode.sweep ? "; sine sweep on " + std::to_string(s.bode.sweep_points) + " points" : "")
+              << (s.bode.reference == "plant1" ? "; reference: the paper's plant (1)" : "") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
   const auto r = scenario::compute_bode(s, [&](std::size_t i, std::size_t n) {
     if (!a.quiet) std::cerr << "\r  sweep " << i << "/" << n << std::flush;
@@ -38,22 +61,9 @@ int cmd_bode(const Args& a) {
   info.scenario_yaml = scenario::resolved_yaml(s);
   info.created_utc = output::utc_now_iso8601();
   info.scenario_file = s.source_file;
+  if (holds_runs()) return kExitUsage;
   output::write_bode_hdf5(out, info, r.record);
-  const auto& m = r.summary;
-  char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "linearised vs (1): max |dmag| = %.3f dB at %.1f Hz (up to 2 kHz), max |dphase| = %.2f deg at "
-                "%.1f Hz (up to 1 kHz)\n",
-                m.max_db_vs_model1, m.max_db_f, m.max_deg_vs_model1, m.max_deg_f);
-  std::cout << buf;
-  if (s.bode.sweep) {
-    std::snprintf(buf, sizeof buf,
-                  "sweep vs linearised: max |dmag| = %.3f dB at %.1f Hz, max |dphase| = %.2f deg at %.1f Hz, "
-                  "max residual %.3g\n",
-                  m.max_db_sweep_vs_lin, m.max_db_sweep_f, m.max_deg_sweep_vs_lin, m.max_deg_sweep_f,
-                  m.max_sweep_residual);
-    std::cout << buf;
-  }
+  std::cout << scenario::format_bode_summary(r.summary, s.bode);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " (" << wall << " s wall)\n";
   if (!a.no_png) {

@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
 
   auto* bode = app.add_subcommand("bode", "frequency response of the plant: linearised and swept");
   bode->add_option("scenario", a.scenario, "scenario file (YAML); its bode section sets the frequencies")->required();
-  bode->add_option("-o,--output", a.output, "output HDF5 file (default results/<name>_bode.h5); PNG beside it");
+  bode->add_option("-o,--output", a.output,
+                   "output HDF5 file (default: the scenario's output.file with _bode before .h5); PNG beside it");
   bode->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. bode.amplitude=\"50 nm\"");
   bode->add_flag("--no-png", a.no_png, "do not draw the PNG");
   bode->add_flag("-q,--quiet", a.quiet, "no progress output");

@@ -1,11 +1,13 @@
 # The frequency response of the precompensated stage chain, for `pztsim bode`:
 # linearised at rest and swept with the nonlinear models, beside the paper's
-# plant (1) -- the equivalent of the paper's Fig. 2.
-#   pztsim bode scenarios/examples/hifi_bode.yaml -o results/hifi_bode.h5
-# writes /bode/linearized, /bode/sweep and /bode/model1 (f in Hz, mag_db,
-# phase_deg) and results/hifi_bode.png. The input is the inner loop's position
-# command r (after the DAC), the output the sensor's analog signal (before the
-# ADC, where the noise is added).
+# plant (1) (bode.reference: plant1) -- the equivalent of the paper's Fig. 2.
+#   pztsim bode scenarios/examples/hifi_bode.yaml
+# writes results/hifi_bode_bode.h5 (output.file, results/hifi_bode.h5 by default,
+# is the run file of `pztsim run`; bode adds _bode) with /bode/linearized,
+# /bode/sweep and /bode/model1 (f in Hz, mag_db, phase_deg), and
+# results/hifi_bode_bode.png. The input is the inner loop's position command r
+# (after the DAC), the output the sensor's analog signal (before the ADC, where the
+# noise is added).
 name: hifi_bode
 description: Frequency response of the compensated stage chain against model (1)
 plant:
@@ -30,7 +32,7 @@ bode:
   settle_time: "20 ms"
   measure_periods: 3
   samples_per_period: 64
-  reference: plant1      # draw and compare the paper's plant (1) beside the chain (Fig. 2)
+  reference: plant1      # compare with and draw the paper's plant (1) beside the chain (Fig. 2); default none
 solver:
   rtol: 1e-8
   atol_scale: 1e-8

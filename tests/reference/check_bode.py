@@ -1,10 +1,14 @@
 #!/usr/bin/python3
 """Acceptance check of the frequency responses written by `pztsim bode`.
 
-Runs `pztsim bode` on the scenario (scenarios/examples/hifi_bode.yaml) into a
-temporary directory and reads /bode/linearized, /bode/sweep and /bode/model1
-(f in Hz, mag_db in dB, phase_deg in deg; the sweep also has residual):
+Runs `pztsim bode` on the scenario (scenarios/examples/hifi_bode.yaml, which sets
+bode.reference: plant1) into a temporary directory and reads /bode/linearized,
+/bode/sweep and /bode/model1 (f in Hz, mag_db in dB, phase_deg in deg; the sweep
+also has residual):
 
+  - the scenario asks for the reference (bode.reference: plant1, read from the
+    file's resolved scenario), so the file has /bode/model1 and the output the
+    "linearised vs (1)" line, whose max |dmag| is the one computed here;
   - every curve: the units attributes are Hz, dB, deg (and 1 for residual), f is
     finite, positive and strictly increasing, and the linearised curve starts and
     ends at the scenario's bode.f_min and bode.f_max (so f is in Hz, not rad/s);
@@ -13,6 +17,11 @@ temporary directory and reads /bode/linearized, /bode/sweep and /bode/model1
     the file's model1 curve must equal it to MODEL1_TOL_DB / MODEL1_TOL_DEG;
   - the linearised curve must match model (1) within 1.5 dB from 1 Hz to 2 kHz and
     within 15 deg from 1 Hz to 1 kHz;
+  - the plant's own numbers (attributes dc_gain_db, bandwidth_3db_hz, peak_db,
+    peak_hz, and the printed "plant ..., linearised:" line) agree with the
+    linearised curve: no point of it above peak_db, and the curve interpolated in
+    log f at bandwidth_3db_hz is dc_gain_db - 3.01 dB, with every point below that
+    frequency above that level;
   - the sweep must agree with the linearised response within 1 dB and
     SWEEP_TOL_DEG at every sweep frequency. Sweep frequencies that are also
     linearised frequencies are compared directly; the others against the
@@ -61,11 +70,11 @@ SUBSET_RTOL = 1e-9                   # a sweep frequency "is" a linearised one
 
 
 
-def bode_range(doc_text):
-    """(f_min, f_max) in Hz from the scenario's bode section."""
+def bode_section(doc_text):
+    """(f_min, f_max in Hz, reference) from the scenario's bode section."""
     if yaml is not None:
         b = yaml.safe_load(doc_text)["bode"]
-        return frequency_hz(b["f_min"]), frequency_hz(b["f_max"])
+        return frequency_hz(b["f_min"]), frequency_hz(b["f_max"]), str(b.get("reference", "none"))
     m = re.search(r"^bode:\s*\n((?:[ \t]+.*\n?)*)", doc_text, re.M)
     if not m:
         raise CheckError("no bode section in the scenario")
@@ -75,7 +84,8 @@ def bode_range(doc_text):
         if not mk:
             raise CheckError(f"no bode.{k} in the scenario")
         vals.append(frequency_hz(mk.group(1).strip()))
-    return tuple(vals)
+    mr = re.search(r"\breference:\s*['\"]?([A-Za-z0-9_]+)", m.group(1))
+    return vals[0], vals[1], (mr.group(1) if mr else "none")
 
 
 def model1(f):
@@ -97,6 +107,14 @@ def run_pztsim(binary, scenario, out):
     return acceptance.run_pztsim(binary, ["bode", scenario, "--no-png"], out)[1]
 
 
+def printed(stdout, pattern, what):
+    """The groups of the first line of stdout that matches pattern."""
+    m = re.search(pattern, stdout, re.M)
+    if not m:
+        raise CheckError(f"no {what} line in the output:\n{stdout}")
+    return m.groups()
+
+
 def read_curve(g, name, check):
     c = g[name]
     want = {"f": "Hz", "mag_db": "dB", "phase_deg": "deg"}
@@ -113,14 +131,17 @@ def read_curve(g, name, check):
 
 
 def body(binary, scenario, tmp, check):
-    out = os.path.join(tmp, "hifi_bode.h5")
-    run_pztsim(binary, scenario, out)
+    out = os.path.join(tmp, "hifi_bode_bode.h5")
+    stdout = run_pztsim(binary, scenario, out)
     with h5py.File(out, "r") as f:
         check(int(f.attrs["format_version"]) == 1, "format_version 1")
         g = f["bode"]
         print(f"     input {text(g.attrs['input'])}, output {text(g.attrs['output'])}, "
               f"operating point: {text(g.attrs['operating_point'])}")
-        f_min, f_max = bode_range(text(f.attrs["scenario"]))
+        f_min, f_max, reference = bode_section(text(f.attrs["scenario"]))
+        check(reference == "plant1" and "model1" in g,
+              f"bode.reference = {reference} in the file's scenario, /bode/model1 "
+              f"{'present' if 'model1' in g else 'absent'}")
         lin = read_curve(g, "linearized", check)
         m1 = read_curve(g, "model1", check)
         if "sweep" not in g:
@@ -161,8 +182,34 @@ def body(binary, scenario, tmp, check):
           f"linearized vs model (1), {F_MIN_CHECK:g} Hz ... {LIN_DEG_F_MAX:g} Hz ({bph.sum()} points): "
           f"max |dphase| {dph[ip]:.2f} deg at {fl[ip]:.1f} Hz <= {LIN_VS_MODEL1_DEG:g} deg")
     key_db, key_deg = "max_db_linearized_vs_model1_to_2kHz", "max_deg_linearized_vs_model1_to_1kHz"
-    if key_db in numbers and key_deg in numbers:
-        print(f"     (file attributes: {key_db} = {numbers[key_db]:.3f} dB, {key_deg} = {numbers[key_deg]:.2f} deg)")
+    check(key_db in numbers and key_deg in numbers, f"/bode attributes {key_db}, {key_deg}", quiet=True)
+    print(f"     (file attributes: {key_db} = {numbers[key_db]:.3f} dB, {key_deg} = {numbers[key_deg]:.2f} deg)")
+    # The file's attribute is over the file's frequencies <= 2 kHz (from f_min, here 1 Hz).
+    (shown,) = printed(stdout, r"^linearised vs \(1\): max \|dmag\| = ([0-9.]+) dB", "linearised vs (1)")
+    check(abs(float(shown) - dmag[im]) <= 0.0005 + 1e-9,
+          f"printed linearised vs (1): max |dmag| = {shown} dB, own {dmag[im]:.4f} dB")
+
+    # The plant's own numbers against the linearised curve.
+    for k in ("dc_gain_db", "bandwidth_3db_hz", "peak_db", "peak_hz"):
+        if k not in numbers:
+            raise CheckError(f"no /bode attribute {k} (the chain's DC gain is finite and its -3 dB point in range)")
+    mag = lin["mag_db"]
+    check(np.max(mag) <= numbers["peak_db"] + 1e-9 and numbers["peak_db"] <= np.max(mag) + 0.01,
+          f"peak_db {numbers['peak_db']:.4f} dB at {numbers['peak_hz']:.1f} Hz: no point of the curve above it "
+          f"(curve max {np.max(mag):.4f} dB)")
+    level = numbers["dc_gain_db"] - 20 * np.log10(np.sqrt(2))
+    fb = numbers["bandwidth_3db_hz"]
+    at_fb = np.interp(np.log(fb), np.log(fl), mag)
+    check(abs(at_fb - level) <= 0.01 and np.all(mag[fl < fb] >= level - 1e-9),
+          f"bandwidth_3db_hz {fb:.2f} Hz: the curve there is {at_fb:.4f} dB = dc_gain_db "
+          f"{numbers['dc_gain_db']:.4f} dB - 3.0103 dB (+- 0.01), and above that level below it")
+    dc, bw, pk, pkf = printed(
+        stdout, r"^plant stage_chain, linearised: DC gain (-?[0-9.]+) dB, -3 dB bandwidth ([0-9.]+) Hz, "
+        r"peak (-?[0-9.]+) dB at ([0-9.]+) Hz$", "plant stage_chain, linearised")
+    check(abs(float(dc) - numbers["dc_gain_db"]) <= 0.0005 + 1e-9 and abs(float(bw) - fb) <= 0.05 + 1e-9
+          and abs(float(pk) - numbers["peak_db"]) <= 0.0005 + 1e-9
+          and abs(float(pkf) - numbers["peak_hz"]) <= 0.05 + 1e-9,
+          f"printed plant line (DC gain {dc} dB, bandwidth {bw} Hz, peak {pk} dB at {pkf} Hz) = the attributes")
 
     # sweep against the linearised response
     fs = sw["f"]
