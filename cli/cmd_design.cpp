@@ -1,13 +1,15 @@
-// pztsim design: the designs of the model-based controllers, as text or JSON.
-#include <chrono>
+// pztsim design: the designs of the model-based controllers (nsc, lq and their
+// observers), as text or JSON.
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <filesystem>
+#include <complex>
 #include <iostream>
+#include <numbers>
+#include <string>
+#include <vector>
 
 #include "cli/commands.hpp"
 #include "cli/json_writer.hpp"
+#include "core/text.hpp"
 #include "scenarios/block_factories.hpp"
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
@@ -15,14 +17,121 @@
 namespace pztsim::cli {
 namespace {
 
-void design_json(Json& j, const scenario::ControllerSpec& c, const scenario::CaseSpec& k,
-                 const nsc::Design& d) {
+using scenario::CaseSpec;
+using scenario::ControllerSpec;
+using scenario::Scenario;
+
+constexpr double kTwoPi = 2 * std::numbers::pi;
+
+/// What a model-based controller is designed on, once per controller.
+struct ControllerDesign {
+  nsc::DesignModel model;
+  std::vector<std::string> state_names, state_units;
+  bool fitted = false;
+  SecondOrderFit fit;
+  bool has_observer = false;
+  scenario::ObserverSetup observer;
+  StateObserverDesign observer_design;
+};
+
+ControllerDesign controller_design(const Scenario& s, const ControllerSpec& c) {
+  ControllerDesign d;
+  if (c.nsc.design_model.fit == "plant") {
+    d.fitted = true;
+    d.fit = scenario::fit_design_model(s, c.nsc.design_model);
+    d.model = nsc::companion_model(d.fit.a1, d.fit.a2, d.fit.b_tilde);
+  } else {
+    d.model = scenario::design_model_of(c.nsc);
+  }
+  scenario::design_state_labels(s, c, d.model, d.state_names, d.state_units);
+  if (c.nsc.state_source == "observer") {
+    d.has_observer = true;
+    d.observer = scenario::observer_setup(s, c);
+    d.observer_design = design_state_observer(d.observer.model, d.observer.ts, d.observer.options,
+                                              "observer of controller '" + c.name + "'");
+  }
+  return d;
+}
+
+/// The observer poles z_i (eigenvalues of Φ) and their continuous equivalents s = ln(z)/Ts.
+Eigen::VectorXcd observer_poles(const StateObserverDesign& d) { return d.Phi.eigenvalues(); }
+
+std::string units_text(const std::vector<std::string>& names, const std::vector<std::string>& units) {
+  std::string t;
+  for (std::size_t i = 0; i < units.size(); ++i)
+    t += (i ? ", " : "") + (i < names.size() ? names[i] + " " : std::string()) + units[i];
+  return "[" + t + "]";
+}
+
+void controller_json(Json& j, const ControllerSpec& c, const ControllerDesign& d) {
+  j.begin_object();
+  j.member("controller", c.name);
+  j.member("controller_type", c.type);
+  j.key("design_model");
+  j.begin_object();
+  j.member("A", d.model.A);
+  j.member("B", Eigen::MatrixXd(d.model.B));
+  j.member("C", Eigen::MatrixXd(d.model.C));
+  j.member("state_names", d.state_names);
+  j.member("state_units", d.state_units);
+  j.end_object();
+  j.key("fitted_model");
+  if (d.fitted) {
+    j.begin_object();
+    j.member("a1", d.fit.a1);
+    j.member("a2", d.fit.a2);
+    j.member("b_tilde", d.fit.b_tilde);
+    j.member("dc_gain", d.fit.dc_gain);
+    j.member("max_rel_error", d.fit.max_rel_error);
+    j.member("f_min", c.nsc.design_model.fit_f_min);
+    j.member("f_max", c.nsc.design_model.fit_f_max);
+    j.end_object();
+  } else {
+    j.null();
+  }
+  j.key("observer");
+  if (d.has_observer) {
+    const auto& o = d.observer_design;
+    const bool kalman = d.observer.options.design == ObserverDesign::Kalman;
+    j.begin_object();
+    j.member("design", kalman ? "kalman" : "luenberger");
+    j.member("ts", d.observer.ts);
+    j.member("M", o.M);
+    j.member("Ad", o.Ad);
+    j.member("Bd", o.Bd);
+    const Eigen::VectorXcd z = observer_poles(o);
+    j.key("poles_z");
+    j.begin_array();
+    for (Eigen::Index i = 0; i < z.size(); ++i) {
+      j.begin_array();
+      j.value(z(i).real());
+      j.value(z(i).imag());
+      j.end_array();
+    }
+    j.end_array();
+    if (kalman) {
+      j.member("q", d.observer.options.q);
+      j.member("r", d.observer.options.r);
+      j.member("dare_residual", o.dare_residual);
+    } else {
+      j.member("omega", d.observer.options.omega_o);
+      j.member("zeta", d.observer.options.zeta_o);
+    }
+    j.end_object();
+  } else {
+    j.null();
+  }
+  j.end_object();
+}
+
+void design_json(Json& j, const ControllerSpec& c, const CaseSpec& k, const nsc::Design& d,
+                 const ControllerDesign& cd) {
   j.begin_object();
   j.member("controller", c.name);
   j.member("controller_type", c.type);
   j.member("case", k.name);
   j.member("step", d.step);
-  j.member("omega", d.omega);
+  j.member("omega", d.omega);  // null for a design given by Q
   j.member("zeta", d.zeta);
   j.member("Q", d.Q);
   j.member("r", d.r);
@@ -30,6 +139,8 @@ void design_json(Json& j, const scenario::ControllerSpec& c, const scenario::Cas
   j.member("u_bar", d.u_bar);
   j.member("u_s_bar", d.u_s_bar);
   j.member("x0", Eigen::MatrixXd(d.x0.transpose()));
+  j.member("state_names", cd.state_names);
+  j.member("state_units", cd.state_units);
   j.member("initial_level", d.initial_level);
   j.member("rho_star", d.rho_star);
   j.key("levels");
@@ -50,6 +161,7 @@ void design_json(Json& j, const scenario::ControllerSpec& c, const scenario::Cas
     j.key(ch.name);
     j.begin_object();
     j.member("passed", ch.passed);
+    j.member("label", nsc::check_label(ch));
     j.member("detail", ch.detail);
     j.end_object();
   }
@@ -57,59 +169,93 @@ void design_json(Json& j, const scenario::ControllerSpec& c, const scenario::Cas
   j.end_object();
 }
 
-void design_text(std::ostream& os, const scenario::ControllerSpec& c, const scenario::CaseSpec& k,
-                 const nsc::Design& d) {
+void controller_text(std::ostream& os, const ControllerSpec& c, const ControllerDesign& d) {
   Eigen::IOFormat fmt(6, 0, ", ", "; ", "", "", "[", "]");
-  os << c.name << " (" << c.type << ") on " << k.name << ": step " << d.step << " m, omega "
-     << d.omega << " rad/s (" << d.omega / (2 * M_PI) << " Hz), zeta " << d.zeta << ", r " << d.r
-     << "\n  H = " << d.H << ", u_bar = " << d.u_bar << " m, u_s_bar = " << d.u_s_bar
-     << " m, x0 = " << d.x0.transpose().format(fmt) << " (state [m, m/s])\n"
+  os << c.name << " (" << c.type << "): design model of order " << d.model.A.rows() << ", state "
+     << units_text(d.state_names, d.state_units) << "\n";
+  if (d.fitted)
+    os << "  fitted to the plant (" << c.nsc.design_model.fit_f_min << " ... " << c.nsc.design_model.fit_f_max
+       << " Hz): a1 = " << d.fit.a1 << " 1/s^2, a2 = " << d.fit.a2 << " 1/s, b_tilde = " << d.fit.b_tilde
+       << " 1/s^2, DC gain " << d.fit.dc_gain << ", max relative error " << d.fit.max_rel_error << "\n";
+  else if (d.model.A.rows() != 2 || c.nsc.design_model.A)
+    os << "  A = " << d.model.A.format(fmt) << ", B = " << Eigen::MatrixXd(d.model.B).transpose().format(fmt)
+       << "', C = " << Eigen::MatrixXd(d.model.C).format(fmt) << "\n";
+  if (d.has_observer) {
+    const auto& o = d.observer_design;
+    const bool kalman = d.observer.options.design == ObserverDesign::Kalman;
+    os << "  observer: " << (kalman ? "steady-state Kalman" : "Luenberger") << ", sampled every "
+       << format_value(d.observer.ts * 1e6) << " us";
+    if (kalman)
+      os << ", q = " << d.observer.options.q << " m^2, r = " << d.observer.options.r << " m^2, DARE residual "
+         << o.dare_residual;
+    else
+      os << ", omega = " << d.observer.options.omega_o << " rad/s, zeta = " << d.observer.options.zeta_o;
+    os << "\n      M = " << Eigen::MatrixXd(o.M).transpose().format(fmt) << "'\n      poles:";
+    const Eigen::VectorXcd z = observer_poles(o);
+    for (Eigen::Index i = 0; i < z.size(); ++i) {
+      const std::complex<double> sc = std::log(z(i)) / d.observer.ts;
+      os << " z = " << format_value(z(i).real(), 6) << (z(i).imag() >= 0 ? "+" : "") << format_value(z(i).imag(), 6)
+         << "j (" << format_value(std::abs(sc) / kTwoPi, 5) << " Hz)";
+    }
+    os << "\n";
+  }
+}
+
+void design_text(std::ostream& os, const ControllerSpec& c, const CaseSpec& k, const nsc::Design& d,
+                 const ControllerDesign& cd) {
+  Eigen::IOFormat fmt(6, 0, ", ", "; ", "", "", "[", "]");
+  os << c.name << " (" << c.type << ") on " << k.name << ": step " << d.step << " m";
+  if (std::isfinite(d.omega))  // a design made from omega and zeta (not from Q)
+    os << ", omega " << d.omega << " rad/s (" << d.omega / kTwoPi << " Hz), zeta " << d.zeta;
+  os << ", r " << d.r << "\n  H = " << d.H << ", u_bar = " << d.u_bar << " m, u_s_bar = " << d.u_s_bar
+     << " m, x0 = " << d.x0.transpose().format(fmt) << " (state " << units_text(cd.state_names, cd.state_units)
+     << ")\n"
      << "  Q = " << d.Q.format(fmt) << "\n";
   for (std::size_t i = 0; i < d.levels.size(); ++i) {
     const auto& l = d.levels[i];
     os << "  level " << i << ": rho = " << l.rho << ", mu = " << l.mu << "\n      P = "
        << l.P.format(fmt) << "\n      K = " << l.K.format(fmt)
-       << " (normalised), K_physical = " << l.K_physical.format(fmt) << " (m/m, s)\n";
+       << " (normalised), K_physical = " << l.K_physical.format(fmt) << " (m per state unit)\n";
   }
   os << "  starts in level " << d.initial_level << "\n";
-  for (const auto& ch : d.checks)
-    os << "  [" << (ch.passed ? "pass" : "FAIL") << "] " << ch.name << ": " << ch.detail << "\n";
+  for (const auto& ch : d.checks) os << "  [" << nsc::check_label(ch) << "] " << ch.name << ": " << ch.detail << "\n";
 }
 
 }  // namespace
 
 int cmd_design(const Args& a) {
-  const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  const Scenario s = scenario::load_scenario(a.scenario, a.sets);
   Json j;
   j.begin_object();
+  Json controllers;  // collected beside the designs, written after them
+  controllers.begin_array();
   j.key("designs");
   j.begin_array();
   int count = 0;
   bool failed = false;
   for (const auto& c : s.controllers) {
-    if (c.type != "nsc") continue;
-    if (c.nsc.design_model.fit == "plant" && !a.json) {
-      try {
-        const SecondOrderFit f = scenario::fit_design_model(s, c.nsc.design_model);
-        std::cout << c.name << ": design model fitted to the plant (" << c.nsc.design_model.fit_f_min << " ... "
-                  << c.nsc.design_model.fit_f_max << " Hz): a1 = " << f.a1 << " 1/s^2, a2 = " << f.a2
-                  << " 1/s, b_tilde = " << f.b_tilde << " 1/s^2, DC gain " << f.dc_gain
-                  << ", max relative error " << f.max_rel_error << "\n";
-      } catch (const std::exception& e) {
-        std::cerr << s.source_file << ": error: fitting the design model of controller '" << c.name
-                  << "' failed: " << e.what() << "\n";
-        failed = true;
-        continue;
-      }
+    if (c.type != "nsc" && c.type != "lq") continue;
+    ControllerDesign cd;
+    try {
+      cd = controller_design(s, c);
+    } catch (const std::exception& e) {
+      std::cerr << s.source_file << ": error: the design model of controller '" << c.name << "' failed: " << e.what()
+                << "\n";
+      failed = true;
+      continue;
     }
+    if (a.json)
+      controller_json(controllers, c, cd);
+    else
+      controller_text(std::cout, c, cd);
     for (const auto& k : s.cases) {
       try {
         const auto d = scenario::design_for(s, c, k);
         ++count;
         if (a.json)
-          design_json(j, c, k, d);
+          design_json(j, c, k, d, cd);
         else
-          design_text(std::cout, c, k, d);
+          design_text(std::cout, c, k, d, cd);
       } catch (const std::exception& e) {
         failed = true;
         std::cerr << s.source_file << ": error: design of controller '" << c.name << "' for case '"
@@ -118,9 +264,12 @@ int cmd_design(const Args& a) {
     }
   }
   j.end_array();
+  controllers.end_array();
+  j.key("controllers");
+  j.raw(controllers.str());
   j.end_object();
   if (a.json) std::cout << j.str() << "\n";
-  if (count == 0 && !failed && !a.json) std::cout << "no nsc controllers in " << s.source_file << "\n";
+  if (count == 0 && !failed && !a.json) std::cout << "no nsc or lq controllers in " << s.source_file << "\n";
   return failed ? kExitRunFailed : kExitOk;
 }
 

@@ -50,6 +50,25 @@ class Json {
     }
     end_array();
   }
+  /// Inserts already formatted JSON (a value) as the next value.
+  void raw(const std::string& json) {
+    comma();
+    out_ += json;
+  }
+  void null() {
+    comma();
+    out_ += "null";
+  }
+  void value(const std::vector<std::string>& v) {
+    begin_array();
+    for (const auto& x : v) value(x);
+    end_array();
+  }
+  void value(const Eigen::VectorXd& v) {
+    begin_array();
+    for (Eigen::Index j = 0; j < v.size(); ++j) value(v[j]);
+    end_array();
+  }
   void value(const Eigen::RowVectorXd& v) {
     begin_array();
     for (Eigen::Index j = 0; j < v.size(); ++j) value(v[j]);

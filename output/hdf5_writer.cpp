@@ -674,6 +674,7 @@ void write_bode_hdf5(const std::filesystem::path& file, const FileInfo& info, co
     l.attr_string("input", b.input);
     l.attr_string("output", b.output);
     l.attr_string("operating_point", b.operating_point);
+    l.attr_string("reference", b.reference);
     for (const auto& [k, v] : b.numbers) l.attr_double(k, v);
     write_curve(l, "linearized", b.linearized);
     if (!b.sweep.f_hz.empty()) write_curve(l, "sweep", b.sweep);

@@ -150,6 +150,7 @@ struct FrequencyCurve {
 /// The frequency responses of `pztsim bode`.
 struct BodeRecord {
   std::string input, output, operating_point;
+  std::string reference = "none";  ///< bode.reference: none | plant1 (then model1 is filled)
   std::vector<std::pair<std::string, double>> numbers;  ///< scalar attributes (SI or dB/deg)
   FrequencyCurve linearized, sweep, model1;
 };

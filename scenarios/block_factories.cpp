@@ -292,6 +292,41 @@ void design_state_names(const Scenario& s, const ControllerSpec& c, const nsc::D
 
 }  // namespace
 
+ObserverSetup observer_setup(const Scenario& s, const ControllerSpec& c) {
+  const bool chain = s.plant.type == "stage_chain";
+  const std::string cpath = path_of(s, c);
+  const nsc::DesignModel m = design_model_for(s, c);
+  ObserverSetup o;
+  o.model.A = m.A;
+  o.model.B = m.B;
+  o.model.C = m.C;
+  o.model.D = Eigen::MatrixXd::Zero(1, 1);
+  o.ts = 1.0 / s.sample_rate;
+  StateObserverOptions& oo = o.options;
+  oo.design = c.nsc.observer_design == "luenberger" ? ObserverDesign::Luenberger : ObserverDesign::Kalman;
+  oo.q = c.nsc.observer_process_rms * c.nsc.observer_process_rms;
+  const double noise = c.nsc.observer_noise_rms.value_or(chain ? s.plant.chain.sensor.sigma : 4.7e-9);
+  if (oo.design == ObserverDesign::Kalman && !(noise > 0))
+    throw ConfigIssue(cpath + ".observer.measurement_noise",
+                      cpath + ".observer.measurement_noise is not given and plant.sensor.noise = 0: the Kalman "
+                              "observer of controller '" + c.name + "' needs a measurement noise > 0; give "
+                              "observer.measurement_noise (e.g. \"1 nm\"), or use observer.design: luenberger");
+  oo.r = noise * noise;
+  oo.omega_o = c.nsc.observer_omega;
+  oo.zeta_o = c.nsc.observer_zeta;
+  // The stage chain's DAC (added after the controller, one sample of delay) applies
+  // the command read now over the coming interval; without a DAC the command read
+  // now was applied over the interval that ends now.
+  oo.input_timing = chain ? StateObserverOptions::InputTiming::AppliedFromTick
+                          : StateObserverOptions::InputTiming::AppliedBeforeTick;
+  return o;
+}
+
+void design_state_labels(const Scenario& s, const ControllerSpec& c, const nsc::DesignModel& m,
+                         std::vector<std::string>& names, std::vector<std::string>& units) {
+  design_state_names(s, c, m, names, units);
+}
+
 LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg,
                       output::RunRecord& rec) {
   LoopLayout lay;
@@ -354,30 +389,8 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
       dg.add(std::make_shared<VelocityEstimator>("estimator", c.nsc.velocity_filter_hz, ts));
       state_from = "estimator.x";
     } else if (c.nsc.state_source == "observer") {
-      const nsc::DesignModel m = design_model_for(s, c);
-      StateSpaceModel ssm;
-      ssm.A = m.A;
-      ssm.B = m.B;
-      ssm.C = m.C;
-      ssm.D = Eigen::MatrixXd::Zero(1, 1);
-      StateObserverOptions oo;
-      oo.design = c.nsc.observer_design == "luenberger" ? ObserverDesign::Luenberger : ObserverDesign::Kalman;
-      oo.q = c.nsc.observer_process_rms * c.nsc.observer_process_rms;
-      const double noise = c.nsc.observer_noise_rms.value_or(chain ? s.plant.chain.sensor.sigma : 4.7e-9);
-      if (oo.design == ObserverDesign::Kalman && !(noise > 0))
-        throw ConfigIssue(cpath + ".observer.measurement_noise",
-                          cpath + ".observer.measurement_noise is not given and plant.sensor.noise = 0: the Kalman "
-                                  "observer of controller '" + c.name + "' needs a measurement noise > 0; give "
-                                  "observer.measurement_noise (e.g. \"1 nm\"), or use observer.design: luenberger");
-      oo.r = noise * noise;
-      oo.omega_o = c.nsc.observer_omega;
-      oo.zeta_o = c.nsc.observer_zeta;
-      // The stage chain's DAC (added after the controller, one sample of delay) applies
-      // the command read now over the coming interval; without a DAC the command read
-      // now was applied over the interval that ends now.
-      oo.input_timing = chain ? StateObserverOptions::InputTiming::AppliedFromTick
-                              : StateObserverOptions::InputTiming::AppliedBeforeTick;
-      dg.add(std::make_shared<StateObserver>("estimator", ssm, ts, oo));
+      const ObserverSetup o = observer_setup(s, c);
+      dg.add(std::make_shared<StateObserver>("estimator", o.model, o.ts, o.options));
       state_from = "estimator.x";
     }
     NscControllerOptions opt;

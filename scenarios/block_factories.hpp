@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "controllers/model_fit.hpp"
+#include "controllers/nsc_design.hpp"
+#include "controllers/state_observer.hpp"
 #include "core/diagram.hpp"
 #include "output/run_record.hpp"
 #include "scenarios/scenario.hpp"
@@ -65,6 +67,23 @@ AnalysisPorts add_plant_for_analysis(const Scenario& s, Diagram& dg);
 /// and delay are sampling effects, left out as for the other plants), its response
 /// on 60 log-spaced points over [fit_f_min, fit_f_max], its DC gain matched.
 SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m);
+
+/// The sampled observer of an nsc/lq controller with state_source: observer: its
+/// design model (as designed on, fitted where asked), period and options. Throws
+/// ConfigIssue for a Kalman observer without measurement noise.
+struct ObserverSetup {
+  StateSpaceModel model;
+  double ts = 0;  ///< s, 1 / sampling.rate
+  StateObserverOptions options;
+};
+ObserverSetup observer_setup(const Scenario& s, const ControllerSpec& c);
+
+/// Names and units of the design state x_e = x − x_r of an nsc/lq controller:
+/// [position_error (m), velocity_error (m/s)] for a companion form; else the design
+/// model's state_names/state_units (with "_error"); else the state_space plant's,
+/// when the design model is that plant; else xe1..xen in unit "unknown".
+void design_state_labels(const Scenario& s, const ControllerSpec& c, const nsc::DesignModel& m,
+                         std::vector<std::string>& names, std::vector<std::string>& units);
 
 /// The registry tables, sorted, for listings and error messages.
 const std::vector<std::string>& plant_types();

@@ -184,6 +184,7 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
   rec.input = ports.in_block + "." + ports.in_port + " (m)";
   rec.output = ports.out_block + "." + ports.out_port + " (m)";
   rec.operating_point = "rest: all states 0 at t = 0, modes at their initial values";
+  rec.reference = s.bode.reference;
   rec.linearized = curve(f, g, "numerical linearisation (central differences) of the " + s.plant.type +
                                    " plant at the operating point");
   rec.linearized.description += ", " + std::to_string(lin.A.rows()) + " states";

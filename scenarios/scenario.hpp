@@ -630,6 +630,9 @@ template <class V>
 void visit(V& v, NscSpec& s, const std::string& type) {
   const bool nsc = type == "nsc";
   v.section("design_model", [&] { visit(v, s.design_model); }, "design model of the controller; default (35)");
+  v.choice("checks", s.checks, {"strict", "warn"},
+           "strict: (39) and (40) are errors; warn: they are warnings (they are sufficient for Q-bar > 0, "
+           "not necessary for a stabilising Riccati solution), e.g. to reproduce the paper's omega = 2 pi 280");
   v.matrix("Q", s.Q, Shape::square, "explicit Q-bar (symmetric positive definite, n x n) instead of omega/zeta");
   if (s.Q) {
     v.excluded("omega", "Q is given (omega and zeta only parameterise Q-bar)");
@@ -674,9 +677,6 @@ void visit(V& v, NscSpec& s, const std::string& type) {
       }
     }
   }
-  v.choice("checks", s.checks, {"strict", "warn"},
-           "strict: (39) and (40) are errors; warn: they are warnings (they are sufficient for Q-bar > 0, "
-           "not necessary for a stabilising Riccati solution), e.g. to reproduce the paper's omega = 2 pi 280");
   v.number("r", s.r, Unit::Dimensionless, Constraint::positive(), "input weight r of the quadratic cost");
   if (nsc) {
     v.numbers("interim_rho", s.interim_rho, Unit::Dimensionless, Constraint::positive(),

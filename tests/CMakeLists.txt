@@ -20,11 +20,17 @@ endforeach()
 
 # `pztsim design --json` against an independent Riccati solution (SciPy's
 # solve_continuous_are and brentq), for the shipped example scenarios.
-foreach(example paper_table1 paper_table1_printed_bound)
+foreach(example paper_table1 paper_table1_printed_bound double_integrator double_integrator_lag)
   add_test(NAME design_vs_scipy.${example}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_design_scipy.py
             $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/${example}.yaml)
 endforeach()
+
+# The paper's printed design of Section 3.5 (omega = 2 pi 280 with checks: warn,
+# rho_1 = 13 at 500 nm) against its printed mu0, mu1, P0, P1 and q1, within 2 %.
+add_test(NAME acceptance.printed_design
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_printed_design.py
+          $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/paper_table1_printed_bound.yaml)
 
 # End-to-end acceptance checks: each script runs pztsim on an example scenario into
 # a temporary directory and verifies physical claims from the HDF5 file with its

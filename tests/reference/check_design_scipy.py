@@ -2,7 +2,8 @@
 """Checks `pztsim design --json` against an independent solution.
 
 For every design in the JSON the script rebuilds the problem from the scenario's
-design model (A, B~ from a1, a2, b_tilde), solves the Riccati equation (21) with
+design model (A, B~ from a1, a2, b_tilde, or A, B, C as written), takes the step's
+steady state from [A B~; C 0] [x_r; u_r] = [0; y_r] with NumPy, solves the Riccati equation (21) with
 SciPy's solve_continuous_are (a different algorithm and implementation from
 SLICOT's SB02MD used by pztsim), recomputes K (23), K_physical = u_s_bar K and
 mu (24), and finds the least rho with x0' P_rho x0 = mu_rho^2 with brentq.
@@ -62,18 +63,28 @@ def main():
     for d in designs:
         ctrl = next(c for c in doc["controllers"] if c["name"] == d["controller"])
         dm = ctrl.get("design_model", {})
-        a1 = quantity(dm.get("a1", -1.1109e6))
-        a2 = quantity(dm.get("a2", -1.9227e3))
-        bt = quantity(dm.get("b_tilde", 1.1409e6))
-        A = np.array([[0.0, 1.0], [a1, a2]])
-        Bt = np.array([[0.0], [bt]])
-        C = np.array([[1.0, 0.0]])
-        H = -1.0 / (C @ np.linalg.solve(A, Bt)).item()
+        if "A" in dm:
+            A = np.array(dm["A"], dtype=float)
+            Bt = np.array(dm["B"], dtype=float).reshape(-1, 1)
+            C = np.array(dm["C"], dtype=float).reshape(1, -1)
+        else:
+            a1 = quantity(dm.get("a1", -1.1109e6))
+            a2 = quantity(dm.get("a2", -1.9227e3))
+            bt = quantity(dm.get("b_tilde", 1.1409e6))
+            A = np.array([[0.0, 1.0], [a1, a2]])
+            Bt = np.array([[0.0], [bt]])
+            C = np.array([[1.0, 0.0]])
+        # The steady state of the step, [A B; C 0] [x_r; u_r] = [0; y_r] (for a
+        # Hurwitz A this is H = -(C A^-1 B)^-1 of (4); it also holds for integrating A).
+        n = A.shape[0]
+        M = np.block([[A, Bt], [C, np.zeros((1, 1))]])
+        z = np.linalg.solve(M, np.r_[np.zeros(n), 1.0])
+        H = z[n]
         yr = d["step"]
         us = d["u_bar"] - abs(H * yr)
         Q = np.array(d["Q"])
         r = d["r"]
-        x0 = -(-np.linalg.solve(A, Bt) * H * yr).ravel()
+        x0 = -(z[:n] * yr)
         worst = max(rel(d["H"], H), rel(d["u_s_bar"], us))
         for lv in d["levels"]:
             P, K, mu = level(A, Bt, us, Q, r, lv["rho"])
