@@ -504,9 +504,136 @@ TEST(NscDesignErrors, OmegaZetaNeedCompanionModel) {
   EXPECT_THROW(design(third_order_model(), kUBar, 5e-6, s), DesignError);
   DesignSpec none;
   EXPECT_THROW(design(third_order_model(), kUBar, 5e-6, none), DesignError);
-  // A not Hurwitz.
-  EXPECT_THROW(design(companion_model(1.0e6, kA2, kBTilde), kUBar, 1e-6, spec300()),
-               DesignError);
+}
+
+// --- general LTI design models: the steady state from [A B; C 0] --------------
+
+/// The DesignError parameter of f(), or "(none)".
+template <class F>
+std::string design_error_parameter(F&& f) {
+  try {
+    f();
+  } catch (const DesignError& e) {
+    return e.parameter();
+  }
+  return "(none)";
+}
+
+TEST(NscDesignGeneral, DoubleIntegratorHasZeroFeedforwardAndItsPolesWherePlaced) {
+  // y'' = b u: the steady state of a step is x_r = [y_r, 0] with u_r = 0, so H = 0
+  // and u_s_bar = u_bar; the level-0 loop A + B K_0 (B = B~ u_s_bar) has the
+  // characteristic polynomial s^2 + 2 zeta omega s + omega^2 of (46).
+  const double b = 1e6, y_r = 3e-6;
+  const Design d = design(companion_model(0.0, 0.0, b), kUBar, y_r, spec300());
+  EXPECT_EQ(d.H, 0.0);
+  EXPECT_EQ(d.u_s_bar, kUBar);
+  EXPECT_DOUBLE_EQ(d.x_r(0), y_r);
+  EXPECT_EQ(d.x_r(1), 0.0);
+  const MatrixXd Acl = companion_model(0.0, 0.0, b).A + d.B * d.levels[0].K;
+  EXPECT_NEAR(-Acl.trace(), 2 * kZeta * kOmega300, 1e-9 * kOmega300);
+  EXPECT_NEAR(Acl.determinant(), kOmega300 * kOmega300, 1e-9 * kOmega300 * kOmega300);
+  // x(0) is outside X_0 for this step, so there is an outer level, and x(0) lies in it.
+  ASSERT_EQ(d.levels.size(), 2u);
+  EXPECT_LT(level_guard(d.levels.back(), d.x0), 0.0);
+}
+
+TEST(NscDesignGeneral, AHurwitzModelKeepsTheFeedforwardOf4) {
+  // For a Hurwitz A the steady state equals H = -(C A^-1 B~)^-1, x_r = -A^-1 B~ H y_r.
+  const DesignModel m = third_order_model();
+  DesignSpec s;
+  s.Q = third_order_Q();
+  const double y_r = 2e-6;
+  const Design d = design(m, kUBar, y_r, s);
+  const VectorXd AinvB = m.A.fullPivLu().solve(m.B);
+  const double H = -1.0 / m.C.dot(AinvB);
+  EXPECT_NEAR(d.H, H, 1e-12 * std::abs(H));
+  EXPECT_TRUE(MatrixNear(d.x_r, VectorXd(-AinvB * H * y_r), 1e-12));
+}
+
+TEST(NscDesignGeneral, AnUnstableStabilisableModelIsDesignedAndAFarStepIsRefused) {
+  // a1 > 0: a pole at about +1000 rad/s. Stabilisable, so level 0 exists; its loop is stable.
+  const DesignModel m = companion_model(1.0e6, -2.0e3, kBTilde);
+  DesignSpec s;
+  s.Q = (Eigen::Vector2d(1e13, 1e5)).asDiagonal();
+  s.levels_only_zero = true;
+  const Design d = design(m, kUBar, 1e-6, s);
+  const MatrixXd Acl = m.A + d.B * d.levels[0].K;
+  EXPECT_LT(Acl.eigenvalues().real().maxCoeff(), 0.0);
+  EXPECT_NEAR(d.H, -1.0 / m.C.dot(m.A.fullPivLu().solve(m.B)), 1e-12);
+  // The NSC's invariant sets stay bounded for an unstable model: for a step close to
+  // the actuator's reach, x(0) lies outside every X_rho.
+  DesignSpec n;
+  n.Q = s.Q;
+  EXPECT_EQ(design_error_parameter([&] { design(m, kUBar, 10e-6, n); }), "step");
+}
+
+TEST(NscDesignGeneral, ModelsWithoutAFeedbackOrASteadyStateAreNamed) {
+  // Not stabilisable: the unstable mode x1' = x1 is not driven by the input.
+  DesignModel u;
+  u.A = (Eigen::Matrix2d() << 1.0, 0.0, 0.0, -1.0).finished();
+  u.B = Eigen::Vector2d(0.0, 1.0);
+  u.C = Eigen::RowVector2d(1.0, 1.0);
+  DesignSpec q;
+  q.Q = MatrixXd::Identity(2, 2);
+  EXPECT_EQ(design_error_parameter([&] { design(u, kUBar, 1e-6, q); }), "design_model");
+  EXPECT_NE(design_error_message([&] { design(u, kUBar, 1e-6, q); }).find("not stabilisable"), std::string::npos);
+  // A zero at s = 0 (the output is the velocity): no constant input holds y at y_r.
+  DesignModel v = companion_model(kA1, kA2, kBTilde);
+  v.C = Eigen::RowVector2d(0.0, 1.0);
+  EXPECT_EQ(design_error_parameter([&] { design(v, kUBar, 1e-6, q); }), "design_model");
+  EXPECT_NE(design_error_message([&] { design(v, kUBar, 1e-6, q); }).find("no steady state"), std::string::npos);
+}
+
+TEST(NscDesignGeneral, ErrorsNameTheInputToBlame) {
+  DesignSpec s = spec300();
+  EXPECT_EQ(design_error_parameter([&] { design(companion_model(kA1, kA2, kBTilde), kUBar, 13e-6, s); }), "step");
+  DesignSpec q;
+  q.Q = (Eigen::Matrix2d() << 1.0, 2.0, 2.0, 1.0).finished();  // indefinite
+  EXPECT_EQ(design_error_parameter([&] { design(companion_model(kA1, kA2, kBTilde), kUBar, 1e-6, q); }), "Q");
+  DesignSpec z = spec300();
+  z.omega = 2 * M_PI * 280;  // (40) fails
+  EXPECT_EQ(design_error_parameter([&] { design(companion_model(kA1, kA2, kBTilde), kUBar, 5e-6, z); }), "zeta");
+}
+
+// --- checks: warn and an explicit rho_N ---------------------------------------
+
+TEST(NscDesignOptions, WarnOnlyReportsAFailed40AsAWarningAndStillDesigns) {
+  // omega = 2 pi 280, zeta = 0.785: (40) fails (q2 < 0), yet the CARE has a
+  // stabilising solution (the paper's printed design).
+  DesignSpec s = spec300();
+  s.omega = 2 * M_PI * 280;
+  s.warn_only = true;
+  const Design d = design(companion_model(kA1, kA2, kBTilde), 1.29e-6, 0.5e-6, s);
+  EXPECT_LT(d.Q(1, 1), 0.0);
+  bool found = false;
+  for (const auto& c : d.checks)
+    if (c.name == "eq40_zeta") {
+      found = true;
+      EXPECT_FALSE(c.passed);
+      EXPECT_EQ(c.severity, Check::Severity::warning);
+      EXPECT_STREQ(check_label(c), "warn");
+    } else if (c.name == "riccati_residual" || c.name == "P_positive_definite") {
+      EXPECT_TRUE(c.passed) << c.detail;
+    }
+  EXPECT_TRUE(found);
+  // The level-0 loop is stable with the poles placed by (36)-(38) all the same.
+  const MatrixXd Acl = companion_model(kA1, kA2, kBTilde).A + d.B * d.levels[0].K;
+  EXPECT_NEAR(-Acl.trace(), 2 * kZeta * s.omega.value(), 1e-9 * s.omega.value());
+}
+
+TEST(NscDesignOptions, AnExplicitRhoNIsTheOuterLevelAndMustContainX0) {
+  const DesignModel m = companion_model(kA1, kA2, kBTilde);
+  DesignSpec s = spec300();
+  const Design least = design(m, kUBar, 10e-6, s);
+  ASSERT_EQ(least.levels.size(), 2u);
+  const double rho_star = least.rho_star;
+  s.rho_n = 2 * rho_star;
+  const Design d = design(m, kUBar, 10e-6, s);
+  ASSERT_EQ(d.levels.size(), 2u);
+  EXPECT_EQ(d.levels.back().rho, 2 * rho_star);
+  EXPECT_LT(level_guard(d.levels.back(), d.x0), 0.0);
+  s.rho_n = 0.5 * rho_star;  // x(0) outside X_N
+  EXPECT_EQ(design_error_parameter([&] { design(m, kUBar, 10e-6, s); }), "rho_n");
 }
 
 // ---------------------------------------------------------------------------

@@ -269,6 +269,37 @@ TEST(Dsp, RampIsQuantisedDelayedAndHeld) {
   }
 }
 
+TEST(Dsp, ClippedFlagMarksHeldValuesFromInputsBeyondTheRangeWithTheirDelay) {
+  // The flag travels with the value through the delay line: it is 1 exactly when the
+  // held value came from an input below min − q/2 or above max − q/2.
+  for (int delay : {0, 2}) {
+    DspParams p;
+    p.bits = 6;
+    p.u_min = -1.0;
+    p.u_max = 1.0;
+    p.delay_samples = delay;
+    const double ts = 1.0 / p.f_sample;
+    const double slope = 0.03 / ts;
+    Diagram dg;
+    dg.add(std::make_shared<Ramp>("src", slope));
+    dg.add(std::make_shared<DspDac>("dac", p));
+    dg.connect("src", "y", "dac", "u");
+    dg.finalize();
+    MultiRecorder rec({dg.signal("dac", "clipped")}, {});
+    simulate(dg, dg.make_context(), 45 * ts, ts / 3, SolverOptions{}, &rec);
+    const double q = 2.0 / 64.0;
+    int ones = 0;
+    for (std::size_t i = 0; i < rec.t.size(); ++i) {
+      const std::int64_t k = tick_at(rec.t[i], ts);
+      const double u = slope * static_cast<double>(k - delay) * ts;  // the input held now
+      const double expect = k < delay ? 0.0 : (u > 1.0 - q / 2 ? 1.0 : 0.0);
+      EXPECT_EQ(rec.v[0][i], expect) << "delay " << delay << " t = " << rec.t[i];
+      ones += rec.v[0][i] == 1.0;
+    }
+    EXPECT_GT(ones, 0);
+  }
+}
+
 TEST(Dsp, NegativeRampClipsAtTheBottom) {
   DspParams p;
   p.bits = 16;

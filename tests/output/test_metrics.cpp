@@ -241,9 +241,40 @@ TEST(OnlineMetrics, RejectsDecreasingTimeAndBadArguments) {
   EXPECT_THROW(OnlineMetrics(NaN, 1e-9), std::invalid_argument);
 }
 
+TEST(OnlineMetrics, EachLimitIsTimedAloneAndTheirUnionOnce) {
+  // Intervals (left-sample flags hold until the next sample):
+  //   [0,1) command; [1,2) command + amplifier range; [2,3) amplifier range;
+  //   [3,4) none; [4,5) amplifier slew + DAC; the sample at 5 ends the run.
+  OnlineMetrics m(kStep, kDefaultBand_m, Limits{true, true, true, true});
+  m.add(0, 0, kStep, 0, Limits{true, false, false, false});
+  m.add(1, 0, kStep, 0, Limits{true, false, true, false});
+  m.add(2, 0, kStep, 0, Limits{false, false, true, false});
+  m.add(3, 0, kStep, 0, Limits{});
+  m.add(4, 0, kStep, 0, Limits{false, true, false, true});
+  m.add(5, 0, kStep, 0, Limits{true, true, true, true});
+  const Metrics r = m.finish();
+  EXPECT_DOUBLE_EQ(r.saturated_command_s, 2.0);
+  EXPECT_DOUBLE_EQ(r.saturated_amp_range_s, 2.0);
+  EXPECT_DOUBLE_EQ(r.saturated_amp_slew_s, 1.0);
+  EXPECT_DOUBLE_EQ(r.saturated_dac_s, 1.0);
+  EXPECT_DOUBLE_EQ(r.saturated_time_s, 4.0);  // [0,3) and [4,5): overlaps count once
+}
+
+TEST(OnlineMetrics, ALimitTheLoopDoesNotHaveIsNaN) {
+  OnlineMetrics m(kStep);  // the command clip only (a linear plant)
+  m.add(0, 0, kStep, 0, true);
+  m.add(2, 0, kStep, 0, false);
+  const Metrics r = m.finish();
+  EXPECT_DOUBLE_EQ(r.saturated_command_s, 2.0);
+  EXPECT_DOUBLE_EQ(r.saturated_time_s, 2.0);
+  EXPECT_TRUE(std::isnan(r.saturated_dac_s));
+  EXPECT_TRUE(std::isnan(r.saturated_amp_range_s));
+  EXPECT_TRUE(std::isnan(r.saturated_amp_slew_s));
+}
+
 TEST(OnlineMetrics, UsesConstantMemory) {
   // No per-sample storage: the object is a handful of scalars.
-  static_assert(sizeof(OnlineMetrics) <= 16 * sizeof(double));
+  static_assert(sizeof(OnlineMetrics) <= 20 * sizeof(double));
   OnlineMetrics m(kStep);
   for (int k = 0; k < 100000; ++k) m.add(k * 1e-7, kStep, kStep, 0, false);
   EXPECT_EQ(m.samples(), 100000u);

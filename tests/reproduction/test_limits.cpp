@@ -1,0 +1,89 @@
+// Results that look fine but are impossible are flagged: every limit of the loop is
+// timed, a run that ends on a limit says so, and implausible numbers are warned of.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "scenarios/loader.hpp"
+#include "scenarios/runner.hpp"
+
+using namespace pztsim;
+
+namespace {
+
+const std::string kChain =
+    "name: t\n"
+    "plant: {type: stage_chain}\n"
+    "controllers:\n"
+    "  - {name: nsc, type: nsc, state_source: estimated, design_model: {fit: plant}}\n"
+    "cases: [-5 um]\n";
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+TEST(Limits, AStepBeyondTheLowerTravelEndsOnTheAmplifierLimitAndIsTimed) {
+  // Today's chain rests at 0 V: -5 um needs less than v_min = -20 V. The run stays
+  // "ok" (it is physics, not a failure) but names the limit, and the time on it is
+  // counted: checked against the recorded amplifier voltage itself.
+  const auto s = scenario::load_scenario_text(kChain, "t.yaml");
+  const auto rec = scenario::run_one(s, s.controllers[0], s.cases[0]);
+  ASSERT_EQ(rec.status, "ok") << rec.message;
+  EXPECT_FALSE(rec.metrics.settled);
+  EXPECT_EQ(rec.end_limit, "amplifier v_min");
+  EXPECT_TRUE(has(rec.message, "amplifier at its lower limit v_min = -20 V")) << rec.message;
+  const auto& tr = rec.trace;
+  double on_rail = 0;
+  for (std::size_t i = 0; i + 1 < tr.size(); ++i)
+    if (tr.v_amp[i] <= -20.0 + 1e-9) on_rail += tr.t[i + 1] - tr.t[i];
+  EXPECT_GT(on_rail, 1e-3);
+  EXPECT_NEAR(rec.metrics.saturated_amp_range_s, on_rail, 2 * 10e-6);  // within a grid step at each end
+  EXPECT_GE(rec.metrics.saturated_time_s, rec.metrics.saturated_amp_range_s);
+  EXPECT_LE(rec.metrics.saturated_time_s, s.duration);
+  // The loop has every limit, so each has a (finite) time.
+  for (double t : {rec.metrics.saturated_command_s, rec.metrics.saturated_dac_s, rec.metrics.saturated_amp_slew_s})
+    EXPECT_TRUE(std::isfinite(t));
+}
+
+TEST(Limits, ALinearPlantHasOnlyTheCommandClip) {
+  const auto s = scenario::load_scenario(std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples/paper_table1.yaml");
+  const auto rec = scenario::run_one(s, s.controllers[0], s.cases.back());  // nsc at 10 um saturates
+  ASSERT_EQ(rec.status, "ok");
+  EXPECT_GT(rec.metrics.saturated_command_s, 0.0);
+  EXPECT_DOUBLE_EQ(rec.metrics.saturated_time_s, rec.metrics.saturated_command_s);
+  EXPECT_TRUE(std::isnan(rec.metrics.saturated_amp_range_s));
+  EXPECT_TRUE(std::isnan(rec.metrics.saturated_dac_s));
+  EXPECT_EQ(rec.end_limit, "");
+}
+
+TEST(Plausibility, AStepInsideTheBandIsFlagged) {
+  const std::string text = "name: t\nplant: {type: model35}\ncontrollers:\n  - {name: nsc, type: nsc}\n"
+                           "cases: [12.5 nm, 500 nm]\n";
+  const auto s = scenario::load_scenario_text(text, "t.yaml");
+  const auto small = scenario::run_one(s, s.controllers[0], s.cases[0]);
+  ASSERT_EQ(small.warnings.size(), 1u);
+  EXPECT_TRUE(has(small.warnings[0], "step of 12.5 nm is not larger than the settling band of +-30 nm"))
+      << small.warnings[0];
+  EXPECT_EQ(small.metrics.settling_time_s, 0.0);  // what the warning explains
+  EXPECT_TRUE(scenario::run_one(s, s.controllers[0], s.cases[1]).warnings.empty());
+}
+
+TEST(Plausibility, ACommandBoundBeyondAnyTravelIsFlagged) {
+  // 12.5 mm on the chain: more than ten times d max|v| = 0.28 um/V * 120 V = 33.6 um.
+  const auto chain = scenario::load_scenario_text(kChain, "t.yaml", {"plant.u_bar=12.5 mm", "cases[0].step=1 um"});
+  const auto w = scenario::plausibility_warnings(chain, chain.controllers[0], chain.cases[0]);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_TRUE(has(w[0], "more than ten times the stage's reachable travel (at most d max|v| = 33.6 um)")) << w[0];
+  // 25 um (within ten times) is not flagged.
+  const auto ok = scenario::load_scenario_text(kChain, "t.yaml", {"plant.u_bar=25 um", "cases[0].step=1 um"});
+  EXPECT_TRUE(scenario::plausibility_warnings(ok, ok.controllers[0], ok.cases[0]).empty());
+  // A bare 12.5 on a linear plant is 12.5 m.
+  const auto bare = scenario::load_scenario_text(
+      "name: t\nplant: {type: model35, u_bar: 12.5}\ncontrollers:\n  - {name: p, type: pid, kp: 0.5, ki: 400}\n"
+      "cases: [1 um]\n",
+      "t.yaml");
+  const auto wb = scenario::plausibility_warnings(bare, bare.controllers[0], bare.cases[0]);
+  ASSERT_EQ(wb.size(), 1u);
+  EXPECT_TRUE(has(wb[0], "plant.u_bar = 12.5 m is more than 1 cm")) << wb[0];
+}
+
+}  // namespace
