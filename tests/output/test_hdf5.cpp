@@ -115,8 +115,14 @@ std::vector<RunRecord> sample_runs() {
     r.metrics.iae = 1.5e-10;
     r.metrics.peak_abs_u = 12.5e-6;
     r.metrics.saturated_time_s = 2e-4;
+    r.metrics.saturated_command_s = 1.5e-4;
+    r.metrics.saturated_dac_s = 0.0;
+    r.metrics.saturated_amp_range_s = 1e-4;
+    r.metrics.saturated_amp_slew_s = 2.5e-5;
     r.metrics.switches = 2;
     r.metrics.band_m = 30e-9;
+    r.warnings = {"the run ends with the amplifier at its upper limit v_max = 120 V", "a second, with a \"quote\""};
+    r.end_limit = "amplifier v_max";
     r.stats = {101, 202, 3, 404, 5, 606, 7, 8, 9009};
     r.wall_time_s = 0.0125;
     r.solver = "cvode";
@@ -160,6 +166,7 @@ std::vector<RunRecord> sample_runs() {
     r.case_name = "step_10um";
     r.step_m = 10e-6;
     r.status = "failed";
+    r.failure = "solver_error";
     r.message = "CVode failed at t = 1.2e-3 s: CV_CONV_FAILURE — \"the corrector did not converge\"";
     r.trace = make_trace(7, 10e-6, false, 0);
     r.solver = "cvode";
@@ -202,6 +209,9 @@ void expect_same_run(const RunRecord& a, const RunRecord& b) {
   EXPECT_EQ(a.step_m, b.step_m);
   EXPECT_EQ(a.status, b.status);
   EXPECT_EQ(a.message, b.message);
+  EXPECT_EQ(a.failure, b.failure);
+  EXPECT_EQ(a.warnings, b.warnings);
+  EXPECT_EQ(a.end_limit, b.end_limit);
   EXPECT_EQ(a.solver, b.solver);
   EXPECT_EQ(a.wall_time_s, b.wall_time_s);
   const Trace &x = a.trace, &y = b.trace;
@@ -246,6 +256,10 @@ void expect_same_run(const RunRecord& a, const RunRecord& b) {
   expect_same(m.iae, n.iae, "iae");
   expect_same(m.peak_abs_u, n.peak_abs_u, "peak_abs_u");
   expect_same(m.saturated_time_s, n.saturated_time_s, "saturated_time_s");
+  expect_same(m.saturated_command_s, n.saturated_command_s, "saturated_command_s");
+  expect_same(m.saturated_dac_s, n.saturated_dac_s, "saturated_dac_s");
+  expect_same(m.saturated_amp_range_s, n.saturated_amp_range_s, "saturated_amp_range_s");
+  expect_same(m.saturated_amp_slew_s, n.saturated_amp_slew_s, "saturated_amp_slew_s");
   EXPECT_EQ(m.switches, n.switches);
   expect_same(m.band_m, n.band_m, "band_m");
   const SolverStats &s = a.stats, &t = b.stats;
