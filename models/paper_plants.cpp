@@ -22,8 +22,8 @@ void check_taus(const std::string& who, double tau0, double tau1) {
 }
 
 void check_model35(const std::string& who, double a1, double a2, double b) {
-  require(std::isfinite(a1) && a1 < 0.0, who, "a1", a1, "a1 < 0 (A must be Hurwitz)");
-  require(std::isfinite(a2) && a2 < 0.0, who, "a2", a2, "a2 < 0 (A must be Hurwitz)");
+  require(std::isfinite(a1), who, "a1", a1, "a1 finite");
+  require(std::isfinite(a2), who, "a2", a2, "a2 finite");
   require(std::isfinite(b) && b > 0.0, who, "b_tilde", b,
           "b_tilde > 0 (positive-gain form; the paper's -b_tilde sign is flipped, see paper_plants.hpp)");
 }

@@ -65,8 +65,10 @@ std::shared_ptr<Plant1> make_plant1(std::string name, double tau0 = kPaperTau0, 
 /// sign of B̃ flips H of (4) and every NSC gain K_ρ and leaves the NSC closed loop
 /// unchanged, but a PID with positive gains such as (53) is only stable on the
 /// positive form, which is what plant (1) (DC gain +1) also has. So b̃ > 0 here.
-/// Throws SimulationError unless a1 < 0 and a2 < 0 (A Hurwitz, as Section 3.1
-/// assumes) and b̃ > 0, all finite.
+/// Throws SimulationError unless b̃ > 0 and all are finite. a1 and a2 may have
+/// any sign: a1 = a2 = 0 is a double integrator, a1 > 0 an unstable plant (Section
+/// 3.1 assumes a Hurwitz A; the design takes its feedforward from the steady-state
+/// equations instead, controllers/nsc_design.hpp).
 StateSpaceModel model35_matrices(double a1 = kPaperA1, double a2 = kPaperA2, double b_tilde = kPaperBTilde);
 
 /// Block kind "model35": (35) in positive-gain form as above.
