@@ -21,62 +21,15 @@
 
 #include <hdf5.h>
 
+#include "cli/cli_test_util.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-struct Result {
-  int code;
-  std::string out;  ///< stdout and stderr together
-};
-
-Result run(const std::string& args, const std::string& cwd = "") {
-  const std::string cmd =
-      (cwd.empty() ? "" : "cd '" + cwd + "' && ") + std::string(PZTSIM_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return {-1, "popen failed"};
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p)) out += buf.data();
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("pztsim_cli_bode_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-  const fs::path& path() const { return path_; }
-  /// The names of the files in the directory (not recursive).
-  std::vector<std::string> names() const {
-    std::vector<std::string> v;
-    for (const auto& e : fs::directory_iterator(path_)) v.push_back(e.path().filename().string());
-    std::sort(v.begin(), v.end());
-    return v;
-  }
-
- private:
-  fs::path path_;
-  static inline int counter_ = 0;
-};
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using namespace pztsim::cli_test;
 
 std::string g17(double v) {
   char b[64];

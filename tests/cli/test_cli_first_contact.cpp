@@ -29,7 +29,7 @@ TEST(FirstContact, DesignOfAQDesignHasNoOmegaAndNamesItsStateUnits) {
   EXPECT_FALSE(contains(text.out, "omega nan")) << text.out;
   EXPECT_FALSE(contains(text.out, " omega ")) << text.out;
   EXPECT_TRUE(contains(text.out, "(state [position_error m, velocity_error m/s, actuator_error m])")) << text.out;
-  const Result json = run("design " + example("double_integrator_lag.yaml") + " --json", false);
+  const Result json = run_stdout("design " + example("double_integrator_lag.yaml") + " --json");
   ASSERT_EQ(json.code, 0);
   EXPECT_TRUE(contains(json.out, "\"omega\":null,\"zeta\":null")) << json.out.substr(0, 400);
   EXPECT_TRUE(contains(json.out, "\"state_units\":[\"m\",\"m/s\",\"m\"]"));
@@ -37,14 +37,14 @@ TEST(FirstContact, DesignOfAQDesignHasNoOmegaAndNamesItsStateUnits) {
 
 TEST(FirstContact, DesignReportsLqControllersObserversAndTheFittedModel) {
   // lq is reported as nsc is; the observer of nsc_observer has a 3-entry gain M.
-  const Result json = run("design " + example("double_integrator_lag.yaml") + " --json", false);
+  const Result json = run_stdout("design " + example("double_integrator_lag.yaml") + " --json");
   ASSERT_EQ(json.code, 0);
   EXPECT_TRUE(contains(json.out, "\"controller\":\"lq\",\"controller_type\":\"lq\",\"case\":\"step_50nm\""));
   EXPECT_TRUE(contains(json.out, "\"observer\":{\"design\":\"kalman\",\"ts\":5e-05,\"M\":[["));
   const Result text = run("design " + example("double_integrator_lag.yaml"));
   EXPECT_TRUE(contains(text.out, "observer: steady-state Kalman, sampled every 50 us")) << text.out;
   // hifi_table1 fits its design models: the JSON carries the fit the text prints.
-  const Result fit = run("design " + example("hifi_table1.yaml") + " --json", false);
+  const Result fit = run_stdout("design " + example("hifi_table1.yaml") + " --json");
   ASSERT_EQ(fit.code, 0);
   EXPECT_TRUE(contains(fit.out, "\"fitted_model\":{\"a1\":")) << fit.out.substr(0, 400);
 }
