@@ -47,12 +47,14 @@ int cmd_run(const Args& a) {
               << s.cases.size() << " cases = " << total << " runs, " << s.duration * 1e3
               << " ms each, solver " << s.solver.type << "\n";
   opt.progress = [&](std::size_t i, std::size_t n, const output::RunRecord& r) {
-    if (a.quiet) return;
-    char line[256];
-    std::snprintf(line, sizeof line, "  [%2zu/%zu] %-10s %-14s %-6s %7.1f ms wall%s%s\n", i, n,
-                  r.controller.c_str(), r.case_name.c_str(), r.status.c_str(), r.wall_time_s * 1e3,
-                  r.status == "ok" ? "" : ": ", r.status == "ok" ? "" : r.message.c_str());
-    std::cerr << line;
+    if (!a.quiet) {
+      char line[256];
+      std::snprintf(line, sizeof line, "  [%2zu/%zu] %-10s %-14s %-6s %7.1f ms wall\n", i, n,
+                    r.controller.c_str(), r.case_name.c_str(), r.status.c_str(), r.wall_time_s * 1e3);
+      std::cerr << line;
+    }
+    // Failures and warnings are not progress: -q does not silence them.
+    std::cerr << output::run_report(r);
   };
   const auto runs = scenario::run_all(s, opt);
 
@@ -63,7 +65,9 @@ int cmd_run(const Args& a) {
   info.scenario_file = s.source_file;
   output::write_hdf5(out, info, runs);
 
-  const auto table = output::make_comparison(runs, controller_names(s), case_names(s), s.baseline);
+  auto table = output::make_comparison(runs, controller_names(s), case_names(s), s.baseline);
+  table.scenario = s.name;
+  table.seed = s.seed;
   fs::path csv = out;
   csv.replace_extension(".csv");
   output::write_csv(table, csv);

@@ -1,5 +1,6 @@
 #include "output/comparison.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -43,6 +44,53 @@ std::size_t display_width(const std::string& utf8) {
   return n;
 }
 
+double ComparisonCell::end_limit_time_s() const {
+  if (end_limit == "command clip") return saturated_command_s;
+  if (end_limit == "DAC range") return saturated_dac_s;
+  if (end_limit == "amplifier v_min" || end_limit == "amplifier v_max") return saturated_amp_range_s;
+  if (end_limit == "amplifier slew") return saturated_amp_slew_s;
+  return NaN;
+}
+
+std::string cell_note(const ComparisonCell& c) {
+  if (c.status == ComparisonCell::Status::missing) return "";
+  std::vector<std::string> parts;
+  if (c.status == ComparisonCell::Status::failed) {
+    std::string f = "failed";
+    if (!c.failure.empty()) f += " (" + c.failure + ")";
+    if (!c.message.empty()) f += ": " + c.message;
+    parts.push_back(f);
+  }
+  if (!c.end_limit.empty()) {
+    std::string l = "ends on the " + c.end_limit;
+    const double t = c.end_limit_time_s();
+    if (std::isfinite(t)) {
+      l += " (" + trimmed(t * 1e3, 3) + " ms on it";
+      if (std::isfinite(c.saturated_time_s) && c.saturated_time_s > t * (1 + 1e-12))
+        l += ", " + trimmed(c.saturated_time_s * 1e3, 3) + " ms on any limit";
+      l += ")";
+    }
+    parts.push_back(l);
+  }
+  for (const auto& w : c.warnings) parts.push_back("warning: " + w);
+  std::string out;
+  for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
+  return out;
+}
+
+std::string run_report(const RunRecord& r) {
+  const std::string who = r.controller + " on " + r.case_name;
+  std::string out;
+  if (r.status != "ok") {
+    out += "pztsim: error: " + who + ": the run failed";
+    if (!r.failure.empty()) out += " (" + r.failure + ")";
+    if (!r.message.empty()) out += ": " + r.message;
+    out += "\n";
+  }
+  for (const auto& w : r.warnings) out += "pztsim: warning: " + who + ": " + w + "\n";
+  return out;
+}
+
 ComparisonTable make_comparison(const std::vector<RunRecord>& runs,
                                 const std::vector<std::string>& controller_order,
                                 const std::vector<std::string>& case_order, const std::string& baseline) {
@@ -57,17 +105,29 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs,
   const auto cell_of = [](const RunRecord* run) {
     ComparisonCell c;
     if (run == nullptr) return c;
+    const Metrics& m = run->metrics;
+    c.warnings = run->warnings;
+    c.end_limit = run->end_limit;
+    // The time on the limits is kept for a failed run too: its note names the
+    // limit it stopped on. The other metrics of a failed run are left out.
+    c.saturated_time_s = m.saturated_time_s;
+    c.saturated_command_s = m.saturated_command_s;
+    c.saturated_dac_s = m.saturated_dac_s;
+    c.saturated_amp_range_s = m.saturated_amp_range_s;
+    c.saturated_amp_slew_s = m.saturated_amp_slew_s;
     if (run->status != "ok") {
       c.status = ComparisonCell::Status::failed;
       c.message = run->message;
+      c.failure = run->failure;
       return c;
     }
     c.status = ComparisonCell::Status::ok;
-    c.settled = run->metrics.settled && std::isfinite(run->metrics.settling_time_s);
-    c.settling_time_s = c.settled ? run->metrics.settling_time_s : NaN;
-    c.overshoot = run->metrics.overshoot;
-    c.iae = run->metrics.iae;
-    c.switches = run->metrics.switches;
+    c.settled = m.settled && std::isfinite(m.settling_time_s);
+    c.settling_time_s = c.settled ? m.settling_time_s : NaN;
+    c.overshoot = m.overshoot;
+    c.iae = m.iae;
+    c.peak_abs_u = m.peak_abs_u;
+    c.switches = m.switches;
     return c;
   };
   const auto find = [&by_key](const std::string& case_name, const std::string& controller) -> const RunRecord* {
@@ -88,11 +148,15 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs,
       }
     }
     const ComparisonCell base = cell_of(find(case_name, baseline));
-    const bool base_ok = base.status == ComparisonCell::Status::ok && base.settled && base.settling_time_s > 0;
+    const bool base_ran = base.status == ComparisonCell::Status::ok;
+    if (base_ran) row.baseline_settled = base.settled;
+    const bool base_ok = base_ran && base.settled && base.settling_time_s > 0;
     for (const auto& controller : controller_order) {
       ComparisonCell c = cell_of(find(case_name, controller));
-      if (controller != baseline && base_ok && c.status == ComparisonCell::Status::ok && c.settled)
+      const bool here = controller != baseline && c.status == ComparisonCell::Status::ok && c.settled;
+      if (here && base_ok)
         c.improvement_pct = 100.0 * (base.settling_time_s - c.settling_time_s) / base.settling_time_s;
+      c.baseline_not_settled = here && base_ran && !base.settled;
       row.cells.push_back(std::move(c));
     }
     table.rows.push_back(std::move(row));
@@ -149,7 +213,22 @@ std::string fit(const std::string& s, std::size_t width) {
 constexpr const char* kInBlock = " ";
 constexpr const char* kBetween = "   ";
 
-std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae) {
+const char* const kBaselineNotSettled = "b.n.s.";
+
+/// n as superscript digits (¹, ², … ¹⁰), the marker of note n.
+std::string superscript(std::size_t n) {
+  static const char* const digits[] = {"\u2070", "\u00B9", "\u00B2", "\u00B3", "\u2074",
+                                       "\u2075", "\u2076", "\u2077", "\u2078", "\u2079"};
+  std::string out;
+  for (const char d : std::to_string(n)) out += digits[d - '0'];
+  return out;
+}
+
+/// The note number of each cell (0: no note), row by row, then by controller:
+/// the reading order of the table.
+using NoteNumbers = std::vector<std::vector<std::size_t>>;
+
+std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae, const NoteNumbers& notes) {
   std::vector<Block> blocks;
   Block lead;
   Column c_case{"case", false, {}}, c_step{"step[nm]", true, {}};
@@ -166,8 +245,10 @@ std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae) {
     b.title = table.controllers[k] + (is_base ? " (baseline)" : "");
     Column ts{"ts[ms]", true, {}}, os{"OS[%]", true, {}}, iae{"IAE[nm\u00B7ms]", true, {}}, sw{"sw", true, {}},
         imp{"\u0394[%]", true, {}};
-    for (const auto& row : table.rows) {
-      const ComparisonCell& c = row.cells[k];
+    std::vector<std::string> marks;
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+      const ComparisonCell& c = table.rows[r].cells[k];
+      marks.push_back(notes[r][k] > 0 ? superscript(notes[r][k]) : "");
       switch (c.status) {
         case ComparisonCell::Status::missing:
         case ComparisonCell::Status::failed:
@@ -183,8 +264,16 @@ std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae) {
           sw.cells.push_back(std::to_string(c.switches));
           break;
       }
-      imp.cells.push_back(c.improvement_pct ? fmt("%.1f", *c.improvement_pct) : kDash);
+      imp.cells.push_back(c.improvement_pct          ? fmt("%.1f", *c.improvement_pct)
+                          : c.baseline_not_settled ? kBaselineNotSettled
+                                                   : kDash);
     }
+    // The markers follow the ts value, left-aligned in a space of their own so
+    // that the values stay aligned on their last digit.
+    std::size_t mark_width = 0;
+    for (const auto& m : marks) mark_width = std::max(mark_width, display_width(m));
+    for (std::size_t r = 0; r < marks.size(); ++r) ts.cells[r] += pad(marks[r], mark_width, false);
+    if (mark_width > 0) ts.header += std::string(mark_width, ' ');
     b.columns = {ts, os};
     if (with_iae) b.columns.push_back(iae);
     b.columns.push_back(sw);
@@ -206,30 +295,50 @@ std::size_t total_width(const std::vector<Block>& blocks) {
   return w + (blocks.size() - 1) * display_width(kBetween);
 }
 
-/// Appends `text` to `out` wrapped at `width` columns, at the spaces.
-void wrap(std::string& out, const std::string& text, std::size_t width, const std::string& indent) {
+/// Appends `text` to `out` wrapped at `width` columns, at the spaces; the first
+/// line starts with `first`, the others with `indent`.
+void wrap(std::string& out, const std::string& text, std::size_t width, const std::string& indent,
+          const std::string& first = "") {
   std::istringstream words(text);
-  std::string word, line;
+  std::string word, line = first;
+  bool fresh = true;  // nothing but the indent on the line yet
   while (words >> word) {
-    if (!line.empty() && display_width(line) + 1 + display_width(word) > width) {
+    if (!fresh && display_width(line) + 1 + display_width(word) > width) {
       out += line + "\n";
       line = indent;
+      fresh = true;
     }
-    line += (line.empty() || line == indent ? "" : " ") + word;
+    line += (fresh ? "" : " ") + word;
+    fresh = false;
   }
-  if (!line.empty()) out += line + "\n";
+  if (!fresh) out += line + "\n";
 }
 
 }  // namespace
 
 std::string format_table(const ComparisonTable& table, std::size_t max_width) {
+  // The notes: one per run that failed, ends on a limit or has warnings.
+  NoteNumbers numbers(table.rows.size(), std::vector<std::size_t>(table.controllers.size(), 0));
+  std::vector<std::string> notes;
+  bool any_bns = false;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const ComparisonRow& row = table.rows[r];
+    for (std::size_t k = 0; k < table.controllers.size() && k < row.cells.size(); ++k) {
+      any_bns |= row.cells[k].baseline_not_settled;
+      const std::string note = cell_note(row.cells[k]);
+      if (note.empty()) continue;
+      notes.push_back(table.controllers[k] + " on " + row.case_name + ": " + note);
+      numbers[r][k] = notes.size();
+    }
+  }
+
   // Preferred layouts first: with IAE and whole controller names, then with
   // names cut to their block ("…"), then without the IAE columns.
   bool with_iae = true;
   std::vector<Block> blocks;
   for (const auto& [iae, widen] : {std::pair{true, true}, {true, false}, {false, true}, {false, false}}) {
     with_iae = iae;
-    blocks = build_blocks(table, iae);
+    blocks = build_blocks(table, iae, numbers);
     if (widen) {
       // Widen a block whose controller name is longer than its columns.
       for (auto& b : blocks) {
@@ -285,11 +394,25 @@ std::string format_table(const ComparisonTable& table, std::size_t max_width) {
   legend += " sw: level switches;";
   if (!table.baseline.empty()) {
     legend += " \u0394: improvement in settling time over " + table.baseline + ", 100\u00B7(ts_" + table.baseline +
-              " \u2212 ts)/ts_" + table.baseline + " [%], \u2014 where either has not settled;";
+              " \u2212 ts)/ts_" + table.baseline + " [%], \u2014 where either has not settled";
+    legend += any_bns ? ", " + std::string(kBaselineNotSettled) + " where " + table.baseline +
+                            " has not settled and this controller has (its ts is beside it);"
+                      : ";";
   }
   legend += " failed: the run failed; n/a: no run.";
+  if (!notes.empty())
+    // No-break spaces (U+00A0) keep the markers on one line of the legend.
+    legend += " \u00B9\u00A0\u00B2\u00A0\u2026: see the note of that number below (failures, limits the run ends on, "
+              "warnings).";
   if (!with_iae) legend += " IAE is left out to fit " + std::to_string(max_width) + " columns (see the CSV).";
   wrap(out, legend, width, "  ");
+  if (!notes.empty()) {
+    out += "notes:\n";
+    for (std::size_t i = 0; i < notes.size(); ++i) {
+      const std::string mark = superscript(i + 1);
+      wrap(out, mark + " " + notes[i], width, std::string(3 + display_width(mark), ' '), "  ");
+    }
+  }
   return out;
 }
 
@@ -312,24 +435,51 @@ std::string csv_number(double v) { return std::isfinite(v) ? fmt("%.10g", v) : "
 
 }  // namespace
 
+const std::vector<std::string> kCsvColumns = {
+    // The columns of earlier versions, in their order.
+    "case", "step_nm", "controller", "status", "settled", "settling_time_ms", "overshoot_pct", "iae_nm_ms",
+    "switches", "improvement_pct", "message",
+    // Appended.
+    "baseline_settled", "peak_abs_u_nm", "saturated_time_ms", "saturated_command_ms", "saturated_dac_ms",
+    "saturated_amp_range_ms", "saturated_amp_slew_ms", "end_limit", "failure", "warnings", "scenario", "seed"};
+
 void write_csv(const ComparisonTable& table, const std::filesystem::path& file) {
   std::ostringstream s;
-  s << "case,step_nm,controller,status,settled,settling_time_ms,overshoot_pct,iae_nm_ms,switches,"
-       "improvement_pct,message\n";
+  for (std::size_t i = 0; i < kCsvColumns.size(); ++i) s << (i ? "," : "") << kCsvColumns[i];
+  s << '\n';
   for (const auto& row : table.rows) {
     for (std::size_t k = 0; k < table.controllers.size() && k < row.cells.size(); ++k) {
       const ComparisonCell& c = row.cells[k];
-      s << csv_field(row.case_name) << ',' << csv_number(row.step_m * 1e9) << ','
-        << csv_field(table.controllers[k]) << ',';
-      switch (c.status) {
-        case ComparisonCell::Status::missing: s << "missing,,,,,,,"; break;
-        case ComparisonCell::Status::failed: s << "failed,,,,,,," << csv_field(c.message); break;
-        case ComparisonCell::Status::ok:
-          s << "ok," << (c.settled ? 1 : 0) << ',' << (c.settled ? csv_number(c.settling_time_s * 1e3) : "")
-            << ',' << csv_number(c.overshoot * 100) << ',' << csv_number(c.iae * 1e12) << ',' << c.switches
-            << ',' << (c.improvement_pct ? csv_number(*c.improvement_pct) : "") << ',';
-          break;
-      }
+      const bool ok = c.status == ComparisonCell::Status::ok;
+      const auto metric = [ok](double v, double scale) { return ok ? csv_number(v * scale) : std::string(); };
+      std::string warnings;
+      for (const auto& w : c.warnings) warnings += (warnings.empty() ? "" : " | ") + w;
+      const std::vector<std::string> fields = {
+          row.case_name,
+          csv_number(row.step_m * 1e9),
+          table.controllers[k],
+          ok ? "ok" : c.status == ComparisonCell::Status::failed ? "failed" : "missing",
+          ok ? (c.settled ? "1" : "0") : "",
+          ok && c.settled ? csv_number(c.settling_time_s * 1e3) : "",
+          metric(c.overshoot, 100),
+          metric(c.iae, 1e12),
+          ok ? std::to_string(c.switches) : "",
+          c.improvement_pct ? csv_number(*c.improvement_pct) : "",
+          c.status == ComparisonCell::Status::failed ? c.message : "",
+          row.baseline_settled ? (*row.baseline_settled ? "1" : "0") : "",
+          metric(c.peak_abs_u, 1e9),
+          metric(c.saturated_time_s, 1e3),
+          metric(c.saturated_command_s, 1e3),
+          metric(c.saturated_dac_s, 1e3),
+          metric(c.saturated_amp_range_s, 1e3),
+          metric(c.saturated_amp_slew_s, 1e3),
+          c.end_limit,
+          c.failure,
+          warnings,
+          table.scenario,
+          std::to_string(table.seed),
+      };
+      for (std::size_t i = 0; i < fields.size(); ++i) s << (i ? "," : "") << csv_field(fields[i]);
       s << '\n';
     }
   }

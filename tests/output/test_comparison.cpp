@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -37,6 +38,7 @@ RunRecord run(const std::string& controller, const std::string& case_name, doubl
 RunRecord failed(const std::string& controller, const std::string& case_name, double step) {
   RunRecord r = run(controller, case_name, step, NaN);
   r.status = "failed";
+  r.failure = "solver_error";
   r.message = "CVode failed, \"badly\"";
   return r;
 }
@@ -95,30 +97,152 @@ std::vector<std::string> lines(const std::string& s) {
   return out;
 }
 
+/// The text with its wrapped lines joined again (a line break and the indent of
+/// the continuation lines become one space).
+std::string unwrapped(std::string s) {
+  for (std::size_t i; (i = s.find("\n  ")) != std::string::npos;) {
+    std::size_t j = i + 1;
+    while (j < s.size() && s[j] == ' ') ++j;
+    s.replace(i, j - i, " ");
+  }
+  return s;
+}
+
 TEST(Comparison, FormatsImprovementNotSettledAndFailed) {
   const auto t = make_comparison(table1_runs(), {"pid", "nsc"}, kCases, "pid");
   const std::string text = format_table(t);
   const auto ls = lines(text);
   ASSERT_GE(ls.size(), 3 + kCases.size());
   // Header: controller names, then the columns with units (IAE fits for two).
+  // The nsc ts column has one more place for the marker of its note (the failed
+  // run), and its Δ column is as wide as "b.n.s.".
   EXPECT_NE(ls[0].find("pid (baseline)"), std::string::npos) << text;
   EXPECT_NE(ls[0].find("nsc"), std::string::npos) << text;
   EXPECT_EQ(ls[1],
-            "case       step[nm]   ts[ms] OS[%] IAE[nm\u00B7ms] sw   ts[ms] OS[%] IAE[nm\u00B7ms] sw \u0394[%]")
+            "case       step[nm]   ts[ms] OS[%] IAE[nm\u00B7ms] sw   ts[ms]  OS[%] IAE[nm\u00B7ms] sw   \u0394[%]")
       << text;
   // 500 nm: both settled, 16.8 % better.
-  EXPECT_EQ(ls[4], "step_500nm      500    2.683   1.2      250.0  0    2.233   1.2      250.0  2 16.8") << text;
+  EXPECT_EQ(ls[4], "step_500nm      500    2.683   1.2      250.0  0    2.233    1.2      250.0  2   16.8") << text;
   // 50 nm: nsc not settled → "—" for its time and the improvement.
-  EXPECT_EQ(ls[3], "step_50nm        50    0.572   1.2      250.0  0        \u2014   1.2      250.0  0    \u2014")
+  EXPECT_EQ(ls[3], "step_50nm        50    0.572   1.2      250.0  0        \u2014    1.2      250.0  0      \u2014")
       << text;
-  // 8 µm: nsc failed.
-  EXPECT_EQ(ls[6], "step_8um       8000    5.050   1.2      250.0  0   failed                        \u2014")
+  // 8 µm: nsc failed, with the marker of note 1.
+  // (26 spaces: the empty OS, IAE and sw cells, their separators, and Δ's padding)
+  EXPECT_EQ(ls[6], "step_8um       8000    5.050   1.2      250.0  0   failed\u00B9" + std::string(26, ' ') + "\u2014")
       << text;
-  // 10 µm: the baseline has not settled → no improvement.
-  EXPECT_EQ(ls[7], "step_10um     10000        \u2014   1.2      250.0  0    3.490   1.2      250.0  3    \u2014")
+  // 10 µm: the baseline has not settled and nsc has: said, beside nsc's own time.
+  EXPECT_EQ(ls[7], "step_10um     10000        \u2014   1.2      250.0  0    3.490    1.2      250.0  3 b.n.s.")
       << text;
   EXPECT_NE(text.find("100\u00B7(ts_pid \u2212 ts)/ts_pid"), std::string::npos) << text;
+  EXPECT_NE(unwrapped(text).find("b.n.s. where pid has not settled and this controller has (its ts is beside it)"),
+            std::string::npos)
+      << text;
+  // The note of the failed run: reason code and message, under the legend.
+  EXPECT_EQ(ls[ls.size() - 2], "notes:") << text;
+  EXPECT_EQ(ls.back(), "  \u00B9 nsc on step_8um: failed (solver_error): CVode failed, \"badly\"") << text;
   for (const auto& l : ls) EXPECT_LE(display_width(l), 120u) << l;
+}
+
+TEST(Comparison, BaselineNotSettledIsKeptApartFromOtherUndefinedDeltas) {
+  const auto t = make_comparison(table1_runs(), {"pid", "nsc"}, kCases, "pid");
+  // step_10um: pid (baseline) ran and did not settle, nsc settled.
+  const auto& r10 = t.rows[4];
+  ASSERT_TRUE(r10.baseline_settled.has_value());
+  EXPECT_FALSE(*r10.baseline_settled);
+  EXPECT_TRUE(r10.cells[1].baseline_not_settled);
+  EXPECT_FALSE(r10.cells[1].improvement_pct.has_value());
+  EXPECT_DOUBLE_EQ(r10.cells[1].settling_time_s, 3.49e-3);
+  EXPECT_FALSE(r10.cells[0].baseline_not_settled);  // the baseline itself
+  // step_50nm: the baseline settled, nsc did not: an ordinary "—".
+  EXPECT_TRUE(*t.rows[0].baseline_settled);
+  EXPECT_FALSE(t.rows[0].cells[1].baseline_not_settled);
+  // step_8um: nsc failed: not "baseline not settled" either.
+  EXPECT_FALSE(t.rows[3].cells[1].baseline_not_settled);
+  // A failed or missing baseline leaves baseline_settled empty.
+  auto runs = table1_runs();
+  runs.push_back(failed("pid", "step_3um", 3e-6));
+  runs.push_back(run("nsc", "step_3um", 3e-6, 2.9e-3));
+  const auto t2 = make_comparison(runs, {"pid", "nsc"}, {"step_3um", "step_1um"}, "pid");
+  EXPECT_FALSE(t2.rows[0].baseline_settled.has_value());
+  EXPECT_FALSE(t2.rows[0].cells[1].baseline_not_settled);
+  EXPECT_FALSE(t2.rows[1].baseline_settled.has_value());
+  // Without a case where the baseline did not settle, the legend does not explain b.n.s.
+  const auto t3 = make_comparison(table1_runs(), {"pid", "nsc"}, {"step_500nm"}, "pid");
+  EXPECT_EQ(format_table(t3).find("b.n.s."), std::string::npos) << format_table(t3);
+}
+
+/// Two cases on which the runs fail, end on a limit or warn.
+std::vector<RunRecord> limit_runs() {
+  RunRecord pid5 = run("pid", "step_5um", 5e-6, NaN);
+  pid5.end_limit = "command clip";
+  pid5.metrics.saturated_command_s = 4.2e-3;
+  pid5.metrics.saturated_time_s = 4.2e-3;
+  RunRecord nsc5 = run("nsc", "step_5um", 5e-6, 3.1e-3);
+  RunRecord pid10 = run("pid", "step_10um", 10e-6, 6.25e-3);
+  pid10.end_limit = "amplifier v_max";
+  pid10.metrics.saturated_amp_range_s = 1.5e-3;
+  pid10.metrics.saturated_amp_slew_s = 0.25e-3;
+  pid10.metrics.saturated_time_s = 2.5e-3;
+  pid10.warnings = {"the amplifier ends at v_max = 150 V"};
+  RunRecord nsc10 = run("nsc", "step_10um", 10e-6, NaN);
+  nsc10.status = "failed";
+  nsc10.failure = "too_many_steps";
+  nsc10.message = "more than 10 internal steps in one output interval";
+  nsc10.warnings = {"the step of 12.5 nm is smaller than the settling band of 30 nm: it counts as settled from the start",
+                    "chatter latched at t = 1 ms"};
+  return {pid5, nsc5, pid10, nsc10};
+}
+
+TEST(Comparison, FailuresLimitsAndWarningsAreNumberedNotes) {
+  const auto t = make_comparison(limit_runs(), {"pid", "nsc"}, {"step_5um", "step_10um"}, "pid");
+  EXPECT_EQ(t.rows[0].cells[0].end_limit, "command clip");
+  EXPECT_DOUBLE_EQ(t.rows[0].cells[0].end_limit_time_s(), 4.2e-3);
+  EXPECT_DOUBLE_EQ(t.rows[1].cells[0].end_limit_time_s(), 1.5e-3);  // v_max: the range time
+  EXPECT_EQ(t.rows[1].cells[1].failure, "too_many_steps");
+  ASSERT_EQ(t.rows[1].cells[1].warnings.size(), 2u);
+
+  const std::string text = format_table(t);
+  const auto ls = lines(text);
+  // Notes in reading order: row by row, controller by controller.
+  EXPECT_NE(ls[3].find("\u2014\u00B9"), std::string::npos) << text;       // pid, 5 µm, not settled, on the clip
+  EXPECT_NE(ls[4].find("6.250\u00B2"), std::string::npos) << text;        // pid, 10 µm, settled, on v_max
+  EXPECT_NE(ls[4].find("failed\u00B3"), std::string::npos) << text;       // nsc, 10 µm
+  EXPECT_EQ(ls[3].find("3.100\u00B9"), std::string::npos) << text;        // nsc, 5 µm: nothing to say
+  const auto notes = std::find(ls.begin(), ls.end(), "notes:");
+  ASSERT_NE(notes, ls.end()) << text;
+  const std::vector<std::string> got(notes + 1, ls.end());
+  // Wrapped at the table's width (at least 60 columns), continuation lines indented.
+  // The table is 85 columns wide: the notes wrap there, their continuation lines
+  // indented under the text.
+  ASSERT_EQ(display_width(ls[2]), 85u) << text;
+  const std::vector<std::string> want = {
+      "  \u00B9 pid on step_5um: ends on the command clip (4.2 ms on it)",
+      "  \u00B2 pid on step_10um: ends on the amplifier v_max (1.5 ms on it, 2.5 ms on any",
+      "    limit); warning: the amplifier ends at v_max = 150 V",
+      "  \u00B3 nsc on step_10um: failed (too_many_steps): more than 10 internal steps in one",
+      "    output interval; warning: the step of 12.5 nm is smaller than the settling band",
+      "    of 30 nm: it counts as settled from the start; warning: chatter latched at t = 1",
+      "    ms",
+  };
+  EXPECT_EQ(got, want) << text;
+  for (const auto& l : ls) EXPECT_LE(display_width(l), 120u) << l;
+  // The legend points at the notes.
+  EXPECT_NE(text.find("see the note of that number below"), std::string::npos) << text;
+}
+
+TEST(Comparison, RunReportNamesTheRunTheReasonAndEachWarning) {
+  const auto runs = limit_runs();
+  EXPECT_EQ(run_report(runs[1]), "");  // ok, no warnings
+  EXPECT_EQ(run_report(runs[2]), "pztsim: warning: pid on step_10um: the amplifier ends at v_max = 150 V\n");
+  EXPECT_EQ(run_report(runs[3]),
+            "pztsim: error: nsc on step_10um: the run failed (too_many_steps): more than 10 internal steps in one "
+            "output interval\n"
+            "pztsim: warning: nsc on step_10um: the step of 12.5 nm is smaller than the settling band of 30 nm: it "
+            "counts as settled from the start\n"
+            "pztsim: warning: nsc on step_10um: chatter latched at t = 1 ms\n");
+  RunRecord unknown = failed("lq", "step_1um", 1e-6);
+  unknown.failure.clear();  // a reason not recorded: no empty parentheses
+  EXPECT_EQ(run_report(unknown), "pztsim: error: lq on step_1um: the run failed: CVode failed, \"badly\"\n");
 }
 
 TEST(Comparison, FourControllersFitIn120Columns) {
@@ -183,14 +307,129 @@ TEST_F(CsvTest, WritesOneLinePerCaseAndController) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto ls = lines(text);
   ASSERT_EQ(ls.size(), 1 + 4 * 2u) << text;
-  EXPECT_EQ(ls[0],
-            "case,step_nm,controller,status,settled,settling_time_ms,overshoot_pct,iae_nm_ms,switches,"
-            "improvement_pct,message");
-  EXPECT_EQ(ls[1], "step_500nm,500,pid,ok,1,2.683,1.23,250,0,,");
-  EXPECT_EQ(ls[2], "step_500nm,500,nsc,ok,1,2.233,1.23,250,2,16.77226985,");
-  EXPECT_EQ(ls[4], "step_50nm,50,nsc,ok,0,,1.23,250,0,,");  // not settled: empty time
-  EXPECT_EQ(ls[6], "step_8um,8000,nsc,failed,,,,,,,\"CVode failed, \"\"badly\"\"\"");
-  EXPECT_EQ(ls[7], "step_1um,,pid,missing,,,,,,,");
+  // The columns of earlier versions come first, unchanged; the new ones follow.
+  const std::string old_header =
+      "case,step_nm,controller,status,settled,settling_time_ms,overshoot_pct,iae_nm_ms,switches,"
+      "improvement_pct,message";
+  EXPECT_EQ(ls[0].rfind(old_header + ",", 0), 0u) << ls[0];
+  EXPECT_EQ(ls[1].rfind("step_500nm,500,pid,ok,1,2.683,1.23,250,0,,,", 0), 0u) << ls[1];
+  EXPECT_EQ(ls[2].rfind("step_500nm,500,nsc,ok,1,2.233,1.23,250,2,16.77226985,,", 0), 0u) << ls[2];
+  EXPECT_EQ(ls[4].rfind("step_50nm,50,nsc,ok,0,,1.23,250,0,,,", 0), 0u) << ls[4];  // not settled: empty time
+  EXPECT_EQ(ls[6].rfind("step_8um,8000,nsc,failed,,,,,,,\"CVode failed, \"\"badly\"\"\",", 0), 0u) << ls[6];
+  EXPECT_EQ(ls[7].rfind("step_1um,,pid,missing,,,,,,,,", 0), 0u) << ls[7];
+}
+
+/// Parses CSV as RFC 4180 has it: fields split at commas, a field in double
+/// quotes may hold commas, quotes (doubled) and line breaks.
+std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
+  std::vector<std::vector<std::string>> records;
+  std::vector<std::string> record;
+  std::string field;
+  bool quoted = false, any = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = any = true;
+    } else if (c == ',') {
+      record.push_back(field);
+      field.clear();
+    } else if (c == '\n') {
+      record.push_back(field);
+      records.push_back(record);
+      record.clear();
+      field.clear();
+    } else {
+      field += c;
+      any = true;
+    }
+  }
+  EXPECT_FALSE(quoted) << "unterminated quoted field";
+  EXPECT_TRUE(record.empty() && field.empty()) << "the last line has no line break";
+  return records;
+}
+
+TEST_F(CsvTest, EveryColumnParsesWithItsUnit) {
+  auto runs = limit_runs();
+  runs[0].metrics.peak_abs_u = 12.5e-6;  // pid, 5 µm: on the clip at 12.5 µm
+  runs[0].metrics.saturated_dac_s = 0;   // a loop that has a DAC, never at its end
+  runs[0].warnings = {"a warning, with a comma", "a second \"quoted\" one"};
+  runs[1].metrics.peak_abs_u = 3.25e-6;
+  auto t = make_comparison(runs, {"pid", "nsc"}, {"step_5um", "step_10um", "step_1um"}, "pid");
+  t.scenario = "limits-demo";
+  t.seed = 18446744073709551615ull;  // the largest seed
+  const fs::path file = dir_ / "limits.csv";
+  write_csv(t, file);
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto rec = parse_csv(text);
+  ASSERT_EQ(rec.size(), 1 + 3 * 2u) << text;
+  const std::vector<std::string> header = {
+      "case", "step_nm", "controller", "status", "settled", "settling_time_ms", "overshoot_pct", "iae_nm_ms",
+      "switches", "improvement_pct", "message", "baseline_settled", "peak_abs_u_nm", "saturated_time_ms",
+      "saturated_command_ms", "saturated_dac_ms", "saturated_amp_range_ms", "saturated_amp_slew_ms", "end_limit",
+      "failure", "warnings", "scenario", "seed"};
+  EXPECT_EQ(rec[0], header);
+  EXPECT_EQ(kCsvColumns, header);
+  for (const auto& r : rec) ASSERT_EQ(r.size(), header.size()) << text;
+  const auto col = [&](std::size_t line, const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return rec[line][static_cast<std::size_t>(it - header.begin())];
+  };
+  for (std::size_t i = 1; i < rec.size(); ++i) {
+    EXPECT_EQ(col(i, "scenario"), "limits-demo");
+    EXPECT_EQ(col(i, "seed"), "18446744073709551615");
+  }
+  // pid on 5 µm: ok, not settled, ends on the clip after 4.2 ms on it.
+  EXPECT_EQ(col(1, "controller"), "pid");
+  EXPECT_EQ(col(1, "settled"), "0");
+  EXPECT_EQ(col(1, "settling_time_ms"), "");
+  EXPECT_EQ(col(1, "baseline_settled"), "0");
+  EXPECT_EQ(col(1, "peak_abs_u_nm"), "12500");
+  EXPECT_EQ(col(1, "saturated_time_ms"), "4.2");
+  EXPECT_EQ(col(1, "saturated_command_ms"), "4.2");
+  EXPECT_EQ(col(1, "saturated_dac_ms"), "0");
+  EXPECT_EQ(col(1, "saturated_amp_range_ms"), "");  // no amplifier in this loop: NaN
+  EXPECT_EQ(col(1, "end_limit"), "command clip");
+  EXPECT_EQ(col(1, "failure"), "");
+  EXPECT_EQ(col(1, "warnings"), "a warning, with a comma | a second \"quoted\" one");
+  // nsc on 5 µm: settled where the baseline did not: no Δ, baseline_settled 0.
+  EXPECT_EQ(col(2, "settling_time_ms"), "3.1");
+  EXPECT_EQ(col(2, "improvement_pct"), "");
+  EXPECT_EQ(col(2, "baseline_settled"), "0");
+  EXPECT_EQ(col(2, "peak_abs_u_nm"), "3250");
+  EXPECT_EQ(col(2, "end_limit"), "");
+  // pid on 10 µm: the breakdown of the amplifier limits.
+  EXPECT_EQ(col(3, "baseline_settled"), "1");
+  EXPECT_EQ(col(3, "saturated_time_ms"), "2.5");
+  EXPECT_EQ(col(3, "saturated_amp_range_ms"), "1.5");
+  EXPECT_EQ(col(3, "saturated_amp_slew_ms"), "0.25");
+  EXPECT_EQ(col(3, "saturated_command_ms"), "");
+  EXPECT_EQ(col(3, "end_limit"), "amplifier v_max");
+  // nsc on 10 µm: failed: reason and message, metrics empty, warnings kept.
+  EXPECT_EQ(col(4, "status"), "failed");
+  EXPECT_EQ(col(4, "failure"), "too_many_steps");
+  EXPECT_EQ(col(4, "message"), "more than 10 internal steps in one output interval");
+  EXPECT_EQ(col(4, "settled"), "");
+  EXPECT_EQ(col(4, "switches"), "");
+  EXPECT_EQ(col(4, "saturated_time_ms"), "");
+  EXPECT_EQ(col(4, "baseline_settled"), "1");
+  EXPECT_EQ(col(4, "warnings"),
+            "the step of 12.5 nm is smaller than the settling band of 30 nm: it counts as settled from the start | "
+            "chatter latched at t = 1 ms");
+  // 1 µm: no runs at all: missing, baseline_settled empty, scenario and seed still there.
+  EXPECT_EQ(col(5, "status"), "missing");
+  EXPECT_EQ(col(5, "step_nm"), "");
+  EXPECT_EQ(col(5, "baseline_settled"), "");
+  EXPECT_EQ(col(6, "status"), "missing");
 }
 
 TEST_F(CsvTest, UnwritablePathThrowsAndLeavesNothing) {
