@@ -1,0 +1,172 @@
+// `pztsim plot` end to end: a PNG from the file of `pztsim run`; a case name that
+// does not exist and a file that is not a run file exit 2 with a message that says
+// what is wrong; the settling-time panel draws the settling times of the file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/cli_test_util.hpp"
+#include "output/hdf5_reader.hpp"
+
+namespace {
+
+using namespace pztsim::cli_test;
+
+const char* kTwoSteps = R"(name: plot_test
+description: two controllers on two steps
+plant:
+  type: model35
+controllers:
+  - name: nsc
+    type: nsc
+  - name: lq
+    type: lq
+cases: [500 nm, 5 um]
+duration: 3 ms
+)";
+
+bool is_png(const fs::path& p) {
+  // The PNG signature (ISO/IEC 15948, 5.2): 89 50 4E 47 0D 0A 1A 0A.
+  return slurp(p).rfind(std::string("\x89PNG\r\n\x1a\n", 8), 0) == 0;
+}
+
+/// A result file of pztsim run, in `dir`.
+fs::path run_file(const TempDir& dir) {
+  write_file(dir / "s.yaml", kTwoSteps);
+  const auto r = run_pztsim("run " + (dir / "s.yaml").string() + " -q -o " + (dir / "o.h5").string(), dir);
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  return dir / "o.h5";
+}
+
+TEST(CliPlot, WritesAPngBesideTheFileOrWhereAsked) {
+  TempDir d("cli_plot");
+  const fs::path h5 = run_file(d);
+  auto r = run_pztsim("plot " + h5.string(), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(is_png(d / "o.png")) << "no PNG beside the file";
+  r = run_pztsim("plot " + h5.string() + " -o " + (d / "pick.png").string() + " --cases step_5000nm", d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(is_png(d / "pick.png"));
+  EXPECT_NE(r.out.find("1 case(s), 2 controller(s)"), std::string::npos) << r.out;
+}
+
+TEST(CliPlot, UnknownCaseExitsTwoWithDidYouMeanOrTheList) {
+  TempDir d("cli_plot");
+  const fs::path h5 = run_file(d);
+  auto r = run_pztsim("plot " + h5.string() + " -o " + (d / "x.png").string() + " --cases step_500nm step_50nm", d);
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("pztsim plot: error: " + h5.string() + ": no case 'step_50nm'; did you mean 'step_500nm'?"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(d / "x.png"));
+  r = run_pztsim("plot " + h5.string() + " -o " + (d / "x.png").string() + " --cases ramp", d);
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("no case 'ramp' (cases: step_500nm, step_5000nm)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "x.png"));
+}
+
+TEST(CliPlot, AFileThatIsNotARunFileExitsTwo) {
+  TempDir d("cli_plot");
+  const fs::path h5 = run_file(d);
+  // The CSV beside it, a text file named .h5, a missing file, a directory.
+  for (const fs::path& bad : {fs::path(d / "o.csv"), fs::path(d / "text.h5")}) {
+    write_file(d / "text.h5", "not HDF5\n");
+    const auto r = run_pztsim("plot " + bad.string() + " -o " + (d / "x.png").string(), d);
+    EXPECT_EQ(r.code, 2) << bad << r.out << r.err;
+    EXPECT_NE(r.err.find(bad.string() + " is not a run file of pztsim run"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << r.err;
+  }
+  auto r = run_pztsim("plot " + (d / "nope.h5").string(), d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("nope.h5: error: cannot open"), std::string::npos) << r.err;
+  r = run_pztsim("plot " + d.path().string(), d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not a file"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "x.png"));
+}
+
+std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
+  // The files here have no quoted fields (names, numbers and kinds only).
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::string cell;
+    std::istringstream ls(line);
+    while (std::getline(ls, cell, ',')) f.push_back(cell);
+    if (!line.empty() && line.back() == ',') f.emplace_back();
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+// The settling-time panel of the figure, read back from what was drawn (plot_runs.py
+// --dump-settling), against the metrics of the HDF5 file (read by the C++ reader) and
+// the CSV that pztsim run wrote beside it.
+TEST(CliPlot, SettlingPanelDrawsTheSettlingTimesOfTheFile) {
+  TempDir d("cli_plot");
+  // paper_table1 cut to 4 ms: the fast controllers settle on the small steps only,
+  // pid53 nowhere; 32 runs, all ok.
+  const fs::path h5 = d / "t1.h5";
+  auto r = run_pztsim("run " + example("paper_table1.yaml") + " -q --set duration=\"4 ms\" -o " + h5.string(), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const std::string script = std::string(PZTSIM_SOURCE_DIR) + "/output/plot_runs.py";
+  r = shell("/usr/bin/python3 " + script + " " + h5.string() + " -o " + (d / "t1.png").string() +
+                " --dump-settling " + (d / "panel.csv").string(),
+            d / "py_stderr.txt");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+
+  const auto panel = csv_rows(slurp(d / "panel.csv"));
+  ASSERT_FALSE(panel.empty());
+  EXPECT_EQ(panel[0], (std::vector<std::string>{"controller", "case", "step_m", "kind", "settling_time_s"}));
+  std::map<std::pair<std::string, std::string>, std::vector<std::string>> drawn;  // (controller, case)
+  for (std::size_t i = 1; i < panel.size(); ++i) {
+    ASSERT_EQ(panel[i].size(), 5u) << i;
+    EXPECT_TRUE(drawn.emplace(std::make_pair(panel[i][0], panel[i][1]), panel[i]).second)
+        << "drawn twice: " << panel[i][0] << " on " << panel[i][1];
+  }
+
+  std::map<std::pair<std::string, std::string>, std::vector<std::string>> table;  // pztsim's CSV
+  for (const auto& row : csv_rows(slurp(d / "t1.csv"))) table[{row[2], row[0]}] = row;
+
+  const auto runs = pztsim::output::read_hdf5(h5);
+  ASSERT_EQ(runs.size(), 32u);
+  EXPECT_EQ(drawn.size(), runs.size()) << "one point per run";
+  int settled = 0, not_settled = 0;
+  for (const auto& run : runs) {
+    const auto it = drawn.find({run.controller, run.case_name});
+    ASSERT_NE(it, drawn.end()) << run.controller << " on " << run.case_name << " is not drawn";
+    const auto& p = it->second;
+    EXPECT_NEAR(std::stod(p[2]), std::abs(run.step_m), 1e-12 * std::abs(run.step_m)) << run.id;
+    ASSERT_EQ(run.status, "ok");
+    const auto& csv = table.at({run.controller, run.case_name});
+    if (run.metrics.settled) {
+      ++settled;
+      EXPECT_EQ(p[3], "settled") << run.id;
+      EXPECT_NEAR(std::stod(p[4]), run.metrics.settling_time_s, 1e-12 * run.metrics.settling_time_s) << run.id;
+      EXPECT_NEAR(std::stod(p[4]) * 1e3, std::stod(csv[5]), 1e-8 * std::stod(csv[5])) << run.id;
+    } else {
+      ++not_settled;
+      EXPECT_EQ(p[3], "not_settled") << run.id;
+      EXPECT_EQ(p[4], "") << run.id;
+      EXPECT_EQ(csv[4], "0") << run.id;
+    }
+  }
+  // Both kinds are on the panel, and pid53 settles nowhere in 4 ms.
+  EXPECT_GT(settled, 0);
+  EXPECT_GT(not_settled, 8);
+  for (const auto& [key, p] : drawn) {
+    if (key.first == "pid53") {
+      EXPECT_EQ(p[3], "not_settled") << key.second;
+    }
+  }
+  EXPECT_EQ(drawn.at({"nsc", "step_500nm"})[3], "settled");
+}
+
+}  // namespace
