@@ -1,9 +1,11 @@
 # Thin wrapper over CMake. Quick start: `make demo` and `make test`.
+#   make demo   builds the pztsim program only, runs paper_table1 and draws it
+#   make test   builds everything (the test suites too) and runs ctest
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
-PY := /usr/bin/python3
+PZTSIM := $(BUILD_DIR)/cli/pztsim
 
-.PHONY: all deps configure build demo test bench clean
+.PHONY: all deps configure build pztsim demo test bench clean
 
 all: build
 
@@ -16,10 +18,14 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-demo: build
+# The program alone: the libraries it links and cli/, none of the tests.
+pztsim: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target pztsim
+
+demo: pztsim
 	@mkdir -p results
-	$(BUILD_DIR)/cli/pztsim run scenarios/examples/paper_table1.yaml -o results/paper_table1.h5
-	$(PY) output/plot_runs.py results/paper_table1.h5 -o results/paper_table1.png
+	$(PZTSIM) run scenarios/examples/paper_table1.yaml -o results/paper_table1.h5
+	$(PZTSIM) plot results/paper_table1.h5 -o results/paper_table1.png
 
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
