@@ -305,8 +305,8 @@ def settling_panel(ax, runs, controllers, style, fig):
     ax.set_yticklabels(labels)
     ax.set_xlabel("step size |s| (log scale)")
     ax.set_ylabel("settling time ts [ms]")
-    ax.set_title("settling time against step size, every case (ts into the band "
-                 f"of each run; open marker: not settled{', ×: failed' if any_fail else ''})", fontsize=9.5)
+    ax.set_title("settling time against step size, every case of the file "
+                 f"(open marker: not settled{'; ×: failed' if any_fail else ''})", fontsize=9.5)
     ax.grid(True, color="0.9", lw=0.6)
     return artists
 
