@@ -1,4 +1,5 @@
 // pztsim run: every controller x case, HDF5 + CSV, the comparison table.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -89,8 +90,25 @@ int cmd_run(const Args& a) {
 
 int cmd_validate(const Args& a) {
   const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
+  // The warnings each run would store (plausibility, design checks relaxed by
+  // checks: warn), each distinct text once, with the first run it concerns.
+  std::vector<std::string> seen;
+  for (const auto& c : s.controllers)
+    for (const auto& k : s.cases) {
+      std::vector<std::string> w = scenario::plausibility_warnings(s, c, k);
+      if (c.type == "nsc" || c.type == "lq")
+        for (const auto& ch : scenario::design_for(s, c, k).checks)
+          if (!ch.passed && ch.severity == nsc::Check::Severity::warning) w.push_back("design: " + ch.name + ": " + ch.detail);
+      for (const auto& text : w) {
+        if (std::find(seen.begin(), seen.end(), text) != seen.end()) continue;
+        seen.push_back(text);
+        std::cerr << s.source_file << ": warning: " << c.name << " on " << k.name << ": " << text << "\n";
+      }
+    }
   std::cout << s.source_file << ": ok: scenario '" << s.name << "', " << s.controllers.size()
-            << " controllers, " << s.cases.size() << " cases, plant " << s.plant.type << "\n";
+            << " controllers, " << s.cases.size() << " cases, plant " << s.plant.type
+            << (seen.empty() ? "" : ", " + std::to_string(seen.size()) + " warning" + (seen.size() == 1 ? "" : "s"))
+            << "\n";
   return kExitOk;
 }
 

@@ -130,7 +130,10 @@ double Pid::effective_integral(double e, ConstVec x, ConstVec d) const {
 }
 
 double Pid::command(ConstVec x, ConstVec d, const Inputs& u) const {
-  const double e = error(u);
+  // Without kp and kd the output does not depend on the inputs at this instant (no
+  // direct feedthrough), so they may not be evaluated yet: e must not be read (a NaN
+  // input times kp = 0 would still be NaN). e enters only through kp and kd then.
+  const double e = cfg_.kp > 0.0 || cfg_.kd > 0.0 ? error(u) : 0.0;
   const double w = has_filter() ? x[1] : 0.0;
   return cfg_.kp * e + cfg_.ki * effective_integral(e, x, d) + derivative_term(e, w);
 }

@@ -52,6 +52,17 @@ double ComparisonCell::end_limit_time_s() const {
   return NaN;
 }
 
+/// "ends on the LIMIT (T ms on it, U ms on any limit)".
+std::string end_limit_note(const std::string& limit, double on_it_s, double any_s) {
+  std::string l = "ends on the " + limit;
+  if (std::isfinite(on_it_s)) {
+    l += " (" + trimmed(on_it_s * 1e3, 3) + " ms on it";
+    if (std::isfinite(any_s) && any_s > on_it_s * (1 + 1e-12)) l += ", " + trimmed(any_s * 1e3, 3) + " ms on any limit";
+    l += ")";
+  }
+  return l;
+}
+
 std::string cell_note(const ComparisonCell& c) {
   if (c.status == ComparisonCell::Status::missing) return "";
   std::vector<std::string> parts;
@@ -61,17 +72,7 @@ std::string cell_note(const ComparisonCell& c) {
     if (!c.message.empty()) f += ": " + c.message;
     parts.push_back(f);
   }
-  if (!c.end_limit.empty()) {
-    std::string l = "ends on the " + c.end_limit;
-    const double t = c.end_limit_time_s();
-    if (std::isfinite(t)) {
-      l += " (" + trimmed(t * 1e3, 3) + " ms on it";
-      if (std::isfinite(c.saturated_time_s) && c.saturated_time_s > t * (1 + 1e-12))
-        l += ", " + trimmed(c.saturated_time_s * 1e3, 3) + " ms on any limit";
-      l += ")";
-    }
-    parts.push_back(l);
-  }
+  if (!c.end_limit.empty()) parts.push_back(end_limit_note(c.end_limit, c.end_limit_time_s(), c.saturated_time_s));
   for (const auto& w : c.warnings) parts.push_back("warning: " + w);
   std::string out;
   for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
@@ -88,6 +89,16 @@ std::string run_report(const RunRecord& r) {
     out += "\n";
   }
   for (const auto& w : r.warnings) out += "pztsim: warning: " + who + ": " + w + "\n";
+  if (!r.end_limit.empty()) {
+    ComparisonCell c;
+    c.end_limit = r.end_limit;
+    c.saturated_command_s = r.metrics.saturated_command_s;
+    c.saturated_dac_s = r.metrics.saturated_dac_s;
+    c.saturated_amp_range_s = r.metrics.saturated_amp_range_s;
+    c.saturated_amp_slew_s = r.metrics.saturated_amp_slew_s;
+    out += "pztsim: warning: " + who + ": the run " +
+           end_limit_note(r.end_limit, c.end_limit_time_s(), r.metrics.saturated_time_s) + "\n";
+  }
   return out;
 }
 

@@ -122,8 +122,9 @@ struct RunRecord {
   double step_m = 0;
   std::string status = "ok", message;  ///< status "ok" | "failed"; message: the failure, or the warnings
   std::string failure;                 ///< status failed: one of kFailureReasons; else empty
-  /// Plausibility warnings of the run (a limit the run ends on, a step inside the
-  /// settling band, a chatter latch...), each one sentence; also joined into message.
+  /// Plausibility warnings of the run (a step inside the settling band, a u_bar
+  /// beyond any travel, a design check relaxed by checks: warn, a chatter latch),
+  /// each one sentence; joined into message, with the sentence on end_limit after them.
   std::vector<std::string> warnings;
   /// The limit the run ends on, or empty: "command clip", "DAC range",
   /// "amplifier v_min", "amplifier v_max", "amplifier slew".

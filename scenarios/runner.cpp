@@ -247,8 +247,8 @@ output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const Case
     for (const auto& w : res.warnings) rec.warnings.push_back(w);
     const auto [limit, sentence] = end_limit(lay, res.final_context, rec.metrics, s.duration);
     rec.end_limit = limit;
-    if (!limit.empty()) rec.warnings.push_back(sentence);
     for (const auto& w : rec.warnings) rec.message += (rec.message.empty() ? "" : "; ") + w;
+    if (!limit.empty()) rec.message += (rec.message.empty() ? "" : "; ") + sentence;
   } catch (const SimulationError& e) {
     rec.status = "failed";
     rec.failure = failure_reason_name(e.reason());

@@ -18,8 +18,9 @@
 /// The loader has built every run's loop before (scenarios/preflight.hpp), so a run
 /// fails only for a numerical or physical reason: status "failed", failure one of
 /// output::kFailureReasons, and the message; the other runs go on. A run that ends on
-/// a limit of the loop (end_limit) and the plausibility warnings are recorded in
-/// RunRecord::warnings (and joined into its message); the run stays "ok".
+/// a limit of the loop is recorded in RunRecord::end_limit, with a sentence in its
+/// message, and the plausibility warnings in RunRecord::warnings (joined into the
+/// message too); the run stays "ok".
 
 #include <functional>
 #include <string>

@@ -57,6 +57,22 @@ TEST(FirstContact, ConditionsThatOnlyDescribeTheDesignAreNotFailures) {
   EXPECT_TRUE(contains(r.out, "[info] eq49_x0_outside_X0")) << r.out;
 }
 
+TEST(FirstContact, ValidatePrintsTheWarningsTheRunsWouldStore) {
+  // A step inside the band, a bare (metre) u_bar, and (40) relaxed by checks: warn.
+  const Result r = run("validate " + example("paper_table1_printed_bound.yaml") +
+                       " --set 'controllers[0].omega=280 Hz' --set controllers[0].checks=warn"
+                       " --set 'cases=[\"500 nm\", \"12 nm\"]' --set plant.u_bar=12.5");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(contains(r.out, ", 3 warnings\n")) << r.out;
+  EXPECT_TRUE(contains(r.out, "warning: nsc on step_12nm: the step of 12 nm is not larger than the settling band"))
+      << r.out;
+  EXPECT_TRUE(contains(r.out, "warning: nsc on step_500nm: plant.u_bar = 12.5 m is more than 1 cm")) << r.out;
+  EXPECT_TRUE(contains(r.out, "warning: nsc on step_500nm: design: eq40_zeta:")) << r.out;
+  // The default scenario has none.
+  const Result clean = run("validate " + example("paper_table1_printed_bound.yaml"));
+  EXPECT_FALSE(contains(clean.out, "warning")) << clean.out;
+}
+
 const char* kGeneral = R"(name: general
 plant:
   type: state_space

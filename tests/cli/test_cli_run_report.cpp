@@ -43,8 +43,12 @@ TEST(CliRunReport, QuietStillNamesEveryFailedRunOnStderr) {
   ASSERT_NE(at, std::string::npos);
   std::string message = r.err.substr(at + tail.size());
   message = message.substr(message.find(": ") + 2);
-  message = message.substr(0, message.find(' ', 20));  // its first words (the note wraps)
-  EXPECT_NE(r.out.find(message), std::string::npos) << message << "\n" << r.out;
+  message = message.substr(0, message.find('\n'));
+  // The note wraps at spaces: compare with every line break and indent made one space.
+  std::string table = r.out;
+  for (std::size_t p = table.find("\n    "); p != std::string::npos; p = table.find("\n    "))
+    table.replace(p, 5, " ");
+  EXPECT_NE(table.find(message), std::string::npos) << message << "\n" << table;
 }
 
 TEST(CliRunReport, TheCsvNamesTheScenarioAndSeed) {

@@ -214,6 +214,29 @@ TEST_P(PidLoops, ContinuousLoopMatchesClosedLoopExponential) {
   }
 }
 
+// A pure integral controller (kp = kd = 0) has no direct feedthrough, so it may be
+// evaluated before its inputs; its output must not read them. The loop
+// ẋ = A x + B ki I, İ = r − x1 is LTI: compare with its exact flow.
+TEST_P(PidLoops, IntegralOnlyLoopMatchesItsExactFlow) {
+  const double r = 1e-6, t_end = 2e-2, ki = 300.0;
+  PidConfig cfg;
+  cfg.ki = ki;
+  Loop loop(cfg, r, false);
+  Trace tr;
+  simulate(loop.dg, loop.dg.make_context(), t_end, 1e-4, tight(GetParam()), &tr);
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(3, 3);
+  M << 0, 1, 0, kA1, kA2, kB * ki, -1, 0, 0;
+  const Eigen::Vector3d c(0, 0, r);
+  const Eigen::Vector3d scale(r, r * 1e3, r * 1e-2);
+  const auto y = loop.dg.signal("m35", "y");
+  ASSERT_GT(tr.t.size(), 100u);
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    const Eigen::VectorXd z = affine_flow(M, c, Eigen::VectorXd::Zero(3), tr.t[i], scale);
+    ASSERT_TRUE(std::isfinite(tr.sig[i][y.offset])) << "t = " << tr.t[i];
+    EXPECT_NEAR(tr.sig[i][y.offset], z(0), 1e-7 * r) << "t = " << tr.t[i];
+  }
+}
+
 // Sampled PID (20 kHz) on the plant: an independent recurrence with the plant
 // discretised exactly under ZOH and the PID difference equations of pid.hpp.
 TEST_P(PidLoops, SampledLoopMatchesZohRecurrence) {

@@ -233,7 +233,11 @@ TEST(Comparison, FailuresLimitsAndWarningsAreNumberedNotes) {
 TEST(Comparison, RunReportNamesTheRunTheReasonAndEachWarning) {
   const auto runs = limit_runs();
   EXPECT_EQ(run_report(runs[1]), "");  // ok, no warnings
-  EXPECT_EQ(run_report(runs[2]), "pztsim: warning: pid on step_10um: the amplifier ends at v_max = 150 V\n");
+  // The limit a run ends on is reported after its warnings, with the time on it.
+  EXPECT_EQ(run_report(runs[2]),
+            "pztsim: warning: pid on step_10um: the amplifier ends at v_max = 150 V\n"
+            "pztsim: warning: pid on step_10um: the run ends on the amplifier v_max (1.5 ms on it, 2.5 ms on any "
+            "limit)\n");
   EXPECT_EQ(run_report(runs[3]),
             "pztsim: error: nsc on step_10um: the run failed (too_many_steps): more than 10 internal steps in one "
             "output interval\n"
