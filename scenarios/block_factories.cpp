@@ -44,7 +44,6 @@ struct PlantInfo {
   std::string y_block = "plant", y_port = "y";        ///< true position (m)
   std::string meas_block = "plant", meas_port = "y";  ///< what a controller measures (m)
   std::string x_block = "plant", x_port = "x";        ///< the recorded state
-  std::string limit_block, limit_port;                ///< a 0/1 "limited" signal of the plant, if any
   std::string amp_block;                              ///< stage_chain: the amplifier
 };
 
@@ -136,8 +135,6 @@ PlantInfo add_plant(const Scenario& s, Diagram& dg, bool amplifier_input = false
     info.meas_port = "y_meas";
     info.x_block = "chain_x";
     info.x_port = "y";
-    info.limit_block = lay.amplifier;
-    info.limit_port = "limited";
     info.amp_block = lay.amplifier;
   } else if (p.type == "model35") {
     dg.add(std::make_shared<Model35>("plant", p.model35.a1, p.model35.a2, p.model35.b_tilde));
@@ -356,7 +353,7 @@ LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec
     lay.x_units = plant.units;
     lay.r = dg.signal("ref", "y");
     lay.u = lay.r;
-    lay.clipped = plant.limit_block.empty() ? SignalRef{-1, 0} : dg.signal(plant.limit_block, plant.limit_port);
+    lay.clipped = SignalRef{-1, 0};  // no command clip: the drive bypasses sigma_p (the amplifier's limits: amp_mode)
     lay.y = dg.signal(plant.y_block, plant.y_port);
     lay.y_meas = dg.signal(plant.meas_block, plant.meas_port);
     lay.plant_x = dg.signal(plant.x_block, plant.x_port);

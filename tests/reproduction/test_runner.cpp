@@ -124,6 +124,31 @@ TEST(Runner, SampledNscSwitchesOnlyAtTicksAndMaySkipLevels) {
   EXPECT_EQ(rec.events.back().to, 0);
 }
 
+TEST(Runner, DoubleIntegratorSettlesEveryStepWithNscAndLq) {
+  const auto s = load("double_integrator.yaml");
+  for (const auto& r : scenario::run_all(s)) {
+    ASSERT_EQ(r.status, "ok") << r.id << ": " << r.message;
+    EXPECT_TRUE(r.metrics.settled) << r.id;
+  }
+}
+
+TEST(Runner, DoubleIntegratorSmallStepIsTheSecondOrderResponseOfItsPoles) {
+  // y'' = b u with u = H y_r + u_s_bar K_0 x_e and H = 0: an unsaturated step is the
+  // response of s^2 + 2 zeta omega s + omega^2 from x_e(0) = [-y_r, 0], in closed form
+  //   y(t) = y_r (1 - e^{-zeta omega t} (cos w_d t + zeta / sqrt(1 - zeta^2) sin w_d t)).
+  const auto s = load("double_integrator.yaml");
+  const auto rec = scenario::run_one(s, by_name(s, "lq"), s.cases[0]);  // 50 nm
+  ASSERT_EQ(rec.status, "ok");
+  EXPECT_EQ(rec.metrics.saturated_time_s, 0.0);
+  const double w = 2 * M_PI * 300, z = 0.785, wd = w * std::sqrt(1 - z * z), yr = 50e-9;
+  const auto& tr = rec.trace;
+  for (std::size_t i = 0; i < tr.size(); ++i) {
+    const double t = tr.t[i];
+    const double y = yr * (1 - std::exp(-z * w * t) * (std::cos(wd * t) + z / std::sqrt(1 - z * z) * std::sin(wd * t)));
+    EXPECT_NEAR(tr.y[i], y, 1e-7 * yr) << "t = " << t;
+  }
+}
+
 TEST(Runner, InfeasibleStepIsAScenarioErrorAtTheStep) {
   // |H y_r| > u_bar: ū_s ≤ 0, the NSC design is impossible. The loader builds every
   // run before any starts, so this is an error at the case's step (exit 2), not a

@@ -140,6 +140,20 @@ TEST(Preflight, AStepBeyondTheActuatorIsAnErrorAtTheStep) {
   EXPECT_NO_THROW(load_scenario_text(kMinimal, "t.yaml", {"cases[0].step=12.8 um"}));
 }
 
+TEST(Preflight, DesignHintsWork) {
+  // (40) at omega = 2 pi 280: "increase zeta or omega" (300 Hz works), or checks: warn.
+  const std::string e40 = error_of(kMinimal, {"controllers[0].omega=280 Hz"});
+  EXPECT_NE(e40.find("increase zeta or omega"), std::string::npos) << e40;
+  expect_loads_and_runs(kMinimal, {"controllers[0].omega=300 Hz"});
+  expect_loads_and_runs(kMinimal, {"controllers[0].omega=280 Hz", "controllers[0].checks=warn"});
+  // rho_n below the least rho with x(0) in X_rho: "leave rho_n out".
+  const std::string big = with(kMinimal, "  - 500 nm\n", "  - 10 um\n");
+  expect_error_with_hint(big, "controllers[0].rho_n: the design of controller 'nsc'", "leave rho_n out",
+                         {"controllers[0].rho_n=1"});
+  expect_loads_and_runs(big, {});
+  expect_loads_and_runs(big, {"controllers[0].rho_n=100"});
+}
+
 TEST(Preflight, TheOutputFileMustBeHdf5AlreadyWhenLoading) {
   // --set output.file=x.txt used to pass validate and fail in run (exit 2 there).
   const std::string e = error_of(kMinimal, {"output.file=x.txt"});
