@@ -1,12 +1,17 @@
-// pztsim plot: draws the runs of a result file with output/plot_runs.py.
+// pztsim plot: draws a result file: step responses (output/plot_runs.py), the
+// hysteresis loops of open_loop runs (plot_hysteresis.py), a frequency response
+// (plot_bode.py).
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
 
 #include "cli/commands.hpp"
+#include "output/hdf5_reader.hpp"
+#include "output/result_kind.hpp"
 
 namespace fs = std::filesystem;
 
@@ -30,9 +35,9 @@ constexpr const char* kPython = "/usr/bin/python3";
 
 }  // namespace
 
-// The script checks the file (a run file of pztsim run, not a bode file or
-// anything else) and the case names (did you mean, or the list of cases) and
-// exits 2 for them; its exit status is passed on.
+// plot_runs.py checks the file (a run file of pztsim run) and the case names (did
+// you mean, or the list of cases) and exits 2 for them; the script's exit status
+// is passed on.
 int cmd_plot(const Args& a) {
   const fs::path in(a.file);
   std::error_code ec;
@@ -44,7 +49,27 @@ int cmd_plot(const Args& a) {
     std::cerr << a.file << ": error: not a file (pztsim plot draws a run file written by pztsim run)\n";
     return kExitUsage;
   }
-  const fs::path script = fs::path(PZTSIM_SOURCE_DIR) / "output" / "plot_runs.py";
+  // The script that draws this kind of file: step responses (plot_runs.py), the
+  // hysteresis loops of open_loop runs (plot_hysteresis.py), or a frequency
+  // response (plot_bode.py). Only step responses have cases to choose.
+  const std::string kind = output::result_file_kind(in);
+  std::string name = "plot_runs.py";
+  if (kind == "bode") {
+    name = "plot_bode.py";
+  } else if (kind == "runs") {
+    const auto runs = output::read_hdf5(in);
+    const bool open = !runs.empty() && std::all_of(runs.begin(), runs.end(), [](const output::RunRecord& r) {
+      return r.controller_type == "open_loop";
+    });
+    if (open) name = "plot_hysteresis.py";
+  }
+  if (name != "plot_runs.py" && !a.cases.empty()) {
+    std::cerr << a.file << ": error: --cases chooses step-response cases; this file holds "
+              << (kind == "bode" ? "a frequency response (pztsim bode)" : "open_loop runs (hysteresis loops)")
+              << ", drawn whole\n";
+    return kExitUsage;
+  }
+  const fs::path script = fs::path(PZTSIM_SOURCE_DIR) / "output" / name;
   if (!fs::exists(script, ec) || !fs::exists(kPython, ec)) {
     std::cerr << "pztsim plot: error: needs " << kPython << " and " << script.string()
               << " (with h5py, matplotlib and yaml: tools/install-deps.sh)\n";
@@ -52,7 +77,8 @@ int cmd_plot(const Args& a) {
   }
   const fs::path png = a.output.empty() ? fs::path(in).replace_extension(".png") : fs::path(a.output);
   std::string cmd = std::string(kPython) + " " + shell_quoted(script.string()) + " " + shell_quoted(in.string()) +
-                    " -o " + shell_quoted(png.string()) + " --prog " + shell_quoted("pztsim plot");
+                    " -o " + shell_quoted(png.string());
+  if (name == "plot_runs.py") cmd += " --prog " + shell_quoted("pztsim plot");
   for (const auto& c : a.cases) cmd += " --case " + shell_quoted(c);
   const int rc = std::system(cmd.c_str());
   if (rc == -1) {

@@ -10,6 +10,7 @@
 #include "cli/commands.hpp"
 #include "output/comparison.hpp"
 #include "output/hdf5_writer.hpp"
+#include "output/result_kind.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
@@ -37,6 +38,11 @@ int cmd_run(const Args& a) {
   fs::path out = a.output.empty() ? fs::path(s.output.file) : fs::path(a.output);
   if (out.extension() != ".h5") {
     std::cerr << out.string() << ": error: the output file must end in .h5\n";
+    return kExitUsage;
+  }
+  if (output::result_file_kind(out) == "bode") {
+    std::cerr << out.string() << ": error: the file holds a frequency response of pztsim bode, not runs; it is "
+                                 "not overwritten (give another -o, or remove it)\n";
     return kExitUsage;
   }
   if (out.has_parent_path() && !fs::exists(out.parent_path())) fs::create_directories(out.parent_path());

@@ -81,8 +81,9 @@ int main(int argc, char** argv) {
   bode->add_flag("--no-png", a.no_png, "do not draw the PNG");
   bode->add_flag("-q,--quiet", a.quiet, "no progress output");
 
-  auto* plot = app.add_subcommand("plot", "draw the runs of a result file (pztsim run) as a PNG");
-  plot->add_option("file", a.file, "result file written by pztsim run (.h5)")->required();
+  auto* plot = app.add_subcommand(
+      "plot", "draw a result file as a PNG: step responses, hysteresis loops (open_loop runs) or a bode file");
+  plot->add_option("file", a.file, "result file written by pztsim run or pztsim bode (.h5)")->required();
   plot->add_option("-o,--output", a.output, "PNG to write (default: FILE with .png)");
   plot->add_option("--cases", a.cases, "case names to draw (default: up to three representative steps)");
 

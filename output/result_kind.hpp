@@ -5,8 +5,9 @@
 ///
 ///   - `pztsim bode` refuses (exit status 2, nothing written) to overwrite a file
 ///     whose kind is "runs" (cli/cmd_bode.cpp);
-///   - the run side, `pztsim run` refusing to overwrite a file whose kind is "bode",
-///     is meant to use the same probe before it writes.
+///   - `pztsim run` refuses the same to overwrite a file whose kind is "bode"
+///     (cli/cmd_run.cpp);
+///   - `pztsim plot` picks the script that draws the file by its kind (cli/cmd_plot.cpp).
 ///
 /// The probe only reads: it opens the file read-only and looks for the top-level
 /// groups, it never creates or changes anything.

@@ -91,6 +91,49 @@ TEST(CliPlot, AFileThatIsNotARunFileExitsTwo) {
   EXPECT_FALSE(fs::exists(d / "x.png"));
 }
 
+TEST(CliPlot, BodeAndHysteresisFilesAreDrawnByTheirOwnScripts) {
+  TempDir d("cli_plot");
+  // A frequency response: plot_bode.py; a file of open_loop runs: the loops.
+  const auto bode = run_pztsim("bode " + example("paper_table1.yaml") +
+                                   " -q --no-png --set bode.sweep=false --set bode.points=50 -o " +
+                                   (d / "b.h5").string(),
+                               d);
+  ASSERT_EQ(bode.code, 0) << bode.err;
+  auto r = run_pztsim("plot " + (d / "b.h5").string(), d);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(is_png(d / "b.png"));
+  r = run_pztsim("plot " + (d / "b.h5").string() + " --cases step_500nm -o " + (d / "c.png").string(), d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--cases chooses step-response cases; this file holds a frequency response"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(d / "c.png"));
+  const auto loops = run_pztsim("run " + example("hysteresis_loop.yaml") + " -q --set duration=\"2 s\" -o " +
+                                    (d / "h.h5").string(),
+                                d);
+  ASSERT_EQ(loops.code, 0) << loops.err;
+  r = run_pztsim("plot " + (d / "h.h5").string(), d);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(is_png(d / "h.png"));
+}
+
+TEST(CliPlot, RunDoesNotOverwriteABodeFile) {
+  TempDir d("cli_plot");
+  ASSERT_EQ(run_pztsim("bode " + example("paper_table1.yaml") + " -q --no-png --set bode.sweep=false -o " +
+                           (d / "b.h5").string(),
+                       d)
+                .code,
+            0);
+  const std::string before = slurp(d / "b.h5");
+  const auto r = run_pztsim("run " + example("paper_table1.yaml") + " -q -o " + (d / "b.h5").string(), d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("the file holds a frequency response of pztsim bode, not runs; it is not overwritten"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(slurp(d / "b.h5"), before);
+  EXPECT_FALSE(fs::exists(d / "b.csv"));
+}
+
 std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
   // The files here have no quoted fields (names, numbers and kinds only).
   std::vector<std::vector<std::string>> rows;
