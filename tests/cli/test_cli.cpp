@@ -9,49 +9,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "cli/cli_test_util.hpp"
 #include "output/hdf5_reader.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  ///< stdout and stderr together
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(PZTSIM_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / ("pztsim_cli_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter_++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-  const fs::path& path() const { return path_; }
-  bool empty() const { return fs::is_empty(path_); }
-
- private:
-  fs::path path_;
-  static inline int counter_ = 0;
-};
-
-std::string example(const std::string& name) {
-  return std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples/" + name;
-}
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+using namespace pztsim::cli_test;
 
 const char* kMinimal = R"(name: tiny
 plant:
