@@ -520,40 +520,36 @@ class Reader : public VisitorBase<Reader> {
   }
 
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view) {
-    const auto f = lookup(key);
-    if (!f) return;
-    const std::string path = path_of(key);
-    if (f->value.IsNull()) rep_.fail(path, f->key.Mark(), path + " has no value (write [] for an empty list)");
-    if (!f->value.IsSequence())
-      rep_.fail(path, f->value.Mark(),
-                path + ": expected a list of numbers such as [1, 2], got " + node_kind(f->value) +
-                    (f->value.IsScalar() ? " " + shown(f->value) : ""));
-    std::vector<double> out;
-    std::size_t i = 0;
-    for (auto it = f->value.begin(); it != f->value.end(); ++it, ++i)
-      out.push_back(read_quantity(path + "[" + std::to_string(i) + "]", key, *it, *it, unit, c));
-    x = std::move(out);
-    record(path, f->value.Mark());
+    scalar_list(key, x, "a list of numbers such as [1, 2]", [&](const std::string& entry, const YAML::Node& n) {
+      return read_quantity(entry, key, n, n, unit, c);
+    });
   }
 
   void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view) {
+    scalar_list(key, x, "a list of text such as [a, b]", [&](const std::string& entry, const YAML::Node& n) {
+      expect_scalar(entry, n, n, "expected a string");
+      check_charset(entry, n, cs);
+      record(entry, n.Mark());
+      return n.Scalar();
+    });
+  }
+
+  /// The list under `key` (`what` names what it should be), each entry read by
+  /// read(entry path, node).
+  template <class T, class Read>
+  void scalar_list(std::string_view key, std::vector<T>& x, const char* what, Read&& read) {
     const auto f = lookup(key);
     if (!f) return;
     const std::string path = path_of(key);
     if (f->value.IsNull()) rep_.fail(path, f->key.Mark(), path + " has no value (write [] for an empty list)");
     if (!f->value.IsSequence())
       rep_.fail(path, f->value.Mark(),
-                path + ": expected a list of text such as [a, b], got " + node_kind(f->value) +
+                path + ": expected " + what + ", got " + node_kind(f->value) +
                     (f->value.IsScalar() ? " " + shown(f->value) : ""));
-    std::vector<std::string> out;
+    std::vector<T> out;
     std::size_t i = 0;
-    for (auto it = f->value.begin(); it != f->value.end(); ++it, ++i) {
-      const std::string entry = path + "[" + std::to_string(i) + "]";
-      expect_scalar(entry, *it, *it, "expected a string");
-      check_charset(entry, *it, cs);
-      out.push_back(it->Scalar());
-      record(entry, it->Mark());
-    }
+    for (auto it = f->value.begin(); it != f->value.end(); ++it, ++i)
+      out.push_back(read(path + "[" + std::to_string(i) + "]", *it));
     x = std::move(out);
     record(path, f->value.Mark());
   }
