@@ -9,7 +9,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(PZTSIM_WERROR "Treat warnings in pztsim's own code as errors" OFF)
-option(PZTSIM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(PZTSIM_SANITIZE "Build with address and undefined-behaviour sanitizers (any finding aborts)" OFF)
+option(PZTSIM_COVERAGE "Build with gcov instrumentation for make coverage" OFF)
 option(PZTSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PZTSIM_BUILD_BENCH "Build the benchmarks in bench/" OFF)
 
@@ -37,10 +38,19 @@ target_compile_options(pztsim_warnings INTERFACE -Wall -Wextra -Wshadow -Wconver
 if(PZTSIM_WERROR)
   target_compile_options(pztsim_warnings INTERFACE -Werror)
 endif()
+# Sanitizers apply to everything pztsim compiles (its libraries, the CLI and the
+# tests); Debian's libraries stay uninstrumented. -fno-sanitize-recover=all makes
+# every UBSan finding fatal, so that a finding fails its test instead of printing.
 if(PZTSIM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
+if(PZTSIM_COVERAGE)
+  add_compile_options(--coverage -fprofile-update=atomic)
+  add_link_options(--coverage)
+endif()
+# compile_commands.json, for clang-tidy (make lint) and editors.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pztsim/version.hpp @ONLY)
 

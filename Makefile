@@ -1,11 +1,15 @@
 # Thin wrapper over CMake. Quick start: `make demo` and `make test`.
 #   make demo   builds the pztsim program only, runs paper_table1 and draws it
 #   make test   builds everything (the test suites too) and runs ctest
+# Reliability (docs/reliability.md):
+#   make test-sanitize   the whole suite under ASan + UBSan (build-sanitize/)
+#   make lint            clang-format and clang-tidy over the production code
+#   make coverage        line coverage of the suite, per folder (build-coverage/)
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 PZTSIM := $(BUILD_DIR)/cli/pztsim
 
-.PHONY: all deps configure build pztsim demo test bench clean
+.PHONY: all deps configure build pztsim demo test test-sanitize lint coverage bench clean
 
 all: build
 
@@ -35,10 +39,30 @@ demo: pztsim
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# Presets (CMakePresets.json) fix the flags of the instrumented builds.
+test-sanitize: deps
+	@cmake --preset sanitize >/dev/null
+	@cmake --build --preset sanitize -j $(JOBS)
+	@ctest --preset sanitize -j $(JOBS)
+
+lint:
+	@bash tools/install-deps.sh lint
+	@cmake --preset lint >/dev/null
+	@bash tools/lint.sh build-lint
+
+coverage:
+	@bash tools/install-deps.sh coverage
+	@cmake --preset coverage >/dev/null
+	@cmake --build --preset coverage -j $(JOBS)
+	@find build-coverage -name '*.gcda' -delete
+	@ctest --preset coverage -j $(JOBS) >build-coverage/ctest.log || { tail -n 40 build-coverage/ctest.log; exit 1; }
+	@tail -n 3 build-coverage/ctest.log
+	@python3 tools/coverage.py build-coverage
+
 bench: deps
 	@cmake -S . -B $(BUILD_DIR) $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DPZTSIM_BUILD_BENCH=ON >/dev/null
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@for b in $(BUILD_DIR)/bench/bench_*; do $$b; done
 
 clean:
-	rm -rf $(BUILD_DIR)
+	rm -rf $(BUILD_DIR) build-sanitize build-coverage build-lint

@@ -1,5 +1,10 @@
 #!/usr/bin/env bash
-# Installs the Debian packages pztsim needs to build, test and plot.
+# Installs the Debian packages pztsim needs to build, test and plot, and, on
+# request, those of the reliability tools:
+#   bash tools/install-deps.sh            build, test, plot (make test, make demo)
+#   bash tools/install-deps.sh lint       + clang-format, clang-tidy (make lint)
+#   bash tools/install-deps.sh fuzz       + clang and its runtime libraries (make fuzz)
+#   bash tools/install-deps.sh coverage   + gcovr (make coverage)
 # Idempotent: packages already present are not touched, and apt-get runs only
 # when something is missing.
 set -euo pipefail
@@ -12,6 +17,17 @@ packages=(
   python3-h5py python3-matplotlib python3-numpy python3-scipy python3-yaml
   ninja-build
 )
+
+for group in "$@"; do
+  case "$group" in
+    lint) packages+=(clang-format clang-tidy) ;;
+    # libclang-rt-14-dev holds libFuzzer and the sanitizer runtimes of clang;
+    # --no-install-recommends would leave it out.
+    fuzz) packages+=(clang libclang-rt-14-dev) ;;
+    coverage) packages+=(gcovr) ;;
+    *) echo "install-deps: unknown group '$group' (known: lint, fuzz, coverage)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do
