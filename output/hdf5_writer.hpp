@@ -1,16 +1,12 @@
 #pragma once
 /// \file
 /// Writes the runs of one scenario to an HDF5 file. The layout is documented
-/// in docs/hdf5-format.md (format_version 1).
-///
-/// The second half of this header holds the small RAII layer over the HDF5 C
-/// API that the writer, the reader (hdf5_reader.cpp) and the tests share.
+/// in docs/hdf5-format.md (format_version 1). The units of derived quantities
+/// (design gains, P) come from output/unit_algebra.hpp.
 
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <hdf5.h>
 
 #include "output/run_record.hpp"
 
@@ -48,92 +44,4 @@ void write_bode_hdf5(const std::filesystem::path& file, const FileInfo& info, co
 /// The current UTC time as ISO 8601, e.g. "2024-05-01T12:34:56Z".
 std::string utc_now_iso8601();
 
-/// Unit of the product/quotient of unit strings written as factors joined by
-/// '*' and '/', each with an optional integer exponent: "m", "m/s", "s^2/m^2",
-/// "1". unit_quotient("m", "m/s") == "s"; unit_inverse_product("m", "m/s") ==
-/// "s/m^2". A unit it cannot parse is kept literally, in parentheses.
-std::string unit_quotient(const std::string& num, const std::string& den);
-std::string unit_inverse_product(const std::string& a, const std::string& b);
-
-
-// ---------------------------------------------------------------------------
-// RAII over the HDF5 C API (shared by writer, reader and tests)
-// ---------------------------------------------------------------------------
-namespace h5 {
-
-using Closer = herr_t (*)(hid_t);
-
-/// Owns one HDF5 identifier and closes it with the function it was given.
-class Id {
- public:
-  Id() = default;
-  Id(hid_t id, Closer closer) noexcept : id_(id), closer_(closer) {}
-  Id(const Id&) = delete;
-  Id& operator=(const Id&) = delete;
-  Id(Id&& o) noexcept : id_(o.id_), closer_(o.closer_) { o.id_ = H5I_INVALID_HID; }
-  Id& operator=(Id&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = o.id_;
-      closer_ = o.closer_;
-      o.id_ = H5I_INVALID_HID;
-    }
-    return *this;
-  }
-  ~Id() { reset(); }
-
-  hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
-
-  /// Closes now and throws OutputError if the close fails (for files, where
-  /// the close is when the data reach the disk). `call` names the close
-  /// function in the message, `what` the object.
-  void close_checked(const char* call, const std::string& what);
-
- private:
-  void reset() noexcept {
-    if (id_ >= 0 && closer_) closer_(id_);
-    id_ = H5I_INVALID_HID;
-  }
-  hid_t id_ = H5I_INVALID_HID;
-  Closer closer_ = nullptr;
-};
-
-/// Turns off HDF5's automatic printing of its error stack while alive and
-/// restores the previous handler afterwards.
-class ErrorSilencer {
- public:
-  ErrorSilencer();
-  ~ErrorSilencer();
-  ErrorSilencer(const ErrorSilencer&) = delete;
-  ErrorSilencer& operator=(const ErrorSilencer&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-  bool saved_ = false;
-};
-
-/// Throws OutputError "CALL failed for WHAT: <innermost HDF5 error message>"
-/// and clears the HDF5 error stack.
-[[noreturn]] void fail(const char* call, const std::string& what);
-
-/// Returns `id`, or calls fail() when it is negative.
-inline hid_t check_id(hid_t id, const char* call, const std::string& what) {
-  if (id < 0) fail(call, what);
-  return id;
-}
-/// Calls fail() when `rc` is negative.
-inline void check(herr_t rc, const char* call, const std::string& what) {
-  if (rc < 0) fail(call, what);
-}
-/// check_id() and take ownership.
-inline Id make(hid_t id, Closer closer, const char* call, const std::string& what) {
-  return Id(check_id(id, call, what), closer);
-}
-
-/// A fixed-length, null-terminated UTF-8 string type of `size` bytes (≥ 1).
-Id string_type(std::size_t size, const std::string& what);
-
-}  // namespace h5
 }  // namespace pztsim::output

@@ -2,9 +2,7 @@
 
 #include <system_error>
 
-#include <hdf5.h>
-
-#include "output/hdf5_writer.hpp"
+#include "output/h5.hpp"
 
 namespace pztsim::output {
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "output/h5_test_util.hpp"
 #include "output/hdf5_reader.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/metrics.hpp"
@@ -23,6 +24,7 @@ namespace pztsim::output {
 namespace {
 
 namespace fs = std::filesystem;
+using H5Handle = h5_test::Handle;
 
 class TempDir {
  public:
@@ -351,7 +353,7 @@ herr_t visit(hid_t obj, const char* name, const H5O_info_t* info, void* data) {
 TEST(Hdf5, EveryDatasetHasUnits) {
   TempDir dir;
   write_hdf5(dir / "u.h5", sample_info(), sample_runs());
-  h5::Id f(H5Fopen((dir / "u.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  H5Handle f(H5Fopen((dir / "u.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   ASSERT_TRUE(f.valid());
   Walk w;
   ASSERT_GE(H5Ovisit(f.get(), H5_INDEX_NAME, H5_ITER_INC, visit, &w), 0);
@@ -374,9 +376,9 @@ TEST(Hdf5, EveryDatasetHasUnits) {
 }
 
 std::vector<std::string> read_string_array_attr(hid_t obj, const char* name) {
-  h5::Id a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  h5::Id type(H5Aget_type(a.get()), H5Tclose);
-  h5::Id space(H5Aget_space(a.get()), H5Sclose);
+  H5Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
+  H5Handle type(H5Aget_type(a.get()), H5Tclose);
+  H5Handle space(H5Aget_space(a.get()), H5Sclose);
   const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get()));
   const std::size_t size = H5Tget_size(type.get());
   std::vector<char> buf(std::max<std::size_t>(n, 1) * size);
@@ -389,19 +391,19 @@ std::vector<std::string> read_string_array_attr(hid_t obj, const char* name) {
 TEST(Hdf5, StringsAreFixedLengthUtf8) {
   TempDir dir;
   write_hdf5(dir / "s.h5", sample_info(), sample_runs());
-  h5::Id f(H5Fopen((dir / "s.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  h5::Id g(H5Gopen2(f.get(), "/runs/nsc__step_500nm", H5P_DEFAULT), H5Gclose);
+  H5Handle f(H5Fopen((dir / "s.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  H5Handle g(H5Gopen2(f.get(), "/runs/nsc__step_500nm", H5P_DEFAULT), H5Gclose);
   ASSERT_TRUE(g.valid());
   for (const char* name : {"controller", "case", "status", "message"}) {
-    h5::Id a(H5Aopen(g.get(), name, H5P_DEFAULT), H5Aclose);
-    h5::Id t(H5Aget_type(a.get()), H5Tclose);
+    H5Handle a(H5Aopen(g.get(), name, H5P_DEFAULT), H5Aclose);
+    H5Handle t(H5Aget_type(a.get()), H5Tclose);
     EXPECT_EQ(H5Tget_class(t.get()), H5T_STRING) << name;
     EXPECT_EQ(H5Tis_variable_str(t.get()), 0) << name;
     EXPECT_EQ(H5Tget_cset(t.get()), H5T_CSET_UTF8) << name;
   }
-  h5::Id root(H5Gopen2(f.get(), "/", H5P_DEFAULT), H5Gclose);
+  H5Handle root(H5Gopen2(f.get(), "/", H5P_DEFAULT), H5Gclose);
   int version = 0;
-  h5::Id fv(H5Aopen(root.get(), "format_version", H5P_DEFAULT), H5Aclose);
+  H5Handle fv(H5Aopen(root.get(), "format_version", H5P_DEFAULT), H5Aclose);
   ASSERT_GE(H5Aread(fv.get(), H5T_NATIVE_INT, &version), 0);
   EXPECT_EQ(version, 1);
 }
@@ -409,9 +411,9 @@ TEST(Hdf5, StringsAreFixedLengthUtf8) {
 TEST(Hdf5, DesignAndStateUnits) {
   TempDir dir;
   write_hdf5(dir / "d.h5", sample_info(), sample_runs());
-  h5::Id f(H5Fopen((dir / "d.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  H5Handle f(H5Fopen((dir / "d.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   const auto units = [&](const char* path) {
-    h5::Id d(H5Dopen2(f.get(), path, H5P_DEFAULT), H5Dclose);
+    H5Handle d(H5Dopen2(f.get(), path, H5P_DEFAULT), H5Dclose);
     return read_string_array_attr(d.get(), "units");
   };
   using V = std::vector<std::string>;
@@ -423,33 +425,21 @@ TEST(Hdf5, DesignAndStateUnits) {
   EXPECT_EQ(units("/runs/nsc__step_500nm/xe"), (V{"m", "m/s"}));
   EXPECT_EQ(units("/runs/nsc__step_500nm/t"), (V{"s"}));
   EXPECT_EQ(units("/runs/nsc__step_500nm/mode"), (V{"1"}));
-  h5::Id x(H5Dopen2(f.get(), "/runs/nsc__step_500nm/x", H5P_DEFAULT), H5Dclose);
+  H5Handle x(H5Dopen2(f.get(), "/runs/nsc__step_500nm/x", H5P_DEFAULT), H5Dclose);
   EXPECT_EQ(read_string_array_attr(x.get(), "names"), (V{"y", "ydot"}));
-  h5::Id m(H5Gopen2(f.get(), "/runs/nsc__step_500nm/metrics", H5P_DEFAULT), H5Gclose);
+  H5Handle m(H5Gopen2(f.get(), "/runs/nsc__step_500nm/metrics", H5P_DEFAULT), H5Gclose);
   EXPECT_EQ(read_string_array_attr(m.get(), "units_settling_time_s"), (V{"s"}));
   EXPECT_EQ(read_string_array_attr(m.get(), "units_iae"), (V{"m*s"}));
-}
-
-TEST(Hdf5, UnitAlgebra) {
-  EXPECT_EQ(unit_quotient("m", "m/s"), "s");
-  EXPECT_EQ(unit_quotient("m", "m"), "1");
-  EXPECT_EQ(unit_quotient("1", "m/s"), "s/m");
-  EXPECT_EQ(unit_quotient("V", "m/s^2"), "V*s^2/m");
-  EXPECT_EQ(unit_inverse_product("m", "m"), "1/m^2");
-  EXPECT_EQ(unit_inverse_product("m", "m/s"), "s/m^2");
-  EXPECT_EQ(unit_inverse_product("m/s", "m/s"), "s^2/m^2");
-  EXPECT_EQ(unit_inverse_product("m", "V"), "1/(m*V)");
-  EXPECT_EQ(unit_quotient("m", "weird unit"), "(m)/(weird unit)");
 }
 
 TEST(Hdf5, SummaryHasOneRowPerRunWithUnits) {
   TempDir dir;
   const auto runs = sample_runs();
   write_hdf5(dir / "sum.h5", sample_info(), runs);
-  h5::Id f(H5Fopen((dir / "sum.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  h5::Id d(H5Dopen2(f.get(), "/summary", H5P_DEFAULT), H5Dclose);
+  H5Handle f(H5Fopen((dir / "sum.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  H5Handle d(H5Dopen2(f.get(), "/summary", H5P_DEFAULT), H5Dclose);
   ASSERT_TRUE(d.valid());
-  h5::Id type(H5Dget_type(d.get()), H5Tclose);
+  H5Handle type(H5Dget_type(d.get()), H5Tclose);
   ASSERT_EQ(H5Tget_class(type.get()), H5T_COMPOUND);
   const std::vector<std::string> fields = {"run", "controller", "controller_type", "case", "step_m", "status",
                                            "settling_time_s", "settled", "overshoot", "iae", "peak_abs_u",
@@ -460,7 +450,7 @@ TEST(Hdf5, SummaryHasOneRowPerRunWithUnits) {
     EXPECT_EQ(std::string(name), fields[i]);
     H5free_memory(name);
   }
-  h5::Id space(H5Dget_space(d.get()), H5Sclose);
+  H5Handle space(H5Dget_space(d.get()), H5Sclose);
   EXPECT_EQ(H5Sget_simple_extent_npoints(space.get()), static_cast<hssize_t>(runs.size()));
   const auto units = read_string_array_attr(d.get(), "units");
   ASSERT_EQ(units.size(), fields.size());
@@ -471,7 +461,7 @@ TEST(Hdf5, SummaryHasOneRowPerRunWithUnits) {
 
   // Read two members by name into a memory struct.
   struct Row { double ts; int switches; };
-  h5::Id mem(H5Tcreate(H5T_COMPOUND, sizeof(Row)), H5Tclose);
+  H5Handle mem(H5Tcreate(H5T_COMPOUND, sizeof(Row)), H5Tclose);
   H5Tinsert(mem.get(), "settling_time_s", HOFFSET(Row, ts), H5T_NATIVE_DOUBLE);
   H5Tinsert(mem.get(), "switches", HOFFSET(Row, switches), H5T_NATIVE_INT);
   std::vector<Row> rows(runs.size());

@@ -1,0 +1,319 @@
+#include "output/h5.hpp"
+
+#include <algorithm>
+
+namespace pztsim::output::h5 {
+
+namespace {
+herr_t innermost_message(unsigned n, const H5E_error2_t* err, void* client) {
+  auto* out = static_cast<std::string*>(client);
+  if (n == 0 && err != nullptr) {
+    // Walked upward: entry 0 is where the error was first detected.
+    std::string s = err->desc != nullptr ? err->desc : "";
+    if (err->func_name != nullptr && *err->func_name != '\0') s += " (in " + std::string(err->func_name) + ")";
+    *out = s;
+  }
+  return 0;
+}
+}  // namespace
+
+void fail(const char* call, const std::string& what) {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_message, &detail);
+  H5Eclear2(H5E_DEFAULT);
+  std::string msg = std::string(call) + " failed for " + what;
+  if (!detail.empty()) msg += ": " + detail;
+  throw OutputError(msg);
+}
+
+void Id::close_checked(const char* call, const std::string& what) {
+  if (id_ < 0) return;
+  const hid_t id = id_;
+  id_ = H5I_INVALID_HID;
+  if (closer_ == nullptr || closer_(id) < 0) fail(call, what);
+}
+
+ErrorSilencer::ErrorSilencer() {
+  if (H5Eget_auto2(H5E_DEFAULT, &func_, &data_) >= 0) saved_ = true;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
+
+ErrorSilencer::~ErrorSilencer() {
+  if (saved_) H5Eset_auto2(H5E_DEFAULT, func_, data_);
+}
+
+Id string_type(std::size_t size, const std::string& what) {
+  Id t = make(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy", what);
+  check(H5Tset_size(t.get(), std::max<std::size_t>(size, 1)), "H5Tset_size", what);
+  check(H5Tset_strpad(t.get(), H5T_STR_NULLTERM), "H5Tset_strpad", what);
+  check(H5Tset_cset(t.get(), H5T_CSET_UTF8), "H5Tset_cset", what);
+  return t;
+}
+
+std::string describe_type(hid_t type) {
+  const std::size_t bits = 8 * H5Tget_size(type);
+  switch (H5Tget_class(type)) {
+    case H5T_INTEGER:
+      return std::string(H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") + std::to_string(bits);
+    case H5T_FLOAT: return "float" + std::to_string(bits);
+    case H5T_STRING: return "a string";
+    case H5T_COMPOUND: return "a compound";
+    case H5T_ENUM: return "an enum";
+    case H5T_ARRAY: return "an array type";
+    case H5T_VLEN: return "a variable-length sequence";
+    default: return "a type that is not a number";
+  }
+}
+
+namespace {
+
+/// Whether data of the stored `type` convert to `want` without loss: a float64
+/// for kDouble, a signed integer of at most 32 (kInt) or 64 (kLong) bits.
+bool type_fits(hid_t type, NumberKind want) {
+  const H5T_class_t c = H5Tget_class(type);
+  const std::size_t size = H5Tget_size(type);
+  if (want == NumberKind::kDouble) return c == H5T_FLOAT && size == 8;
+  const std::size_t max = want == NumberKind::kInt ? 4 : 8;
+  return c == H5T_INTEGER && H5Tget_sign(type) == H5T_SGN_2 && size <= max;
+}
+
+const char* kind_name(NumberKind k) {
+  switch (k) {
+    case NumberKind::kDouble: return "float64";
+    case NumberKind::kInt: return "int32";
+    case NumberKind::kLong: return "int64";
+  }
+  return "";
+}
+
+void check_type(hid_t type, NumberKind want, const std::string& what) {
+  if (!type_fits(type, want))
+    throw OutputError(what + " is " + describe_type(type) + ", expected " + kind_name(want));
+}
+
+}  // namespace
+
+// ===========================================================================
+// Loc: reading
+// ===========================================================================
+
+bool Loc::has_attr(const std::string& name) const {
+  const htri_t e = H5Aexists(id_, name.c_str());
+  check(e, "H5Aexists", what_attr(name));
+  return e > 0;
+}
+
+bool Loc::has_link(const std::string& name) const {
+  const htri_t e = H5Lexists(id_, name.c_str(), H5P_DEFAULT);
+  check(e, "H5Lexists", what(name));
+  return e > 0;
+}
+
+Id Loc::open_attr(const std::string& name) const {
+  return make(H5Aopen(id_, name.c_str(), H5P_DEFAULT), H5Aclose, "H5Aopen", what_attr(name));
+}
+
+Id Loc::open_group(const std::string& name) const {
+  return make(H5Gopen2(id_, name.c_str(), H5P_DEFAULT), H5Gclose, "H5Gopen2", what(name));
+}
+
+Id Loc::open_dataset(const std::string& name) const {
+  return make(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), H5Dclose, "H5Dopen2", what(name));
+}
+
+std::vector<std::string> Loc::read_strings(const std::string& name) const {
+  const std::string w = what_attr(name);
+  Id a = open_attr(name);
+  Id type = make(H5Aget_type(a.get()), H5Tclose, "H5Aget_type", w);
+  Id space = make(H5Aget_space(a.get()), H5Sclose, "H5Aget_space", w);
+  const hssize_t npoints = H5Sget_simple_extent_npoints(space.get());
+  if (npoints < 0) fail("H5Sget_simple_extent_npoints", w);
+  const auto n = static_cast<std::size_t>(npoints);
+  if (H5Tget_class(type.get()) != H5T_STRING) throw OutputError(w + " is not a string");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) fail("H5Sget_simple_extent_ndims", w);
+  if (rank > 1) throw OutputError(w + " has rank " + std::to_string(rank) + ", expected a string or a 1-D array of them");
+  std::vector<std::string> out;
+  out.reserve(n);
+  const htri_t vlen = H5Tis_variable_str(type.get());
+  check(vlen, "H5Tis_variable_str", w);
+  if (vlen > 0) {
+    Id mem = make(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy", w);
+    check(H5Tset_size(mem.get(), H5T_VARIABLE), "H5Tset_size", w);
+    check(H5Tset_cset(mem.get(), H5Tget_cset(type.get())), "H5Tset_cset", w);
+    std::vector<char*> buf(std::max<std::size_t>(n, 1), nullptr);
+    check(H5Aread(a.get(), mem.get(), buf.data()), "H5Aread", w);
+    for (std::size_t i = 0; i < n; ++i) out.emplace_back(buf[i] != nullptr ? buf[i] : "");
+    check(H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, buf.data()), "H5Dvlen_reclaim", w);
+  } else {
+    const std::size_t size = H5Tget_size(type.get());
+    if (size == 0) fail("H5Tget_size", w);
+    const H5T_str_t pad = H5Tget_strpad(type.get());
+    std::vector<char> buf(std::max<std::size_t>(n, 1) * size, '\0');
+    check(H5Aread(a.get(), type.get(), buf.data()), "H5Aread", w);
+    for (std::size_t i = 0; i < n; ++i) {
+      const char* p = buf.data() + i * size;
+      std::size_t len = 0;
+      while (len < size && p[len] != '\0') ++len;
+      if (pad == H5T_STR_SPACEPAD)
+        while (len > 0 && p[len - 1] == ' ') --len;
+      out.emplace_back(p, len);
+    }
+  }
+  return out;
+}
+
+std::string Loc::read_string(const std::string& name) const {
+  auto v = read_strings(name);
+  if (v.size() != 1)
+    throw OutputError(what_attr(name) + " holds " + std::to_string(v.size()) + " strings, expected 1");
+  return v.front();
+}
+
+void Loc::read_scalar(const std::string& name, NumberKind kind, hid_t mem_type, void* value) const {
+  const std::string w = what_attr(name);
+  Id a = open_attr(name);
+  Id type = make(H5Aget_type(a.get()), H5Tclose, "H5Aget_type", w);
+  check_type(type.get(), kind, w);
+  Id space = make(H5Aget_space(a.get()), H5Sclose, "H5Aget_space", w);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1) throw OutputError(w + " is not a scalar");
+  check(H5Aread(a.get(), mem_type, value), "H5Aread", w);
+}
+
+double Loc::read_double(const std::string& name) const {
+  double v{};
+  read_scalar(name, NumberKind::kDouble, H5T_NATIVE_DOUBLE, &v);
+  return v;
+}
+long Loc::read_long(const std::string& name) const {
+  long v{};
+  read_scalar(name, NumberKind::kLong, H5T_NATIVE_LONG, &v);
+  return v;
+}
+int Loc::read_int(const std::string& name) const {
+  int v{};
+  read_scalar(name, NumberKind::kInt, H5T_NATIVE_INT, &v);
+  return v;
+}
+
+template <class T>
+std::vector<T> Loc::read_dataset(const std::string& name, NumberKind kind, hid_t mem_type, int rank,
+                                 std::vector<hsize_t>& dims, Id* keep_open) const {
+  const std::string w = what(name);
+  Id d = open_dataset(name);
+  {
+    Id type = make(H5Dget_type(d.get()), H5Tclose, "H5Dget_type", w);
+    check_type(type.get(), kind, w);
+  }
+  Id space = make(H5Dget_space(d.get()), H5Sclose, "H5Dget_space", w);
+  const int r = H5Sget_simple_extent_ndims(space.get());
+  if (r < 0) fail("H5Sget_simple_extent_ndims", w);
+  if (r != rank) throw OutputError(w + " has rank " + std::to_string(r) + ", expected " + std::to_string(rank));
+  dims.assign(static_cast<std::size_t>(rank), 0);
+  check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), "H5Sget_simple_extent_dims", w);
+  std::size_t total = 1;
+  for (const hsize_t n : dims) total *= static_cast<std::size_t>(n);
+  std::vector<T> v(total);
+  if (total > 0) check(H5Dread(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "H5Dread", w);
+  if (keep_open != nullptr) *keep_open = std::move(d);
+  return v;
+}
+
+std::vector<double> Loc::read_doubles(const std::string& name, int rank, std::vector<hsize_t>& dims,
+                                      Id* keep_open) const {
+  return read_dataset<double>(name, NumberKind::kDouble, H5T_NATIVE_DOUBLE, rank, dims, keep_open);
+}
+
+std::vector<double> Loc::read_doubles1(const std::string& name) const {
+  std::vector<hsize_t> dims;
+  return read_dataset<double>(name, NumberKind::kDouble, H5T_NATIVE_DOUBLE, 1, dims, nullptr);
+}
+
+std::vector<int> Loc::read_ints1(const std::string& name) const {
+  std::vector<hsize_t> dims;
+  return read_dataset<int>(name, NumberKind::kInt, H5T_NATIVE_INT, 1, dims, nullptr);
+}
+
+// ===========================================================================
+// Loc: writing
+// ===========================================================================
+
+void Loc::write_string(const std::string& name, const std::string& value) const {
+  const std::string w = what_here() + " attribute " + name;
+  Id type = string_type(value.size() + 1, w);
+  Id space = make(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate", w);
+  Id a = make(H5Acreate2(id_, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+              "H5Acreate2", w);
+  std::vector<char> buf(value.size() + 1, '\0');
+  std::copy(value.begin(), value.end(), buf.begin());
+  check(H5Awrite(a.get(), type.get(), buf.data()), "H5Awrite", w);
+}
+
+void Loc::write_strings(const std::string& name, const std::vector<std::string>& values) const {
+  const std::string w = what_here() + " attribute " + name;
+  std::size_t len = 1;
+  for (const auto& v : values) len = std::max(len, v.size() + 1);
+  Id type = string_type(len, w);
+  const hsize_t dims[1] = {values.size()};
+  Id space = make(H5Screate_simple(1, dims, nullptr), H5Sclose, "H5Screate_simple", w);
+  Id a = make(H5Acreate2(id_, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+              "H5Acreate2", w);
+  std::vector<char> buf(std::max<std::size_t>(values.size(), 1) * len, '\0');
+  for (std::size_t i = 0; i < values.size(); ++i)
+    std::copy(values[i].begin(), values[i].end(), buf.begin() + static_cast<std::ptrdiff_t>(i * len));
+  check(H5Awrite(a.get(), type.get(), buf.data()), "H5Awrite", w);
+}
+
+void Loc::write_scalar(const std::string& name, hid_t file_type, hid_t mem_type, const void* value) const {
+  const std::string w = what_here() + " attribute " + name;
+  Id space = make(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate", w);
+  Id a = make(H5Acreate2(id_, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+              "H5Acreate2", w);
+  check(H5Awrite(a.get(), mem_type, value), "H5Awrite", w);
+}
+
+void Loc::write_double(const std::string& name, double v) const {
+  write_scalar(name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &v);
+}
+void Loc::write_int(const std::string& name, int v) const { write_scalar(name, H5T_STD_I32LE, H5T_NATIVE_INT, &v); }
+void Loc::write_long(const std::string& name, long v) const {
+  write_scalar(name, H5T_STD_I64LE, H5T_NATIVE_LONG, &v);
+}
+
+Id Loc::create_group(const std::string& name, hid_t gcpl) const {
+  return make(H5Gcreate2(id_, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), H5Gclose, "H5Gcreate2", what(name));
+}
+
+Id Loc::write_dataset(const std::string& name, hid_t file_type, hid_t mem_type, std::vector<hsize_t> dims,
+                      const void* data) const {
+  const std::string w = what(name);
+  Id space = make(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
+                  "H5Screate_simple", w);
+  Id d = make(H5Dcreate2(id_, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+              H5Dclose, "H5Dcreate2", w);
+  hsize_t total = 1;
+  for (const hsize_t n : dims) total *= n;
+  if (total > 0) check(H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "H5Dwrite", w);
+  return d;
+}
+
+Id Loc::write_doubles(const std::string& name, const std::vector<double>& v, std::vector<hsize_t> dims,
+                      const std::string& units) const {
+  Id d = write_dataset(name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, std::move(dims), v.data());
+  at(d, name).write_string("units", units);
+  return d;
+}
+
+Id Loc::write_doubles(const std::string& name, const std::vector<double>& v, std::vector<hsize_t> dims,
+                      const std::vector<std::string>& units) const {
+  Id d = write_dataset(name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, std::move(dims), v.data());
+  at(d, name).write_strings("units", units);
+  return d;
+}
+
+void Loc::write_ints(const std::string& name, const std::vector<int>& v, const std::string& units) const {
+  Id d = write_dataset(name, H5T_STD_I32LE, H5T_NATIVE_INT, {v.size()}, v.data());
+  at(d, name).write_string("units", units);
+}
+
+}  // namespace pztsim::output::h5
