@@ -53,15 +53,32 @@ int cmd_plot(const Args& a) {
   // hysteresis loops of open_loop runs (plot_hysteresis.py), or a frequency
   // response (plot_bode.py). Only step responses have cases to choose.
   const std::string kind = output::result_file_kind(in);
+  if (kind == "other") {
+    std::cerr << "pztsim plot: error: " << a.file
+              << " is not a run file of pztsim run nor a frequency response of pztsim bode: it is an HDF5 file "
+                 "with no /runs and no /bode group (docs/hdf5-format.md)\n";
+    return kExitUsage;
+  }
   std::string name = "plot_runs.py";
-  if (kind == "bode") {
-    name = "plot_bode.py";
-  } else if (kind == "runs") {
-    const auto runs = output::read_hdf5(in);
-    const bool open = !runs.empty() && std::all_of(runs.begin(), runs.end(), [](const output::RunRecord& r) {
-      return r.controller_type == "open_loop";
-    });
-    if (open) name = "plot_hysteresis.py";
+  // A run or bode file is read here first, whole: the reader checks every object the
+  // scripts draw (docs/hdf5-format.md, "What the reader checks"), so that a damaged
+  // file is reported by the object that is wrong, never as a Python traceback.
+  try {
+    if (kind == "bode") {
+      name = "plot_bode.py";
+      (void)output::read_bode_hdf5(in);
+      (void)output::read_file_info(in);
+    } else if (kind == "runs") {
+      const auto runs = output::read_hdf5(in);
+      (void)output::read_file_info(in);
+      const bool open = !runs.empty() && std::all_of(runs.begin(), runs.end(), [](const output::RunRecord& r) {
+        return r.controller_type == "open_loop";
+      });
+      if (open) name = "plot_hysteresis.py";
+    }
+  } catch (const output::OutputError& e) {
+    std::cerr << "pztsim plot: error: " << e.what() << "\n";
+    return kExitUsage;
   }
   if (name != "plot_runs.py" && !a.cases.empty()) {
     std::cerr << a.file << ": error: --cases chooses step-response cases; this file holds "
