@@ -300,6 +300,59 @@ TEST(Hdf5, RoundTripsEveryField) {
   EXPECT_EQ(open_hdf5_objects(), 0) << "the writer or the reader leaked HDF5 identifiers";
 }
 
+TEST(Hdf5, BodeFileRoundTrips) {
+  TempDir dir;
+  BodeRecord b;
+  b.input = "plant.u (m)";
+  b.output = "plant.y (m)";
+  b.operating_point = "rest: all states 0 at t = 0, modes at their initial values";
+  b.reference = "plant1";
+  b.linearized = {{1, 10, 100}, {0.2, -0.1, -3.0}, {-0.5, -5.0, -45.0}, {}, "numerical linearisation, 2 states"};
+  b.model1 = {{1, 10, 100}, {0.0, -0.2, -3.5}, {-0.4, -4.0, -40.0}, {}, "the paper's plant (1)"};
+  b.sweep = {{1, 50}, {0.19, -1.0}, {-0.6, -20.0}, {1e-4, 2e-4}, "simulated sine sweep"};
+  // In the order of the format's table, as the reader returns them.
+  b.numbers = {{"dc_gain_db", 0.2},
+               {"bandwidth_3db_hz", 95.5},
+               {"peak_db", 0.21},
+               {"peak_hz", 1.0},
+               {"max_db_linearized_vs_model1_to_2kHz", 0.5},
+               {"max_deg_linearized_vs_model1_to_1kHz", 5.0},
+               {"sweep_amplitude_m", 1e-7},
+               {"max_db_sweep_vs_linearized", 0.01},
+               {"max_deg_sweep_vs_linearized", 0.02},
+               {"max_sweep_residual", 2e-4}};
+  write_bode_hdf5(dir / "b.h5", sample_info(), b);
+  const BodeRecord back = read_bode_hdf5(dir / "b.h5");
+  EXPECT_EQ(back.input, b.input);
+  EXPECT_EQ(back.output, b.output);
+  EXPECT_EQ(back.operating_point, b.operating_point);
+  EXPECT_EQ(back.reference, "plant1");
+  EXPECT_EQ(back.numbers, b.numbers);
+  for (const auto& [got, want] : {std::pair{&back.linearized, &b.linearized}, std::pair{&back.model1, &b.model1},
+                                  std::pair{&back.sweep, &b.sweep}}) {
+    EXPECT_EQ(got->f_hz, want->f_hz);
+    EXPECT_EQ(got->mag_db, want->mag_db);
+    EXPECT_EQ(got->phase_deg, want->phase_deg);
+    EXPECT_EQ(got->residual, want->residual);
+    EXPECT_EQ(got->description, want->description);
+  }
+  EXPECT_EQ(open_hdf5_objects(), 0) << "the reader leaked HDF5 identifiers";
+  // Not a run file, and a run file is not a bode file: each names the group it misses.
+  try {
+    read_hdf5(dir / "b.h5");
+    ADD_FAILURE() << "read a bode file as runs";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/runs in '" + (dir / "b.h5").string() + "'"), std::string::npos) << e.what();
+  }
+  write_hdf5(dir / "r.h5", sample_info(), sample_runs());
+  try {
+    read_bode_hdf5(dir / "r.h5");
+    ADD_FAILURE() << "read a run file as a bode file";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/bode in '" + (dir / "r.h5").string() + "'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Hdf5, KeepsTheRunOrderNotTheNameOrder) {
   TempDir dir;
   auto runs = sample_runs();
