@@ -34,16 +34,18 @@ std::string num(double v) {
 }
 
 /// The numbers an object may hold: finite and within [lo, hi] (lo excluded when
-/// lo_open), or NaN where the format says so.
+/// lo_open; hi exceeded by at most `slack`, for sums that may round above it), or
+/// NaN where the format says so.
 struct Range {
   double lo = -kMaxMagnitude;
   double hi = kMaxMagnitude;
   bool nan = false;
   bool lo_open = false;
+  double slack = 0;
 
   bool holds(double v) const {
     if (std::isnan(v)) return nan;
-    return (lo_open ? v > lo : v >= lo) && v <= hi;
+    return (lo_open ? v > lo : v >= lo) && v <= hi + slack && std::abs(v) <= kMaxMagnitude;
   }
   std::string describe() const {
     std::string s = nan ? "NaN or a finite number" : "a finite number";
@@ -55,7 +57,7 @@ struct Range {
 
 Range any_finite() { return {}; }
 Range at_least(double lo) { return {lo, kMaxMagnitude, false, false}; }
-Range between(double lo, double hi) { return {lo, hi, false, false}; }
+Range between(double lo, double hi, double slack = 0) { return {lo, hi, false, false, slack}; }
 Range or_nan(Range r) {
   r.nan = true;
   return r;
@@ -299,7 +301,7 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     mt.settled = settled == 1;
     if (mt.settled && n == 0)
       throw OutputError(m.what_attr("settled") + " is 1, but the run has no samples");
-    const Range ts = mt.settled ? between(tr.t.front(), tr.t.back() + slack) : Range{0, 0, true, false};
+    const Range ts = mt.settled ? between(tr.t.front(), tr.t.back(), slack) : Range{0, 0, true, false};
     mt.settling_time_s = m.read_double("settling_time_s");
     if (!mt.settled && !std::isnan(mt.settling_time_s))
       throw OutputError(m.what_attr("settling_time_s") + " is " + num(mt.settling_time_s) +
@@ -315,7 +317,7 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
                            measured && rec.controller_type != "open_loop" ? nonneg : or_nan(nonneg));
     mt.iae = checked(m, "iae", m.read_double("iae"), measured && in_m ? nonneg : or_nan(nonneg));
     mt.peak_abs_u = checked(m, "peak_abs_u", m.read_double("peak_abs_u"), measured && in_m ? nonneg : or_nan(nonneg));
-    const Range time_on = or_nan(between(0, span + slack));
+    const Range time_on = or_nan(between(0, span, slack));
     mt.saturated_time_s = checked(m, "saturated_time_s", m.read_double("saturated_time_s"), time_on);
     const std::pair<const char*, double*> limits[] = {{"saturated_command_s", &mt.saturated_command_s},
                                                       {"saturated_dac_s", &mt.saturated_dac_s},

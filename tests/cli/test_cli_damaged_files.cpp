@@ -686,7 +686,9 @@ Tally exercise(const TempDir& dir, const fs::path& valid, const std::vector<Obje
       }
       ++n.mutations;
       const std::string what = o.key() + " " + name_of(m);
-      const auto r = run_pztsim("plot " + file.string() + " -o " + png.string(), dir);
+      // A hang is cut after 60 s (exit status 124) and fails the case.
+      const auto r = shell("timeout 60 " + std::string(PZTSIM_BINARY) + " plot " + file.string() + " -o " + png.string(),
+                           dir / "stderr.txt");
       EXPECT_EQ(r.err.find("HDF5-DIAG"), std::string::npos) << what << ": HDF5 printed its error stack\n" << r.err;
       EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << what << ": the script failed\n" << r.err;
       if (o.valid.count(m) != 0) {
