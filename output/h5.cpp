@@ -132,7 +132,8 @@ std::vector<std::string> Loc::read_strings(const std::string& name) const {
   if (H5Tget_class(type.get()) != H5T_STRING) throw OutputError(w + " is not a string");
   const int rank = H5Sget_simple_extent_ndims(space.get());
   if (rank < 0) fail("H5Sget_simple_extent_ndims", w);
-  if (rank > 1) throw OutputError(w + " has rank " + std::to_string(rank) + ", expected a string or a 1-D array of them");
+  if (rank > 1)
+    throw OutputError(w + " has rank " + std::to_string(rank) + ", expected a string or a 1-D array of them");
   std::vector<std::string> out;
   out.reserve(n);
   const htri_t vlen = H5Tis_variable_str(type.get());

@@ -379,7 +379,8 @@ FrequencyCurve read_curve(const Loc& bode, const std::string& name, bool with_re
   for (const auto& [col, v] : {std::pair<const char*, std::size_t>{"mag_db", out.mag_db.size()},
                                {"phase_deg", out.phase_deg.size()}})
     if (v != k) length_mismatch(c, col, v, c, "f", k, "entries");
-  if (with_residual && out.residual.size() != k) length_mismatch(c, "residual", out.residual.size(), c, "f", k, "entries");
+  if (with_residual && out.residual.size() != k)
+    length_mismatch(c, "residual", out.residual.size(), c, "f", k, "entries");
   if (k == 0) throw OutputError(c.what("f") + " is empty, expected at least one frequency");
   check_values(c, "f", out.f_hz, Range{0, kMaxMagnitude, false, true});
   for (std::size_t i = 1; i < k; ++i)

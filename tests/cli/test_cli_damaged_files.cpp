@@ -85,7 +85,8 @@ std::vector<Mut> mutations_of(Kind k) {
       return {M::kDelete, M::kAsInt, M::kAsString, M::kRankUp, M::kRankDown, M::kShorter,
               M::kEmpty,  M::kNaN,   M::kInf,      M::kNegInf, M::kHuge,     M::kNegHuge};
     case Kind::kInts:
-      return {M::kDelete, M::kAsFloat, M::kAsString, M::kRankUp, M::kRankDown, M::kShorter, M::kEmpty, M::kMin, M::kMax};
+      return {M::kDelete,  M::kAsFloat, M::kAsString, M::kRankUp, M::kRankDown,
+              M::kShorter, M::kEmpty,   M::kMin,      M::kMax};
     case Kind::kString: return {M::kDelete, M::kAsInt, M::kAsFloat, M::kTwoValues};
     case Kind::kStrings: return {M::kDelete, M::kAsInt, M::kAsFloat, M::kRankUp, M::kShorter};
     case Kind::kFloat:
@@ -687,8 +688,9 @@ Tally exercise(const TempDir& dir, const fs::path& valid, const std::vector<Obje
       ++n.mutations;
       const std::string what = o.key() + " " + name_of(m);
       // A hang is cut after 60 s (exit status 124) and fails the case.
-      const auto r = shell("timeout 60 " + std::string(PZTSIM_BINARY) + " plot " + file.string() + " -o " + png.string(),
-                           dir / "stderr.txt");
+      const auto r = shell(
+          "timeout 60 " + std::string(PZTSIM_BINARY) + " plot " + file.string() + " -o " + png.string(),
+          dir / "stderr.txt");
       EXPECT_EQ(r.err.find("HDF5-DIAG"), std::string::npos) << what << ": HDF5 printed its error stack\n" << r.err;
       EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << what << ": the script failed\n" << r.err;
       if (o.valid.count(m) != 0) {
