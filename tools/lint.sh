@@ -20,9 +20,9 @@ for f in "${files[@]}"; do [[ $f == *.cpp ]] && sources+=("$f"); done
 status=0
 start=$SECONDS
 if ! clang-format --dry-run --Werror "${files[@]}" 2>"$build/clang-format.log"; then
-  n=$(grep -c 'warning:' "$build/clang-format.log")
+  n=$(grep -c 'clang-format-violations' "$build/clang-format.log")
   head -n 60 "$build/clang-format.log"
-  echo "lint: clang-format: $n lines differ from .clang-format (fix: clang-format -i FILE)"
+  echo "lint: clang-format: $n places differ from .clang-format (fix: clang-format -i FILE)"
   status=1
 else
   echo "lint: clang-format: ${#files[@]} files ok"
