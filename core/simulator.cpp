@@ -10,6 +10,7 @@
 #include "core/cvode_integrator.hpp"
 #include "core/error.hpp"
 #include "core/hybrid_system.hpp"
+#include "core/interrupt.hpp"
 #include "core/odeint_integrator.hpp"
 
 namespace pztsim {
@@ -71,6 +72,8 @@ class Driver {
     restart();
 
     while (!same_instant(ctx_.t, t_end_) && ctx_.t < t_end_) {
+      // A safe point: nothing of this step is done yet.
+      throw_if_interrupted();
       double t_grid = static_cast<double>(j) * dt_;
       if (t_grid > t_end_ || same_instant(t_grid, t_end_)) t_grid = t_end_;
       const double t_tick = next_tick();

@@ -85,7 +85,9 @@ struct SimulationResult {
 };
 
 /// Runs the diagram from `ctx` (normally diagram.make_context()) to t_end.
-/// Throws SimulationError on solver failure or chattering (policy error).
+/// Throws SimulationError on solver failure or chattering (policy error), and
+/// Interrupted (core/interrupt.hpp) at the start of a step of its loop once SIGINT
+/// or SIGTERM has arrived (when the program installed the handlers).
 SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, double grid_dt,
                           const SolverOptions& options, Observer* observer = nullptr);
 
