@@ -11,6 +11,8 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/limiting_state.hpp"
+#include "core/text.hpp"
 
 namespace pztsim {
 namespace {
@@ -72,9 +74,12 @@ class CvodeIntegrator final : public Integrator {
         n_(system.size()),
         y_(n_, sun_.ctx),
         atol_(n_, sun_.ctx),
+        ele_(n_, sun_.ctx),
+        ewt_(n_, sun_.ctx),
         a_(n_, sun_.ctx),
         ls_(y_.v, a_.m, sun_.ctx),
-        cv_(sun_.ctx) {
+        cv_(sun_.ctx),
+        rtol_(options.rtol) {
     std::memset(y_.data(), 0, sizeof(double) * static_cast<std::size_t>(n_));
     const auto atol = system.abs_tolerances(options.atol_scale);
     std::memcpy(atol_.data(), atol.data(), sizeof(double) * atol.size());
@@ -114,7 +119,8 @@ class CvodeIntegrator final : public Integrator {
     }
     if (flag < 0)
       throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) + " s: " +
-                                CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_),
+                                CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_) +
+                                limiting_state(flag),
                             flag == CV_TOO_MUCH_WORK ? FailureReason::too_many_steps : FailureReason::solver_error);
     t_ = tret;
     std::memcpy(x, y_.data(), sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
@@ -164,6 +170,31 @@ class CvodeIntegrator final : public Integrator {
   }
 
  private:
+  /// For a failure of the error test or of its cost (too much work, repeated error
+  /// test or convergence failures, a tolerance below rounding): the state with the
+  /// largest weighted local error |e_i| w_i (core/limiting_state.hpp), with its value
+  /// at the failure and its atol; for a tolerance below rounding, the state with the
+  /// largest |y_i| w_i, whose tolerance is the furthest below the rounding of its
+  /// value. Empty for any other failure.
+  std::string limiting_state(int flag) {
+    const bool accuracy = flag == CV_TOO_MUCH_ACC;
+    if (!accuracy && flag != CV_TOO_MUCH_WORK && flag != CV_ERR_FAILURE && flag != CV_CONV_FAILURE) return "";
+    check(CVodeGetErrWeights(cv_.mem, ewt_.v), "CVodeGetErrWeights");
+    const double* e = y_.data();
+    if (!accuracy) {
+      check(CVodeGetEstLocalErrors(cv_.mem, ele_.v), "CVodeGetEstLocalErrors");
+      e = ele_.data();
+    }
+    const double* w = ewt_.data();
+    const int nx = sys_.diagram().num_states();
+    const int i = largest_weighted(e, w, nx);
+    if (i < 0) return "";
+    if (accuracy)
+      return "; the tolerance is below the rounding of " + limiting_state_text(sys_.diagram(), i, y_.data()[i], atol_.data()[i]) +
+             " (rtol = " + format_value(rtol_, 6) + ")";
+    return step_limit_note(sys_.diagram(), e, w, nx, i, y_.data()[i], atol_.data()[i]);
+  }
+
   static int f(double t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<CvodeIntegrator*>(user);
     try {
@@ -194,9 +225,11 @@ class CvodeIntegrator final : public Integrator {
   int n_;
   ContextHandle sun_;
   VectorHandle y_, atol_;
+  VectorHandle ele_, ewt_;  ///< estimated local errors and error weights, read on a failure
   MatrixHandle a_;
   LinSolHandle ls_;
   CvodeHandle cv_;
+  double rtol_;
   double t_ = 0.0;
   std::string error_;
   std::exception_ptr pending_exception_;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/limiting_state.hpp"
 
 namespace pztsim {
 namespace {
@@ -79,14 +80,22 @@ class OdeintIntegrator final : public Integrator {
       }
       if (++steps_here > options_.max_steps)
         throw SimulationError("odeint: more than " + std::to_string(options_.max_steps) +
-                              " steps before t = " + std::to_string(target) + " s",
+                                  " steps before t = " + std::to_string(target) + " s" + limiting_state(),
                               FailureReason::too_many_steps);
       auto sysfn = [this](const State& z, State& dz, double t) { this->rhs_scaled(z, dz, t); };
-      dense_->do_step(sysfn);
+      try {
+        dense_->do_step(sysfn);
+      } catch (const odeint::step_adjustment_error& e) {
+        // The controller found no step that meets the tolerances (500 tries).
+        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s: " + e.what() +
+                                  limiting_state(),
+                              FailureReason::solver_error);
+      }
       ++steps_;
       last_dt_ = dense_->current_time() - dense_->previous_time();
       if (!std::isfinite(dense_->current_time()) || dense_->current_time() <= t_cur)
-        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s", FailureReason::solver_error);
+        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s" + limiting_state(),
+                              FailureReason::solver_error);
     }
   }
 
@@ -98,6 +107,33 @@ class OdeintIntegrator final : public Integrator {
   }
 
  private:
+  /// The state that limits the step (core/limiting_state.hpp): one Dormand–Prince
+  /// step of the current step size from the current state gives the error estimate
+  /// e_i, weighted as Odeint's error checker does, w_i = 1 / (atol_scale + rtol
+  /// (|z_i| + h |ż_i|)) on the scaled states z_i = x_i / typical_i. Empty when the
+  /// estimate cannot be formed (the vector field fails there: that error is the one
+  /// reported by the step itself).
+  std::string limiting_state() {
+    const double t = dense_->current_time();
+    const double h = dense_->current_time_step();
+    const State z = dense_->current_state();
+    State dz(n_), z1(n_), dz1(n_), err(n_);
+    std::vector<double> w(n_);
+    try {
+      auto sysfn = [this](const State& zz, State& d, double tt) { this->rhs_scaled(zz, d, tt); };
+      rhs_scaled(z, dz, t);
+      Stepper().do_step(sysfn, z, dz, t, z1, dz1, h, err);
+    } catch (const std::exception&) {
+      return "";
+    }
+    for (int i = 0; i < n_; ++i)
+      w[i] = 1.0 / (options_.atol_scale + options_.rtol * (std::abs(z[i]) + std::abs(h) * std::abs(dz[i])));
+    const int i = largest_weighted(err.data(), w.data(), nx_);
+    if (i < 0) return "";
+    return step_limit_note(sys_.diagram(), err.data(), w.data(), nx_, i, z[i] * scale_[i],
+                           options_.atol_scale * scale_[i]);
+  }
+
   void rhs_scaled(const State& z, State& dz, double t) {
     for (int i = 0; i < n_; ++i) xt_[i] = z[i] * scale_[i];
     sys_.rhs(t, xt_.data(), dz.data());

@@ -9,6 +9,11 @@
 /// the stop time (a clock tick): the state at the tick comes from the dense output,
 /// and the simulator restarts the stepper there when the tick changes the field.
 /// Its purpose is an independent cross-check of the CVODE backend.
+///
+/// A failure (more than max_steps steps in an output interval, no step size that
+/// meets the tolerances) names the state with the largest weighted error estimate
+/// of a step of the current size from the current state, with its block, its value
+/// and its atol, as the CVODE backend does.
 
 #include <memory>
 
