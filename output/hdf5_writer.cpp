@@ -13,6 +13,7 @@
 #include <system_error>
 #include <utility>
 
+#include "core/interrupt.hpp"
 #include "pztsim/version.hpp"
 
 namespace pztsim::output {
@@ -640,9 +641,15 @@ void write_atomically(const std::filesystem::path& file, const FileInfo& info, c
       f.close_checked("H5Fclose", "'" + partial_s + "'");
     }
     fsync_file(partial);
+    // The last point at which an interrupt (SIGINT, SIGTERM) leaves no file.
+    throw_if_interrupted();
     std::error_code ec;
     std::filesystem::rename(partial, file, ec);
     if (ec) throw OutputError("rename to '" + file.string() + "' failed: " + ec.message());
+  } catch (const Interrupted&) {
+    std::error_code ec;
+    if (created) std::filesystem::remove(partial, ec);
+    throw;
   } catch (const std::exception& e) {
     if (created) {
       std::error_code ec;

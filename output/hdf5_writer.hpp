@@ -26,7 +26,8 @@ inline constexpr int kHdf5FormatVersion = 1;
 /// anything fails, the .partial file is removed, an existing `file` is left
 /// untouched, and OutputError is thrown naming the failing call (the HDF5
 /// function, or the check on a run's data) and the path. The parent
-/// directory must exist.
+/// directory must exist. Once SIGINT or SIGTERM has arrived (core/interrupt.hpp),
+/// the complete FILE.partial is removed instead of renamed and Interrupted is thrown.
 ///
 /// Each run is checked just before it is written: the trace columns must all
 /// have the same length N, t must be nondecreasing, x/xe must hold N·nx /
