@@ -8,9 +8,12 @@
 //   pztsim list
 //
 // Exit codes: 0 success; 1 when any run failed (the file is still written, with
-// each run's status); 2 for a usage or scenario error (nothing is written).
+// each run's status) or the output could not be written (nothing is written); 2 for
+// a usage or scenario error (nothing is written); 130 / 143 when interrupted by
+// SIGINT / SIGTERM (run and bode: no file is left half-written).
 
 #include <CLI/CLI.hpp>
+#include <hdf5.h>
 #include <algorithm>
 #include <iostream>
 #include <string>
@@ -18,6 +21,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "core/interrupt.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/block_factories.hpp"
 #include "scenarios/params.hpp"
@@ -56,6 +60,11 @@ int unknown_subcommand(const std::string& word, const std::vector<std::string>& 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // No HDF5 clean-up at exit: every file is closed by its owner before then, and
+  // after a failed H5Fclose (a full disk) HDF5 1.10 crashes in that clean-up
+  // (H5F__close_cb from H5_term_library) on the file it could not close. Must come
+  // before any other HDF5 call.
+  if (H5dont_atexit() < 0) std::cerr << "pztsim: warning: H5dont_atexit failed\n";
   CLI::App app{"pztsim: simulation of fast PZT nanopositioning control (nested switching control, PID, LQ)"};
   app.set_version_flag("--version", std::string("pztsim ") + kVersion);
   app.require_subcommand(1);
@@ -107,12 +116,18 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitUsage;
   }
   try {
+    // The commands that compute for long and write files stop at a safe point on
+    // SIGINT or SIGTERM and leave no partial file (core/interrupt.hpp).
+    if (run->parsed() || bode->parsed()) install_interrupt_handlers();
     if (run->parsed()) return cmd_run(a);
     if (design->parsed()) return cmd_design(a);
     if (bode->parsed()) return cmd_bode(a);
     if (plot->parsed()) return cmd_plot(a);
     if (validate->parsed()) return cmd_validate(a);
     if (list->parsed()) return cmd_list();
+  } catch (const Interrupted& e) {
+    std::cerr << "pztsim: interrupted by " << e.signal_name() << "; no output written\n";
+    return e.exit_status();
   } catch (const ScenarioError& e) {
     std::cerr << e.what() << "\n";
     return kExitUsage;
