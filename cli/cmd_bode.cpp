@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/output_path.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
 #include "pztsim/version.hpp"
@@ -45,7 +46,10 @@ int cmd_bode(const Args& a) {
     return true;
   };
   if (holds_runs()) return kExitUsage;
-  if (out.has_parent_path() && !fs::exists(out.parent_path())) fs::create_directories(out.parent_path());
+  if (const std::string why = prepare_output_directory(out); !why.empty()) {
+    std::cerr << out.string() << ": error: cannot write the output: " << why << "\n";
+    return kExitUsage;
+  }
   if (!a.quiet)
     std::cerr << "pztsim: bode of " << s.name << " (plant " << s.plant.type << "): linearised on "
               << s.bode.points << " points, " << s.bode.f_min << " ... " << s.bode.f_max << " Hz"
@@ -66,6 +70,8 @@ int cmd_bode(const Args& a) {
   std::cout << scenario::format_bode_summary(r.summary, s.bode);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " (" << wall << " s wall)\n";
+  if (const int status = interrupt_after_output(out.string() + (a.no_png ? "" : " (the PNG is not drawn)")))
+    return status;
   if (!a.no_png) {
     fs::path png = out;
     png.replace_extension(".png");

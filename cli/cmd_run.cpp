@@ -8,6 +8,8 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/output_path.hpp"
+#include "core/interrupt.hpp"
 #include "output/comparison.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
@@ -45,7 +47,10 @@ int cmd_run(const Args& a) {
                                  "not overwritten (give another -o, or remove it)\n";
     return kExitUsage;
   }
-  if (out.has_parent_path() && !fs::exists(out.parent_path())) fs::create_directories(out.parent_path());
+  if (const std::string why = prepare_output_directory(out); !why.empty()) {
+    std::cerr << out.string() << ": error: cannot write the output: " << why << "\n";
+    return kExitUsage;
+  }
 
   scenario::RunOptions opt;
   const auto total = s.controllers.size() * s.cases.size();
@@ -62,6 +67,8 @@ int cmd_run(const Args& a) {
     }
     // Failures and warnings are not progress: -q does not silence them.
     std::cerr << output::run_report(r);
+    // Between two runs: a safe point.
+    throw_if_interrupted();
   };
   const auto runs = scenario::run_all(s, opt);
 
@@ -88,6 +95,7 @@ int cmd_run(const Args& a) {
       std::cout << line;
     }
   if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " and " << csv.string() << "\n";
+  if (const int status = interrupt_after_output(out.string() + " and " + csv.string())) return status;
 
   bool failed = false;
   for (const auto& r : runs) failed |= r.status != "ok";

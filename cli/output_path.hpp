@@ -1,0 +1,48 @@
+#pragma once
+/// \file
+/// What the writing subcommands (run, bode) share about their output files: the
+/// directory is made ready before any work is done, and an interrupt that arrives
+/// after the files are complete is still reported.
+///
+/// An interrupt (SIGINT, SIGTERM; core/interrupt.hpp) before the output is complete
+/// unwinds as Interrupted, and main() reports "interrupted by SIG...; no output
+/// written". One that arrives after the last safe point (the HDF5 writer's check
+/// before its rename) finds the files complete: they stay, and the command still
+/// ends with 128 + the signal number, saying so (interrupt_after_output).
+
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <system_error>
+
+#include "core/interrupt.hpp"
+
+namespace pztsim::cli {
+
+/// Creates the directory of `out` (with its parents) when it does not exist. Returns
+/// the reason it cannot hold `out` — "'DIR' is not a directory", "cannot create the
+/// directory 'DIR': REASON" — or "" when it can. Checked before any run, so a bad
+/// -o costs no simulation time.
+inline std::string prepare_output_directory(const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  const fs::path dir = out.parent_path();
+  if (dir.empty()) return "";
+  std::error_code ec;
+  const fs::file_status st = fs::status(dir, ec);
+  if (fs::exists(st)) return fs::is_directory(st) ? "" : "'" + dir.string() + "' is not a directory";
+  fs::create_directories(dir, ec);
+  if (ec) return "cannot create the directory '" + dir.string() + "': " + ec.message();
+  return "";
+}
+
+/// 0 when no interrupt has arrived; otherwise reports that `written` (complete
+/// files) was written before the interrupt took effect and returns 128 + signal.
+inline int interrupt_after_output(const std::string& written) {
+  const int sig = interrupt_signal();
+  if (sig == 0) return 0;
+  std::cerr << "pztsim: interrupted by " << signal_name(sig) << " after the output was complete: " << written
+            << " written\n";
+  return 128 + sig;
+}
+
+}  // namespace pztsim::cli
