@@ -70,7 +70,7 @@ int cmd_bode(const Args& a) {
   std::cout << scenario::format_bode_summary(r.summary, s.bode);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " (" << wall << " s wall)\n";
-  if (const int status = interrupt_after_output(out.string() + (a.no_png ? "" : " (the PNG is not drawn)")))
+  if (const int status = interrupt_after_output(out.string() + " written" + (a.no_png ? "" : "; the PNG is not drawn")))
     return status;
   if (!a.no_png) {
     fs::path png = out;

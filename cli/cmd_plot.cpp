@@ -10,6 +10,7 @@
 #include <string>
 
 #include "cli/commands.hpp"
+#include "cli/output_path.hpp"
 #include "output/hdf5_reader.hpp"
 #include "output/result_kind.hpp"
 
@@ -76,6 +77,10 @@ int cmd_plot(const Args& a) {
     return kExitRunFailed;
   }
   const fs::path png = a.output.empty() ? fs::path(in).replace_extension(".png") : fs::path(a.output);
+  if (const std::string why = existing_output_directory_problem(png); !why.empty()) {
+    std::cerr << png.string() << ": error: cannot write the plot: " << why << "\n";
+    return kExitUsage;
+  }
   std::string cmd = std::string(kPython) + " " + shell_quoted(script.string()) + " " + shell_quoted(in.string()) +
                     " -o " + shell_quoted(png.string());
   if (name == "plot_runs.py") cmd += " --prog " + shell_quoted("pztsim plot");

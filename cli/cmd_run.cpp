@@ -95,7 +95,7 @@ int cmd_run(const Args& a) {
       std::cout << line;
     }
   if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " and " << csv.string() << "\n";
-  if (const int status = interrupt_after_output(out.string() + " and " + csv.string())) return status;
+  if (const int status = interrupt_after_output(out.string() + " and " + csv.string() + " written")) return status;
 
   bool failed = false;
   for (const auto& r : runs) failed |= r.status != "ok";

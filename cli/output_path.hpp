@@ -35,13 +35,26 @@ inline std::string prepare_output_directory(const std::filesystem::path& out) {
   return "";
 }
 
-/// 0 when no interrupt has arrived; otherwise reports that `written` (complete
-/// files) was written before the interrupt took effect and returns 128 + signal.
-inline int interrupt_after_output(const std::string& written) {
+/// For a command that does not create directories (plot): the reason the directory
+/// of `out` cannot hold it — "the directory 'DIR' does not exist", "'DIR' is not a
+/// directory" — or "" when it can.
+inline std::string existing_output_directory_problem(const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  const fs::path dir = out.parent_path();
+  if (dir.empty()) return "";
+  std::error_code ec;
+  const fs::file_status st = fs::status(dir, ec);
+  if (!fs::exists(st)) return "the directory '" + dir.string() + "' does not exist";
+  return fs::is_directory(st) ? "" : "'" + dir.string() + "' is not a directory";
+}
+
+/// 0 when no interrupt has arrived; otherwise reports `what` (the complete files
+/// written before the interrupt took effect, and what is left undone) and returns
+/// 128 + the signal number.
+inline int interrupt_after_output(const std::string& what) {
   const int sig = interrupt_signal();
   if (sig == 0) return 0;
-  std::cerr << "pztsim: interrupted by " << signal_name(sig) << " after the output was complete: " << written
-            << " written\n";
+  std::cerr << "pztsim: interrupted by " << signal_name(sig) << " after the output was complete: " << what << "\n";
   return 128 + sig;
 }
 
