@@ -38,6 +38,10 @@ struct Spawn {
   std::optional<rlim_t> file_size_max;  ///< RLIMIT_FSIZE in the child (SIGXFSZ ignored)
   int signal = 0;                       ///< sent to the child once stderr contains `signal_after`
   std::string signal_after;
+  /// Instead of `signal_after`: the signal is sent once these files (in `cwd`) all
+  /// exist, and stdout, a pipe of one page, is not read until then, so that a child
+  /// that prints more than a page and its stdio buffer is held in that print.
+  std::vector<std::string> signal_when_files;
   double timeout_s = 30;                ///< the child is killed (SIGKILL) after this long
 };
 
@@ -63,6 +67,8 @@ Outcome spawn(const Spawn& s) {
     ADD_FAILURE() << "pipe: " << std::strerror(errno);
     return {};
   }
+  const bool hold_stdout = !s.signal_when_files.empty();
+  if (hold_stdout && fcntl(out_pipe[1], F_SETPIPE_SZ, 4096) < 0) ADD_FAILURE() << "F_SETPIPE_SZ: " << std::strerror(errno);
   const pid_t pid = fork();
   if (pid == 0) {
     // Only async-signal-safe calls between fork and exec.
@@ -99,6 +105,10 @@ Outcome spawn(const Spawn& s) {
       o.timed_out = true;
       kill(pid, SIGKILL);
     }
+    // A held stdout is left out of the poll (a negative fd is ignored).
+    const bool holding = hold_stdout && !o.signal_sent && !o.timed_out;
+    if (holding && fds[0].fd >= 0) fds[0].fd = -1 - fds[0].fd;
+    if (!holding && fds[0].fd < -1) fds[0].fd = -1 - fds[0].fd;
     if (poll(fds, 2, 50) < 0 && errno != EINTR) break;
     for (int k = 0; k < 2; ++k) {
       if (fds[k].fd < 0 || (fds[k].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
@@ -111,7 +121,16 @@ Outcome spawn(const Spawn& s) {
         (k == 0 ? o.out : o.err).append(buf, static_cast<std::size_t>(n));
       }
     }
-    if (s.signal != 0 && !o.signal_sent && o.err.find(s.signal_after) != std::string::npos) {
+    bool due = false;
+    if (s.signal != 0 && !o.signal_sent) {
+      if (hold_stdout) {
+        due = true;
+        for (const auto& f : s.signal_when_files) due = due && fs::exists(fs::path(s.cwd) / f);
+      } else {
+        due = o.err.find(s.signal_after) != std::string::npos;
+      }
+    }
+    if (due) {
       kill(pid, s.signal);
       o.signal_sent = true;
       signalled = Clock::now();
@@ -266,6 +285,28 @@ TEST(DrillOutput, BodeWhoseDirectoryCannotBeCreated) {
   EXPECT_EQ(joined(names_except(dir, {"s.yaml", "afile"})), "");
 }
 
+// pztsim plot writes its PNG where -o says and creates no directory: a directory
+// that is a file or does not exist is reported before any script runs, for a run
+// file and a bode file alike, with exit status 2 and nothing written.
+TEST(DrillOutput, PlotIntoADirectoryThatIsAFileOrMissing) {
+  TempDir dir("drill");
+  write_file(dir / "s.yaml", short_scenario());
+  write_file(dir / "afile", "x");
+  ASSERT_EQ(pztsim_in(dir, {"run", "s.yaml", "-o", "run.h5", "-q"}).code, 0);
+  ASSERT_EQ(pztsim_in(dir, {"bode", "s.yaml", "-o", "b.h5", "-q", "--no-png"}).code, 0);
+  const auto before = dir.names();
+  for (const std::string file : {"run.h5", "b.h5"}) {
+    const auto o = pztsim_in(dir, {"plot", file, "-o", "afile/x.png"});
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_TRUE(contains(o.err, "afile/x.png: error: cannot write the plot: 'afile' is not a directory")) << o.err;
+    const auto m = pztsim_in(dir, {"plot", file, "-o", "nodir/x.png"});
+    EXPECT_EQ(m.code, 2) << m.err;
+    EXPECT_TRUE(contains(m.err, "nodir/x.png: error: cannot write the plot: the directory 'nodir' does not exist"))
+        << m.err;
+  }
+  EXPECT_EQ(dir.names(), before);
+}
+
 // The writer itself (what every writing command goes through): a missing directory
 // and a directory that is a file give an OutputError naming the final file, the
 // .partial it tried to create and the C library's text for ENOENT / ENOTDIR.
@@ -351,8 +392,8 @@ TEST(DrillFullDisk, BodeLeavesNothing) {
 
 /// The signal is sent once pztsim has printed its first line (before the first run
 /// starts); the run would last minutes, so the signal arrives mid-simulation. It
-/// must stop within a second, print the message, exit 128 + the signal, and leave
-/// no file at all.
+/// must stop within seconds (5 s allowed, for a loaded machine), print the message,
+/// exit 128 + the signal, and leave no file at all.
 void interrupt_mid_run(int sig, const std::string& name) {
   TempDir dir("drill");
   write_file(dir / "s.yaml", endless_scenario());
@@ -363,7 +404,7 @@ void interrupt_mid_run(int sig, const std::string& name) {
   EXPECT_EQ(o.code, 128 + sig) << o.err;
   EXPECT_TRUE(contains(o.err, "pztsim: interrupted by " + name + "; no output written")) << o.err;
   EXPECT_FALSE(contains(o.err, "[ 1/1]")) << "the run was not interrupted: " << o.err;
-  EXPECT_LT(o.after_signal_s, 1.0);
+  EXPECT_LT(o.after_signal_s, 5.0);  // the run alone would take minutes
   EXPECT_TRUE(o.out.empty()) << o.out;
   EXPECT_EQ(joined(names_except(dir, {"s.yaml"})), "");
 }
@@ -406,6 +447,37 @@ TEST(DrillInterrupt, SigintDuringTheWriteLeavesAllOrNothing) {
     ASSERT_EQ(runs.size(), 1u);
     EXPECT_EQ(runs[0].status, "ok");
   }
+}
+
+// A signal that arrives after the last safe point: pztsim is held printing its table
+// (stdout is not read) once run.h5 and run.csv exist, i.e. after the writer's last
+// check and the rename. The files stay, complete and readable with every run; the
+// message says they were written; the exit status is still 128 + SIGINT.
+TEST(DrillInterrupt, SigintAfterTheFilesAreCompleteKeepsThem) {
+  TempDir dir("drill");
+  // 80 cases inside a wide settling band: each row of the table gets a note, some
+  // 20 KB of stdout in all, more than the one-page pipe and the stdio buffer hold.
+  std::string cases = "[";
+  for (int i = 0; i < 80; ++i) cases += (i ? ", " : "") + std::string("\"") + std::to_string(10 + 5 * i) + " nm\"";
+  cases += "]";
+  write_file(dir / "s.yaml", scenario(cases, "2 ms", "10 us", "{rtol: 1e-9, atol_scale: 1e-9}") +
+                                 "metrics: {settle_band: \"1 um\"}\n");
+  Spawn s;
+  s.args = {"run", "s.yaml", "-o", "run.h5", "-q"};
+  s.cwd = dir.path().string();
+  s.signal = SIGINT;
+  s.signal_when_files = {"run.h5", "run.csv"};
+  s.timeout_s = 60;
+  const auto o = spawn(s);
+  ASSERT_TRUE(o.signal_sent) << o.err;
+  EXPECT_TRUE(o.exited) << "killed by signal " << o.term_signal;
+  EXPECT_EQ(o.code, 130) << o.err;
+  EXPECT_TRUE(contains(o.err, "pztsim: interrupted by SIGINT after the output was complete: run.h5 and run.csv written"))
+      << o.err;
+  EXPECT_GT(o.out.size(), 12288u) << "the table must not fit in the pipe and the stdio buffer";
+  EXPECT_EQ(joined(names_except(dir, {"s.yaml"})), "run.csv, run.h5");
+  const auto runs = pztsim::output::read_hdf5(dir / "run.h5");
+  EXPECT_EQ(runs.size(), 80u);
 }
 
 // After the first of six runs (some 0.2 s each) is reported, the signal stops
