@@ -217,7 +217,7 @@ AnalysisPorts add_plant_for_analysis(const Scenario& s, Diagram& dg) {
   return {plant.in_block, plant.in_port, chain ? plant.meas_block : plant.y_block, chain ? "y_analog" : plant.y_port};
 }
 
-SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m) {
+PlantAtRest linearize_plant_at_rest(const Scenario& s) {
   Diagram dg;
   dg.add(std::make_shared<Sine>("cmd", SineParams{0.0, 0.0, 1.0, 0.0, "m"}));
   const AnalysisPorts ports = add_plant_for_analysis(s, dg);
@@ -225,8 +225,12 @@ SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m) {
   dg.finalize();
   LinearizeOptions lo;
   lo.input_typical = 1e-6;
-  const LinearModel lin =
-      linearize(dg, dg.make_context(), dg.signal("cmd", "y"), dg.signal(ports.out_block, ports.out_port), lo);
+  const SignalRef out = dg.signal(ports.out_block, ports.out_port);
+  return {ports, out, linearize(dg, dg.make_context(), dg.signal("cmd", "y"), out, lo)};
+}
+
+SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m) {
+  const LinearModel lin = linearize_plant_at_rest(s).model;
   const double g0 = lin.response(0.0).real();
   std::vector<double> w;
   std::vector<std::complex<double>> g;

@@ -14,6 +14,7 @@
 #include "controllers/nsc_design.hpp"
 #include "controllers/state_observer.hpp"
 #include "core/diagram.hpp"
+#include "core/linearize.hpp"
 #include "output/run_record.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -60,6 +61,18 @@ struct AnalysisPorts {
   std::string in_block, in_port, out_block, out_port;
 };
 AnalysisPorts add_plant_for_analysis(const Scenario& s, Diagram& dg);
+
+/// The plant alone linearised at rest (core/linearize: all states 0 at t = 0, modes at
+/// their initial values; input_typical 1e-6 m) from its command input (m) to the
+/// measured position of add_plant_for_analysis. The diagram is a zero sine "cmd"
+/// driving the plant; `output` is the position's SignalRef in it, and so in every
+/// diagram built the same way (add the "cmd" sine, then add_plant_for_analysis).
+struct PlantAtRest {
+  AnalysisPorts ports;
+  SignalRef output;
+  LinearModel model;
+};
+PlantAtRest linearize_plant_at_rest(const Scenario& s);
 
 /// The second-order design model fitted to the scenario's plant (design_model.fit:
 /// plant): the plant linearised at rest from its command input (m) to what the

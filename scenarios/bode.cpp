@@ -169,15 +169,10 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
   auto& rec = out.record;
 
   // Linearised at rest.
-  Diagram dg;
-  dg.add(std::make_shared<Sine>("cmd", SineParams{0.0, 0.0, 1.0, 0.0, "m"}));
-  const AnalysisPorts ports = add_plant_for_analysis(s, dg);
-  dg.connect("cmd", "y", ports.in_block, ports.in_port);
-  dg.finalize();
-  LinearizeOptions lo;
-  lo.input_typical = 1e-6;
-  const SignalRef out_ref = dg.signal(ports.out_block, ports.out_port);
-  const LinearModel lin = linearize(dg, dg.make_context(), dg.signal("cmd", "y"), out_ref, lo);
+  const PlantAtRest at_rest = linearize_plant_at_rest(s);
+  const AnalysisPorts& ports = at_rest.ports;
+  const SignalRef out_ref = at_rest.output;
+  const LinearModel& lin = at_rest.model;
   const std::vector<double> f = log_spaced_frequencies(b.f_min, b.f_max, b.points);
   std::vector<std::complex<double>> g;
   for (double fi : f) g.push_back(lin.response(2 * kPi * fi));
