@@ -2,49 +2,22 @@
 
 #include <cmath>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
 namespace pztsim {
 
-namespace {
-
-[[noreturn]] void reject(const std::string& who, const char* param, double value, const char* unit,
-                         const std::string& rule) {
-  std::string msg = who;
-  msg.append(": parameter ").append(param).append(" = ").append(format_value(value));
-  if (unit[0] != '\0') msg.append(" ").append(unit);
-  msg.append(" violates ").append(rule);
-  throw SimulationError(msg);
-}
-
-}  // namespace
-
 void validate(const HysteresisCompensatorParams& p, const std::string& who) {
-  // The model's rules are those of bouc_wen_pzt: let that block check them and
-  // report its finding as a parameter of this block ("model.<name> = ...").
-  try {
-    const BoucWenPzt probe("model", p.model);
-    (void)probe;
-  } catch (const SimulationError& e) {
-    const std::string inner = e.what();
-    const std::string marker = "'model': ";
-    const auto at = inner.find(marker);
-    std::string msg = who;
-    if (at == std::string::npos) {
-      msg.append(": Bouc-Wen model rejected: ").append(inner);
-    } else {
-      msg.append(": parameter model.").append(inner.substr(at + marker.size()));
-    }
-    throw SimulationError(msg);
-  }
+  // The model's rules are those of bouc_wen_pzt, reported as parameters "model.<name>".
+  validate_bouc_wen(p.model, who, "model.");
   if (!(p.amp_gain > 0.0) || !std::isfinite(p.amp_gain))
-    reject(who, "amp_gain", p.amp_gain, "V/V", "amp_gain > 0 (finite)");
+    throw_violation(who, "amp_gain", p.amp_gain, "V/V", "amp_gain > 0 (finite)");
   if (!(p.h_typical > 0.0) || !std::isfinite(p.h_typical))
-    reject(who, "h_typical", p.h_typical, "m", "h_typical > 0 (finite)");
+    throw_violation(who, "h_typical", p.h_typical, "m", "h_typical > 0 (finite)");
   const double hb = BoucWenPzt::h_bound(p.model);
   if (!std::isfinite(p.h0) || !(std::abs(p.h0) <= hb))
-    reject(who, "h0", p.h0, "m",
+    throw_violation(who, "h0", p.h0, "m",
            "|h0| <= (alpha d/(beta + gamma))^(1/n) = " + format_value(hb) + " m (finite)");
 }
 

@@ -2,36 +2,24 @@
 
 #include <cmath>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
 namespace pztsim {
 
-namespace {
-
-void require(bool ok, const std::string& who, const char* param, double value, const char* unit, const char* rule) {
-  if (ok && std::isfinite(value)) return;
-  std::string msg = who;
-  msg.append(": parameter ").append(param).append(" = ").append(format_value(value));
-  if (unit[0] != '\0') msg.append(" ").append(unit);
-  msg.append(" violates ").append(rule);
-  throw SimulationError(msg);
-}
-
-}  // namespace
-
 void validate(const IrcParams& p, const std::string& who) {
-  require(p.k_dc > 0.0, who, "k_dc", p.k_dc, "m/V", "k_dc > 0 (finite)");
-  require(p.d_f > 1.0, who, "d_f", p.d_f, "", "d_f > 1 (finite): the feedthrough must exceed the DC gain");
-  require(p.k > 0.0, who, "k", p.k, "V/(m*s)", "k > 0 (finite)");
-  require(p.u_typical > 0.0, who, "u_typical", p.u_typical, "V", "u_typical > 0 (finite)");
+  require_finite(p.k_dc > 0.0, who, "k_dc", p.k_dc, "m/V", "k_dc > 0 (finite)");
+  require_finite(p.d_f > 1.0, who, "d_f", p.d_f, "", "d_f > 1 (finite): the feedthrough must exceed the DC gain");
+  require_finite(p.k > 0.0, who, "k", p.k, "V/(m*s)", "k > 0 (finite)");
+  require_finite(p.u_typical > 0.0, who, "u_typical", p.u_typical, "V", "u_typical > 0 (finite)");
 }
 
 IrcDesign irc_design(double k_dc, double omega1, double d_f) {
   const std::string who = "irc_design";
-  require(k_dc > 0.0, who, "k_dc", k_dc, "m/V", "k_dc > 0 (finite)");
-  require(omega1 > 0.0, who, "omega1", omega1, "rad/s", "omega1 > 0 (finite)");
-  require(d_f > 1.0, who, "d_f", d_f, "", "d_f > 1 (finite): the feedthrough must exceed the DC gain");
+  require_finite(k_dc > 0.0, who, "k_dc", k_dc, "m/V", "k_dc > 0 (finite)");
+  require_finite(omega1 > 0.0, who, "omega1", omega1, "rad/s", "omega1 > 0 (finite)");
+  require_finite(d_f > 1.0, who, "d_f", d_f, "", "d_f > 1 (finite): the feedthrough must exceed the DC gain");
   IrcDesign r;
   const double w = omega1, z = w * std::sqrt(1.0 - 1.0 / d_f);
   r.omega_z = z;

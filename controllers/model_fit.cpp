@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
@@ -15,7 +16,7 @@ SecondOrderFit fit_second_order(const std::vector<double>& omega, const std::vec
     throw DesignError("fit_second_order: needs at least 2 frequency points (and as many responses), got " +
                       std::to_string(omega.size()) + " and " + std::to_string(g.size()));
   if (!std::isfinite(g0) || g0 == 0.0)
-    throw DesignError("fit_second_order: DC gain G0 = " + format_value(g0) + " violates G0 != 0 (finite)");
+    throw_violation<DesignError>("fit_second_order", "g0", g0, "", "g0 != 0 (finite; the DC gain G0)");
   const std::size_t n = omega.size();
   for (std::size_t k = 0; k < n; ++k)
     if (!(omega[k] > 0) || !std::isfinite(omega[k]) || !std::isfinite(g[k].real()) || !std::isfinite(g[k].imag()) ||

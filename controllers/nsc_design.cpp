@@ -11,6 +11,7 @@
 
 #include "controllers/care.hpp"
 #include "controllers/nsc_closed_form.hpp"
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
@@ -156,21 +157,23 @@ MatrixXd pole_placement_Q(const CompanionData& c, double b, double omega, double
     if (violations) violations->push_back(message);
   };
   if (!std::isfinite(omega) || !(omega > 0.0)) {
-    throw DesignError("omega = " + num(omega) + " rad/s must be finite and > 0", "omega");
+    throw DesignError(violation_message("", "omega", value_text(omega, "rad/s"), "omega > 0 (finite)"), "omega");
   }
   if (!(omega > std::sqrt(std::abs(c.a1)))) {
-    violated("omega = " + num(omega) + " violates (39): omega > sqrt|a1| = " +
-                 num(std::sqrt(std::abs(c.a1))) + " (q1 of (37) is <= 0)",
+    violated(violation_message("", "omega", value_text(omega, "rad/s"),
+                               "(39): omega > sqrt|a1| = " + value_text(std::sqrt(std::abs(c.a1)), "rad/s") +
+                                   " (q1 of (37) is <= 0)"),
              "omega");
   }
   const double bound = closed_form::eq40_zeta_squared_bound(omega, c.a1, c.a2);
   if (!std::isfinite(zeta) || !(zeta > 0.0) || !(zeta <= 1.0)) {
-    throw DesignError("zeta = " + num(zeta) + " violates (40): 0 < zeta <= 1 required", "zeta");
+    throw DesignError(violation_message("", "zeta", value_text(zeta), "(40): 0 < zeta <= 1"), "zeta");
   }
   if (!(zeta * zeta > bound)) {
-    violated("zeta = " + num(zeta) + " violates (40): zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
-                 num(bound) + " (zeta^2 = " + num(zeta * zeta) + ", omega = " + num(omega) +
-                 "; q2 of (38) is <= 0)",
+    violated(violation_message("", "zeta", value_text(zeta),
+                               "(40): zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " + value_text(bound) +
+                                   " (zeta^2 = " + value_text(zeta * zeta) + ", omega = " +
+                                   value_text(omega, "rad/s") + "; q2 of (38) is <= 0)"),
              "zeta");
   }
   MatrixXd Q = MatrixXd::Zero(2, 2);
@@ -317,18 +320,18 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   const VectorXd& Bt = model.B;
 
   if (!std::isfinite(u_bar) || !(u_bar > 0.0)) {
-    throw DesignError("u_bar = " + num(u_bar) + " m: the input saturation level must be > 0");
+    throw DesignError(violation_message("", "u_bar", value_text(u_bar, "m"),
+                                        "u_bar > 0 (finite; the input saturation level)"));
   }
   if (!std::isfinite(y_r)) throw DesignError("step y_r = " + num(y_r) + " is not finite");
   if (!std::isfinite(spec.r) || !(spec.r > 0.0)) {
-    throw DesignError("r = " + num(spec.r) + " must be > 0");
+    throw DesignError(violation_message("", "r", value_text(spec.r), "r > 0 (finite)"));
   }
   if (!(spec.rho_margin >= 0.0) || !std::isfinite(spec.rho_margin)) {
-    throw DesignError("rho_margin = " + num(spec.rho_margin) + " must be >= 0");
+    throw DesignError(violation_message("", "rho_margin", value_text(spec.rho_margin), "rho_margin >= 0 (finite)"));
   }
   if (spec.interim_count < 0) {
-    throw DesignError("interim_count = " + std::to_string(spec.interim_count) +
-                      " must be >= 0");
+    throw DesignError(violation_message("", "interim_count", std::to_string(spec.interim_count), "interim_count >= 0"));
   }
   if (spec.interim_count > 0 && !spec.interim_rho.empty()) {
     throw DesignError("give either interim_rho or interim_count, not both");
@@ -383,15 +386,17 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   if (spec.increase_omega) {
     if (!from_omega) throw DesignError("increase_omega needs omega/zeta, not an explicit Q", "increase_omega");
     if (!(spec.omega_growth > 1.0) || !std::isfinite(spec.omega_growth)) {
-      throw DesignError("omega_growth = " + num(spec.omega_growth) + " must be > 1", "increase_omega");
+      throw DesignError(violation_message("", "omega_growth", value_text(spec.omega_growth), "omega_growth > 1 (finite)"),
+                        "increase_omega");
     }
     if (spec.omega_max_iterations < 0) {
-      throw DesignError("omega_max_iterations = " + std::to_string(spec.omega_max_iterations) +
-                        " must be >= 0", "increase_omega");
+      throw DesignError(violation_message("", "omega_max_iterations", std::to_string(spec.omega_max_iterations),
+                                          "omega_max_iterations >= 0"),
+                        "increase_omega");
     }
   }
   if (spec.rho_n && !(std::isfinite(*spec.rho_n) && *spec.rho_n > 0.0)) {
-    throw DesignError("rho_n = " + num(*spec.rho_n) + " must be finite and > 0", "rho_n");
+    throw DesignError(violation_message("", "rho_n", value_text(*spec.rho_n), "rho_n > 0 (finite)"), "rho_n");
   }
 
   std::vector<double> residuals;

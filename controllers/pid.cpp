@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 #include "models/saturation.hpp"
@@ -38,30 +39,24 @@ PidConfig paper_pid53() {
 Pid::Pid(std::string name, PidConfig config) : Block(std::move(name)), cfg_(config) {
   const bool aw = cfg_.anti_windup != AntiWindup::None;
   const std::string who = std::string(aw ? "pid_aw" : "pid") + " block '" + this->name() + "'";
-  const auto require = [&](bool ok, const char* param, double value, const std::string& unit,
-                           const std::string& rule) {
-    if (!ok)
-      throw SimulationError(who + ": parameter " + param + " = " + num(value) + (unit.empty() ? "" : " " + unit) +
-                            " violates " + rule);
-  };
-  require(std::isfinite(cfg_.kp) && cfg_.kp >= 0.0, "kp", cfg_.kp, "", "kp >= 0 (finite)");
-  require(std::isfinite(cfg_.ki) && cfg_.ki >= 0.0, "ki", cfg_.ki, "1/s", "ki >= 0 (finite)");
-  require(std::isfinite(cfg_.kd) && cfg_.kd >= 0.0, "kd", cfg_.kd, "s", "kd >= 0 (finite)");
-  require(std::isfinite(cfg_.tf) && cfg_.tf >= 0.0, "tf", cfg_.tf, "s", "tf >= 0 (finite)");
-  if (cfg_.kd > 0.0) require(cfg_.tf > 0.0, "tf", cfg_.tf, "s", "tf > 0 when kd > 0 (kd = " + num(cfg_.kd) + " s)");
-  require(std::isfinite(cfg_.error_typical) && cfg_.error_typical > 0.0, "error_typical", cfg_.error_typical, "m",
+  require(std::isfinite(cfg_.kp) && cfg_.kp >= 0.0, who, "kp", cfg_.kp, "", "kp >= 0 (finite)");
+  require(std::isfinite(cfg_.ki) && cfg_.ki >= 0.0, who, "ki", cfg_.ki, "1/s", "ki >= 0 (finite)");
+  require(std::isfinite(cfg_.kd) && cfg_.kd >= 0.0, who, "kd", cfg_.kd, "s", "kd >= 0 (finite)");
+  require(std::isfinite(cfg_.tf) && cfg_.tf >= 0.0, who, "tf", cfg_.tf, "s", "tf >= 0 (finite)");
+  if (cfg_.kd > 0.0) require(cfg_.tf > 0.0, who, "tf", cfg_.tf, "s", "tf > 0 when kd > 0 (kd = " + num(cfg_.kd) + " s)");
+  require(std::isfinite(cfg_.error_typical) && cfg_.error_typical > 0.0, who, "error_typical", cfg_.error_typical, "m",
           "error_typical > 0");
   if (!continuous())
-    require(std::isfinite(cfg_.ts) && cfg_.ts > 0.0, "ts", cfg_.ts, "s", "ts > 0 for sampled timing");
+    require(std::isfinite(cfg_.ts) && cfg_.ts > 0.0, who, "ts", cfg_.ts, "s", "ts > 0 for sampled timing");
   if (aw) {
-    require(cfg_.ki > 0.0, "ki", cfg_.ki, "1/s",
+    require(cfg_.ki > 0.0, who, "ki", cfg_.ki, "1/s",
             std::string("ki > 0 for pid_aw (") + aw_name(cfg_.anti_windup) + " acts on the integral)");
-    require(std::isfinite(cfg_.u_bar) && cfg_.u_bar > 0.0, "u_bar", cfg_.u_bar, "m", "u_bar > 0 for pid_aw");
+    require(std::isfinite(cfg_.u_bar) && cfg_.u_bar > 0.0, who, "u_bar", cfg_.u_bar, "m", "u_bar > 0 for pid_aw");
     if (cfg_.anti_windup == AntiWindup::BackCalculation) {
-      require(std::isfinite(cfg_.tracking_time) && cfg_.tracking_time > 0.0, "tracking_time", cfg_.tracking_time,
+      require(std::isfinite(cfg_.tracking_time) && cfg_.tracking_time > 0.0, who, "tracking_time", cfg_.tracking_time,
               "s", "tracking_time > 0 for back_calculation");
       if (!continuous())
-        require(cfg_.tracking_time > 0.5 * cfg_.ts, "tracking_time", cfg_.tracking_time, "s",
+        require(cfg_.tracking_time > 0.5 * cfg_.ts, who, "tracking_time", cfg_.tracking_time, "s",
                 "tracking_time > ts/2 = " + num(0.5 * cfg_.ts) +
                     " s for sampled back_calculation (forward Euler of the tracking loop)");
     }

@@ -3,40 +3,26 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
 namespace pztsim {
 
-namespace {
-
-std::string num(double v) { return format_value(v); }
-
-}  // namespace
-
 void validate(const PrecompensatorParams& p, const std::string& who) {
-  const auto require = [&](bool ok, const char* param, double value, const char* unit, const char* rule) {
-    if (ok && std::isfinite(value)) return;
-    std::string msg = who;
-    msg.append(": parameter ").append(param).append(" = ").append(num(value));
-    if (unit[0] != '\0') msg.append(" ").append(unit);
-    msg.append(" violates ").append(rule);
-    throw SimulationError(msg);
-  };
-  require(p.k_i > 0.0, "k_i", p.k_i, "1/s", "k_i > 0 (finite)");
-  require(p.tau_a > 0.0, "tau_a", p.tau_a, "s", "tau_a > 0 (finite)");
-  require(p.k_p_hat > 0.0, "k_p_hat", p.k_p_hat, "m/V", "k_p_hat > 0 (finite)");
-  require(p.omega_n > 0.0, "omega_n", p.omega_n, "rad/s", "omega_n > 0 (finite)");
-  require(p.zeta_z >= 0.0, "zeta_z", p.zeta_z, "", "zeta_z >= 0 (finite)");
-  require(p.omega_p > 0.0, "omega_p", p.omega_p, "rad/s", "omega_p > 0 (finite)");
-  require(p.zeta_p > 0.0, "zeta_p", p.zeta_p, "", "zeta_p > 0 (finite)");
-  require(p.error_typical > 0.0, "error_typical", p.error_typical, "m", "error_typical > 0 (finite)");
+  require_finite(p.k_i > 0.0, who, "k_i", p.k_i, "1/s", "k_i > 0 (finite)");
+  require_finite(p.tau_a > 0.0, who, "tau_a", p.tau_a, "s", "tau_a > 0 (finite)");
+  require_finite(p.k_p_hat > 0.0, who, "k_p_hat", p.k_p_hat, "m/V", "k_p_hat > 0 (finite)");
+  require_finite(p.omega_n > 0.0, who, "omega_n", p.omega_n, "rad/s", "omega_n > 0 (finite)");
+  require_finite(p.zeta_z >= 0.0, who, "zeta_z", p.zeta_z, "", "zeta_z >= 0 (finite)");
+  require_finite(p.omega_p > 0.0, who, "omega_p", p.omega_p, "rad/s", "omega_p > 0 (finite)");
+  require_finite(p.zeta_p > 0.0, who, "zeta_p", p.zeta_p, "", "zeta_p > 0 (finite)");
+  require_finite(p.error_typical > 0.0, who, "error_typical", p.error_typical, "m", "error_typical > 0 (finite)");
 }
 
 std::pair<double, double> notch_poles_from_lags(double tau_1, double tau_f) {
-  if (!(tau_1 > 0.0) || !(tau_f > 0.0) || !std::isfinite(tau_1) || !std::isfinite(tau_f))
-    throw SimulationError("notch_poles_from_lags: tau_1 = " + num(tau_1) + " s, tau_f = " + num(tau_f) +
-                          " s violate tau > 0 (finite)");
+  require_finite(tau_1 > 0.0, "notch_poles_from_lags", "tau_1", tau_1, "s", "tau_1 > 0 (finite)");
+  require_finite(tau_f > 0.0, "notch_poles_from_lags", "tau_f", tau_f, "s", "tau_f > 0 (finite)");
   const double wp = 1.0 / std::sqrt(tau_1 * tau_f);
   return {wp, wp * (tau_1 + tau_f) / 2.0};
 }

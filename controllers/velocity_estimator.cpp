@@ -3,18 +3,16 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 
 namespace pztsim {
 
 VelocityEstimator::VelocityEstimator(std::string name, double cutoff_hz, double sample_period)
     : Block(std::move(name)), fc_(cutoff_hz), ts_(sample_period) {
-  if (!(fc_ > 0) || !std::isfinite(fc_))
-    throw SimulationError("velocity estimator '" + this->name() + "': cutoff = " + std::to_string(fc_) +
-                          " Hz violates cutoff > 0 (finite)");
-  if (!(ts_ >= 0) || !std::isfinite(ts_))
-    throw SimulationError("velocity estimator '" + this->name() + "': sample period = " +
-                          std::to_string(ts_) + " s violates period >= 0 (finite; 0 = continuous)");
+  const std::string who = "velocity_estimator block '" + this->name() + "'";
+  require_finite(fc_ > 0.0, who, "cutoff", fc_, "Hz", "cutoff > 0 (finite)");
+  require_finite(ts_ >= 0.0, who, "sample_period", ts_, "s", "sample_period >= 0 (finite; 0 = continuous)");
   tau_ = 1.0 / (2.0 * std::numbers::pi * fc_);
   alpha_ = ts_ > 0 ? 1.0 - std::exp(-ts_ / tau_) : 0.0;
   declare_input({"y", 1, "m"});

@@ -5,9 +5,10 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
-#include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace pztsim {
 
@@ -16,15 +17,8 @@ namespace {
 /// Upper bound on the output-grid points of one frequency's run.
 constexpr double kMaxGridPoints = 1e9;
 
-std::string number(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
-
 [[noreturn]] void reject(const std::string& option, const std::string& value, const std::string& rule) {
-  throw SimulationError("sine_sweep: " + option + " = " + value + " violates " + rule);
+  throw_violation("sine_sweep", option, value, rule);
 }
 
 /// Records one scalar signal on the grid points j_first … j_first + n − 1 of step dt.
@@ -77,13 +71,12 @@ double settle_period_count(const SweepOptions& o, double f) {
 
 Fundamental extract_fundamental(std::span<const double> samples, int samples_per_period) {
   if (samples_per_period < 3)
-    throw SimulationError("extract_fundamental: samples_per_period = " + std::to_string(samples_per_period) +
-                          " violates samples_per_period >= 3");
+    throw_violation("extract_fundamental", "samples_per_period", samples_per_period, "", "samples_per_period >= 3");
   const auto p = static_cast<std::size_t>(samples_per_period);
   if (samples.empty() || samples.size() % p != 0)
-    throw SimulationError("extract_fundamental: " + std::to_string(samples.size()) +
-                          " samples violate 'a positive multiple of samples_per_period = " +
-                          std::to_string(samples_per_period) + "' (whole periods)");
+    throw_violation("extract_fundamental", "samples", std::to_string(samples.size()) + " values",
+                    "a positive multiple of samples_per_period = " + std::to_string(samples_per_period) +
+                        " values (whole periods)");
   std::vector<double> s(p), c(p);
   for (std::size_t k = 0; k < p; ++k) {
     const double theta = 2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(p);
@@ -120,14 +113,14 @@ void validate_sweep_options(const SweepOptions& o) {
   for (std::size_t i = 0; i < o.frequencies_hz.size(); ++i) {
     const double f = o.frequencies_hz[i];
     if (!(std::isfinite(f) && f > 0.0))
-      reject("frequencies_hz[" + std::to_string(i) + "]", number(f) + " Hz", "frequency > 0 (finite)");
+      reject("frequencies_hz[" + std::to_string(i) + "]", value_text(f, "Hz"), "frequency > 0 (finite)");
   }
   if (!(std::isfinite(o.amplitude) && o.amplitude != 0.0))
-    reject("amplitude", number(o.amplitude) + " " + o.drive_unit, "amplitude != 0 (finite)");
-  if (!std::isfinite(o.offset)) reject("offset", number(o.offset) + " " + o.drive_unit, "offset finite");
+    reject("amplitude", value_text(o.amplitude, o.drive_unit), "amplitude != 0 (finite)");
+  if (!std::isfinite(o.offset)) reject("offset", value_text(o.offset, o.drive_unit), "offset finite");
   if (o.settle_periods < 1) reject("settle_periods", std::to_string(o.settle_periods), "settle_periods >= 1");
   if (!(std::isfinite(o.settle_time_min_s) && o.settle_time_min_s >= 0.0))
-    reject("settle_time_min_s", number(o.settle_time_min_s) + " s", "settle_time_min_s >= 0 (finite)");
+    reject("settle_time_min_s", value_text(o.settle_time_min_s, "s"), "settle_time_min_s >= 0 (finite)");
   if (o.measure_periods < 1) reject("measure_periods", std::to_string(o.measure_periods), "measure_periods >= 1");
   if (o.samples_per_period < 8)
     reject("samples_per_period", std::to_string(o.samples_per_period), "samples_per_period >= 8");
@@ -148,12 +141,12 @@ std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& o
   points.reserve(total);
   for (std::size_t i = 0; i < total; ++i) {
     const double f = options.frequencies_hz[i];
-    const std::string where = "sine_sweep: at f = " + number(f) + " Hz: ";
+    const std::string where = "sine_sweep: at f = " + format_value(f) + " Hz: ";
     const double k = settle_period_count(options, f);
     const double grid_points = (k + m) * p;
     if (!(grid_points <= kMaxGridPoints))
-      throw SimulationError(where + "the run needs " + number(k + m) + " periods of " + number(p) +
-                            " samples, more than " + number(kMaxGridPoints) +
+      throw SimulationError(where + "the run needs " + format_value(k + m) + " periods of " + format_value(p) +
+                            " samples, more than " + format_value(kMaxGridPoints) +
                             " grid points; lower settle_time_min_s or samples_per_period");
     const double dt = 1.0 / (f * p);
     const auto j_first = static_cast<std::int64_t>(k * p);
@@ -184,7 +177,7 @@ std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& o
     }
     if (const auto missing = recorder.first_missing(); missing >= 0)
       throw SimulationError(where + "no sample was recorded at t = " +
-                            number(static_cast<double>(j_first + missing) * dt) + " s");
+                            format_value(static_cast<double>(j_first + missing) * dt) + " s");
 
     const Fundamental fund = extract_fundamental(recorder.values(), options.samples_per_period);
     SweepPoint pt;
@@ -210,13 +203,10 @@ std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& o
 }
 
 std::vector<double> log_spaced_frequencies(double f_min, double f_max, int count) {
-  if (!(std::isfinite(f_min) && f_min > 0.0))
-    throw SimulationError("log_spaced_frequencies: f_min = " + number(f_min) + " Hz violates f_min > 0 (finite)");
-  if (!(std::isfinite(f_max) && f_max >= f_min))
-    throw SimulationError("log_spaced_frequencies: f_max = " + number(f_max) +
-                          " Hz violates f_max >= f_min = " + number(f_min) + " Hz (finite)");
-  if (count < 1)
-    throw SimulationError("log_spaced_frequencies: count = " + std::to_string(count) + " violates count >= 1");
+  const char* who = "log_spaced_frequencies";
+  require_finite(f_min > 0.0, who, "f_min", f_min, "Hz", "f_min > 0 (finite)");
+  require_finite(f_max >= f_min, who, "f_max", f_max, "Hz", "f_max >= f_min = " + value_text(f_min, "Hz") + " (finite)");
+  require(count >= 1, who, "count", count, "", "count >= 1");
   std::vector<double> f(static_cast<std::size_t>(count));
   if (count == 1) {
     f[0] = f_min;

@@ -53,8 +53,8 @@
 /// re-crossed within a period (a saturation hit by a sine, a diagram with no continuous
 /// states at all) is not stepped over by the root finder.
 ///
-/// Errors: bad options throw SimulationError "sine_sweep: OPTION = VALUE violates
-/// RULE"; a failure while simulating one frequency is rethrown as SimulationError
+/// Errors: bad options throw SimulationError "sine_sweep: parameter OPTION = VALUE
+/// violates RULE" (core/checks.hpp); a failure while simulating one frequency is rethrown as SimulationError
 /// prefixed with "sine_sweep: at f = F Hz: ".
 
 #include <complex>

@@ -2,32 +2,22 @@
 
 #include <cmath>
 #include <numbers>
-#include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 
 namespace pztsim {
 
 namespace {
 
-[[noreturn]] void reject(const std::string& block, const std::string& what, const std::string& rule) {
-  throw SimulationError("amplifier block '" + block + "': " + what + " violates " + rule);
+std::string who_of(const std::string& block) { return "amplifier block '" + block + "'"; }
+
+void check_positive(const std::string& block, const char* name, double value, const char* unit) {
+  require_finite(value > 0.0, who_of(block), name, value, unit, std::string(name) + " > 0 (finite)");
 }
 
-std::string value_text(const char* name, double value, const char* unit) {
-  std::ostringstream os;
-  os.precision(12);
-  os << name << " = " << value << " " << unit;
-  return os.str();
-}
-
-void require_positive(const std::string& block, const char* name, double value, const char* unit) {
-  if (!(std::isfinite(value) && value > 0.0))
-    reject(block, value_text(name, value, unit), std::string(name) + " > 0 (finite)");
-}
-
-void require_finite(const std::string& block, const char* name, double value, const char* unit) {
-  if (!std::isfinite(value)) reject(block, value_text(name, value, unit), std::string(name) + " finite");
+void check_finite(const std::string& block, const char* name, double value, const char* unit) {
+  require_finite(true, who_of(block), name, value, unit, std::string(name) + " finite");
 }
 
 int mode_of(ConstVec d) { return static_cast<int>(d[0]); }
@@ -36,24 +26,23 @@ int mode_of(ConstVec d) { return static_cast<int>(d[0]); }
 
 Amplifier::Amplifier(std::string name, AmplifierParams p) : Block(std::move(name)), p_(p) {
   const std::string& n = this->name();
-  require_positive(n, "gain", p.gain, "V/V");
-  require_positive(n, "f_bw", p.f_bw, "Hz");
-  require_positive(n, "i_max", p.i_max, "A");
-  require_positive(n, "c_p", p.c_p, "F");
-  require_finite(n, "v_min", p.v_min, "V");
-  require_finite(n, "v_max", p.v_max, "V");
-  require_finite(n, "v0", p.v0, "V");
-  if (!(p.v_min < p.v_max))
-    reject(n, value_text("v_min", p.v_min, "V") + ", " + value_text("v_max", p.v_max, "V"),
-           "v_min < v_max");
-  if (!(p.v0 >= p.v_min && p.v0 <= p.v_max))
-    reject(n, value_text("v0", p.v0, "V"), "v_min <= v0 <= v_max");
+  check_positive(n, "gain", p.gain, "V/V");
+  check_positive(n, "f_bw", p.f_bw, "Hz");
+  check_positive(n, "i_max", p.i_max, "A");
+  check_positive(n, "c_p", p.c_p, "F");
+  check_finite(n, "v_min", p.v_min, "V");
+  check_finite(n, "v_max", p.v_max, "V");
+  check_finite(n, "v0", p.v0, "V");
+  require(p.v_min < p.v_max, who_of(n), "v_min", p.v_min, "V", "v_min < v_max (v_max = " + value_text(p.v_max, "V") + ")");
+  require(p.v0 >= p.v_min && p.v0 <= p.v_max, who_of(n), "v0", p.v0, "V",
+          "v_min <= v0 <= v_max (v_min = " + value_text(p.v_min, "V") + ", v_max = " + value_text(p.v_max, "V") + ")");
   tau_ = 1.0 / (2.0 * std::numbers::pi * p.f_bw);
   slew_ = p.i_max / p.c_p;
   if (!(std::isfinite(tau_) && tau_ > 0.0 && std::isfinite(slew_) && slew_ > 0.0 &&
         std::isfinite(tau_ * slew_) && tau_ * slew_ > 0.0))
-    reject(n, value_text("tau", tau_, "s") + ", " + value_text("slew", slew_, "V/s"),
-           "finite positive tau = 1/(2 pi f_bw) and slew = i_max/c_p");
+    throw_violation(who_of(n), "f_bw", value_text(p.f_bw, "Hz") + " (tau = " + value_text(tau_, "s") + ", slew = " +
+                                         value_text(slew_, "V/s") + ")",
+                    "finite positive tau = 1/(2 pi f_bw) and slew = i_max/c_p");
 
   declare_state({"v", "V", 10.0, p.v0});
   declare_discrete({"mode", "", 0.0});

@@ -1,49 +1,33 @@
 #include "models/bouc_wen.hpp"
 
 #include <cmath>
-#include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 
 namespace pztsim {
 
-namespace {
-
-[[noreturn]] void reject(const std::string& block, const std::string& what, double value,
-                         const std::string& rule) {
-  std::ostringstream os;
-  os.precision(12);
-  os << "bouc_wen_pzt block '" << block << "': " << what << " = " << value << " violates "
-     << rule;
-  throw SimulationError(os.str());
+void validate_bouc_wen(const BoucWenParams& p, const std::string& who, const std::string& key_prefix) {
+  const auto key = [&](const char* name) { return key_prefix + name; };
+  const struct {
+    const char* name;
+    double value;
+    const char* unit;
+  } all[] = {{"d", p.d, "m/V"}, {"alpha", p.alpha, ""}, {"beta", p.beta, "1/V"}, {"gamma", p.gamma, "1/V"},
+             {"n", p.n, ""}};
+  for (const auto& e : all)
+    require(std::isfinite(e.value), who, key(e.name), e.value, e.unit, std::string(e.name) + " finite");
+  require(p.d > 0.0, who, key("d"), p.d, "m/V", "d > 0");
+  require(p.alpha > 0.0, who, key("alpha"), p.alpha, "", "alpha > 0");
+  require(p.n >= 1.0, who, key("n"), p.n, "", "n >= 1");
+  require(p.beta + p.gamma > 0.0, who, key("beta"), p.beta, "1/V",
+          "beta + gamma > 0 (gamma = " + value_text(p.gamma, "1/V") + ")");
+  require(p.beta >= std::abs(p.gamma), who, key("beta"), p.beta, "1/V",
+          "beta >= |gamma| (gamma = " + value_text(p.gamma, "1/V") + ")");
 }
-
-void validate(const std::string& block, const BoucWenParams& p) {
-  const std::pair<const char*, double> all[] = {
-      {"d", p.d}, {"alpha", p.alpha}, {"beta", p.beta}, {"gamma", p.gamma}, {"n", p.n}};
-  for (const auto& [name, v] : all)
-    if (!std::isfinite(v)) reject(block, name, v, std::string(name) + " finite");
-  if (!(p.d > 0.0)) reject(block, "d", p.d, "d > 0");
-  if (!(p.alpha > 0.0)) reject(block, "alpha", p.alpha, "alpha > 0");
-  if (!(p.n >= 1.0)) reject(block, "n", p.n, "n >= 1");
-  if (!(p.beta + p.gamma > 0.0)) {
-    std::ostringstream rule;
-    rule.precision(12);
-    rule << "beta + gamma > 0 (beta = " << p.beta << ", gamma = " << p.gamma << ")";
-    reject(block, "beta + gamma", p.beta + p.gamma, rule.str());
-  }
-  if (!(p.beta >= std::abs(p.gamma))) {
-    std::ostringstream rule;
-    rule.precision(12);
-    rule << "beta >= |gamma| (gamma = " << p.gamma << ")";
-    reject(block, "beta", p.beta, rule.str());
-  }
-}
-
-}  // namespace
 
 BoucWenPzt::BoucWenPzt(std::string name, BoucWenParams p) : Block(std::move(name)), p_(p) {
-  validate(this->name(), p_);
+  validate_bouc_wen(p_, "bouc_wen_pzt block '" + this->name() + "'");
   declare_state({"h", "m", 1e-6, 0.0});
   declare_discrete({"dir", "", 1.0});
   declare_input({"v", 1, "V"});

@@ -60,6 +60,11 @@ struct BoucWenParams {
   double n = 1.0;       ///< 1, smoothness exponent (n ≥ 1)
 };
 
+/// Checks the parameters: all finite, d > 0, α > 0, n ≥ 1, β + γ > 0 and β ≥ |γ|.
+/// Throws SimulationError "WHO: parameter PREFIXKEY = VALUE UNIT violates RULE"
+/// (core/checks.hpp; the hysteresis compensator passes the prefix "model.").
+void validate_bouc_wen(const BoucWenParams& p, const std::string& who, const std::string& key_prefix = "");
+
 /// Block kind "bouc_wen_pzt".
 ///   inputs:   "v" (V) drive voltage; "vdot" (V/s) its exact time derivative
 ///   outputs:  "x" (m) free stroke x_p = d·V − h; "h" (m) hysteretic state
@@ -71,7 +76,8 @@ struct BoucWenParams {
 class BoucWenPzt : public Block {
  public:
   /// Throws SimulationError naming the parameter, its value and the violated rule
-  /// unless all parameters are finite, d > 0, α > 0, n ≥ 1, β + γ > 0 and β ≥ |γ|.
+  /// unless all parameters are finite, d > 0, α > 0, n ≥ 1, β + γ > 0 and β ≥ |γ|
+  /// (validate_bouc_wen with who = "bouc_wen_pzt block 'NAME'").
   BoucWenPzt(std::string name, BoucWenParams p);
 
   std::string kind() const override { return "bouc_wen_pzt"; }

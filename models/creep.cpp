@@ -5,30 +5,20 @@
 #include <numbers>
 #include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
 namespace pztsim {
 
-namespace {
-
-std::string num(double v) { return format_value(v); }
-
-}  // namespace
-
 std::vector<CreepElement> log_law_elements(double gamma_per_decade, double t_min, double t_max,
                                            int per_decade) {
   const std::string who = "log_law_elements";
   const double g = gamma_per_decade;
-  if (!(std::isfinite(g) && g >= 0.0))
-    throw SimulationError(who + ": gamma_per_decade = " + num(g) + " violates gamma_per_decade >= 0 (finite)");
-  if (!(std::isfinite(t_min) && t_min > 0.0))
-    throw SimulationError(who + ": t_min = " + num(t_min) + " violates t_min > 0 s (finite)");
-  if (!(std::isfinite(t_max) && t_max > t_min))
-    throw SimulationError(who + ": t_max = " + num(t_max) + " violates t_max > t_min = " + num(t_min) +
-                          " s (finite)");
-  if (per_decade < 1)
-    throw SimulationError(who + ": per_decade = " + std::to_string(per_decade) + " violates per_decade >= 1");
+  require_finite(g >= 0.0, who, "gamma_per_decade", g, "", "gamma_per_decade >= 0 (finite)");
+  require_finite(t_min > 0.0, who, "t_min", t_min, "s", "t_min > 0 (finite)");
+  require_finite(t_max > t_min, who, "t_max", t_max, "s", "t_max > t_min = " + value_text(t_min, "s") + " (finite)");
+  require(per_decade >= 1, who, "per_decade", per_decade, "", "per_decade >= 1");
   const double tau_a = t_min * std::exp(std::numbers::egamma);
   const double tau_b = 3.0 * t_max;
   const double decades = std::log10(tau_b / tau_a);  // > 0: tau_b / tau_a = 3 t_max / (1.78 t_min) > 1.68
@@ -46,15 +36,12 @@ std::vector<CreepElement> log_law_elements(double gamma_per_decade, double t_min
 
 void validate_creep(const CreepParams& p, const std::string& who) {
   if (!(std::isfinite(p.typical) && p.typical > 0.0))
-    throw SimulationError(who + ": typical = " + num(p.typical) + " violates typical > 0 m (finite)");
+    throw_violation(who, "typical", p.typical, "m", "typical > 0 (finite)");
   for (std::size_t k = 0; k < p.elements.size(); ++k) {
     const auto& e = p.elements[k];
-    const auto fail = [&](const std::string& key, double value, const std::string& rule) {
-      throw SimulationError(who + ": element " + std::to_string(k + 1) + ": " + key + " = " + num(value) +
-                            " violates " + rule);
-    };
-    if (!(std::isfinite(e.tau) && e.tau > 0.0)) fail("tau", e.tau, "tau > 0 s (finite)");
-    if (!(std::isfinite(e.weight) && e.weight >= 0.0)) fail("w", e.weight, "w >= 0 (finite)");
+    const std::string element = who + ": element " + std::to_string(k + 1);
+    require_finite(e.tau > 0.0, element, "tau", e.tau, "s", "tau > 0 (finite)");
+    require_finite(e.weight >= 0.0, element, "w", e.weight, "", "w >= 0 (finite)");
   }
 }
 

@@ -55,7 +55,8 @@ struct CreepParams {
 };
 
 /// Checks every element: τ > 0 and w ≥ 0, finite; typical > 0. No element is allowed
-/// (the block is then y = x). Throws SimulationError "WHO: element K: KEY = VALUE violates RULE".
+/// (the block is then y = x). Throws SimulationError
+/// "WHO: element K: parameter KEY = VALUE UNIT violates RULE" (core/checks.hpp).
 void validate_creep(const CreepParams& p, const std::string& who);
 
 /// (A, B, C, D): A = diag(−1/τ_k), B = [w_k/τ_k], C = [1 … 1], D = [1]; states z_k.

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 
 namespace pztsim {
@@ -12,12 +12,7 @@ namespace converter_detail {
 
 void reject(const std::string& what, const std::string& block, const std::string& param, double value,
             const std::string& unit, const std::string& rule) {
-  std::ostringstream os;
-  os.precision(12);
-  os << what << " block '" << block << "': " << param << " = " << value;
-  if (!unit.empty()) os << ' ' << unit;
-  os << " violates " << rule;
-  throw SimulationError(os.str());
+  throw_violation(what + " block '" + block + "'", param, value, unit, rule);
 }
 
 void require_positive(const std::string& what, const std::string& block, const std::string& param,
@@ -52,12 +47,8 @@ void require_range_order(const std::string& what, const std::string& block, cons
   require_finite(what, block, lo_name, lo, unit);
   require_finite(what, block, hi_name, hi, unit);
   if (!(lo < hi)) {
-    std::ostringstream os;
-    os.precision(12);
-    os << hi;
     std::string rule = lo_name;
-    rule.append(" < ").append(hi_name).append(" (").append(hi_name).append(" = ").append(os.str());
-    if (!unit.empty()) rule.append(" ").append(unit);
+    rule.append(" < ").append(hi_name).append(" (").append(hi_name).append(" = ").append(value_text(hi, unit));
     rule.append(")");
     reject(what, block, lo_name, lo, unit, rule);
   }

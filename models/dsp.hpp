@@ -111,8 +111,8 @@ class DspDac : public Block {
 };
 
 namespace converter_detail {
-/// Shared validation: throws SimulationError "<what> block '<name>': <param> = <value>
-/// <unit> violates <rule>".
+/// Shared validation: throws SimulationError "<what> block '<name>': parameter <param> =
+/// <value> <unit> violates <rule>" (core/checks.hpp).
 [[noreturn]] void reject(const std::string& what, const std::string& block, const std::string& param,
                          double value, const std::string& unit, const std::string& rule);
 void require_positive(const std::string& what, const std::string& block, const std::string& param,

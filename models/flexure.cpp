@@ -4,14 +4,13 @@
 #include <numbers>
 #include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
 namespace pztsim {
 
 namespace {
-
-std::string num(double v) { return format_value(v); }
 
 double omega(const FlexureMode& m) { return 2.0 * std::numbers::pi * m.frequency_hz; }
 
@@ -20,16 +19,13 @@ double omega(const FlexureMode& m) { return 2.0 * std::numbers::pi * m.frequency
 void validate_flexure(const FlexureParams& p, const std::string& who) {
   if (p.modes.empty()) throw SimulationError(who + ": modes: at least one mode is required (got none)");
   if (!(std::isfinite(p.typical) && p.typical > 0.0))
-    throw SimulationError(who + ": typical = " + num(p.typical) + " violates typical > 0 m (finite)");
+    throw_violation(who, "typical", p.typical, "m", "typical > 0 (finite)");
   for (std::size_t i = 0; i < p.modes.size(); ++i) {
     const auto& m = p.modes[i];
-    const auto fail = [&](const std::string& key, double value, const std::string& rule) {
-      throw SimulationError(who + ": mode " + std::to_string(i + 1) + ": " + key + " = " + num(value) +
-                            " violates " + rule);
-    };
-    if (!(std::isfinite(m.frequency_hz) && m.frequency_hz > 0.0)) fail("f", m.frequency_hz, "f > 0 Hz (finite)");
-    if (!(std::isfinite(m.damping) && m.damping > 0.0)) fail("zeta", m.damping, "zeta > 0 (finite)");
-    if (!std::isfinite(m.gain)) fail("g", m.gain, "g finite");
+    const std::string mode = who + ": mode " + std::to_string(i + 1);
+    require_finite(m.frequency_hz > 0.0, mode, "f", m.frequency_hz, "Hz", "f > 0 (finite)");
+    require_finite(m.damping > 0.0, mode, "zeta", m.damping, "", "zeta > 0 (finite)");
+    require_finite(true, mode, "g", m.gain, "", "g finite");
   }
 }
 

@@ -36,7 +36,8 @@ struct FlexureParams {
 };
 
 /// Checks the parameters: at least one mode; per mode f > 0, ζ > 0, g finite (all
-/// finite); typical > 0. Throws SimulationError "WHO: mode I: KEY = VALUE violates RULE".
+/// finite); typical > 0. Throws SimulationError
+/// "WHO: mode I: parameter KEY = VALUE UNIT violates RULE" (core/checks.hpp).
 void validate_flexure(const FlexureParams& p, const std::string& who);
 
 /// (A, B, C, D) of the realisation above, state order [q1, v1, q2, v2, ...], one input

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 
@@ -10,22 +11,16 @@ namespace pztsim {
 
 namespace {
 
-std::string num(double v) { return format_value(v); }
-
-void require(bool ok, const std::string& who, const std::string& what, double value, const std::string& rule) {
-  if (!ok) throw SimulationError(who + ": " + what + " = " + num(value) + " violates " + rule);
-}
-
 void check_taus(const std::string& who, double tau0, double tau1) {
-  require(std::isfinite(tau0) && tau0 > 0.0, who, "tau0", tau0, "tau0 > 0 s (finite)");
-  require(std::isfinite(tau1) && tau1 > 0.0, who, "tau1", tau1, "tau1 > 0 s (finite)");
+  require_finite(tau0 > 0.0, who, "tau0", tau0, "s", "tau0 > 0 (finite)");
+  require_finite(tau1 > 0.0, who, "tau1", tau1, "s", "tau1 > 0 (finite)");
 }
 
 void check_model35(const std::string& who, double a1, double a2, double b) {
-  require(std::isfinite(a1), who, "a1", a1, "a1 finite");
-  require(std::isfinite(a2), who, "a2", a2, "a2 finite");
-  require(std::isfinite(b) && b > 0.0, who, "b_tilde", b,
-          "b_tilde > 0 (positive-gain form; the paper's -b_tilde sign is flipped, see paper_plants.hpp)");
+  require_finite(true, who, "a1", a1, "1/s^2", "a1 finite");
+  require_finite(true, who, "a2", a2, "1/s", "a2 finite");
+  require_finite(b > 0.0, who, "b_tilde", b, "1/s^2",
+                 "b_tilde > 0 (positive-gain form; the paper's -b_tilde sign is flipped, see paper_plants.hpp)");
 }
 
 }  // namespace

@@ -1,21 +1,15 @@
 #include "models/saturation.hpp"
 
 #include <cmath>
-#include <sstream>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 
 namespace pztsim {
 
 Saturation::Saturation(std::string name, double u_bar, std::string unit)
     : Block(std::move(name)), u_bar_(u_bar) {
-  if (!(std::isfinite(u_bar) && u_bar > 0.0)) {
-    std::ostringstream os;
-    os.precision(12);
-    os << "saturation block '" << this->name() << "': u_bar = " << u_bar << " " << unit
-       << " violates u_bar > 0 (finite)";
-    throw SimulationError(os.str());
-  }
+  require_finite(u_bar > 0.0, "saturation block '" + this->name() + "'", "u_bar", u_bar, unit, "u_bar > 0 (finite)");
   declare_discrete({"mode", "", 0.0});
   declare_input({"u", 1, unit});
   declare_output({"y", 1, unit});

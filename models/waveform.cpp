@@ -3,15 +3,17 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/checks.hpp"
 #include "core/error.hpp"
 
 namespace pztsim {
 
 Sine::Sine(std::string name, SineParams p) : Block(std::move(name)), p_(std::move(p)) {
-  if (!(p_.frequency_hz > 0) || !std::isfinite(p_.frequency_hz) || !std::isfinite(p_.offset) ||
-      !std::isfinite(p_.amplitude) || !std::isfinite(p_.phase))
-    throw SimulationError("sine block '" + this->name() + "': frequency = " + std::to_string(p_.frequency_hz) +
-                          " Hz violates frequency > 0, and every parameter must be finite");
+  const std::string who = "sine block '" + this->name() + "'";
+  require_finite(p_.frequency_hz > 0.0, who, "frequency", p_.frequency_hz, "Hz", "frequency > 0 (finite)");
+  require_finite(true, who, "offset", p_.offset, p_.unit, "offset finite");
+  require_finite(true, who, "amplitude", p_.amplitude, p_.unit, "amplitude finite");
+  require_finite(true, who, "phase", p_.phase, "rad", "phase finite");
   declare_output({"y", 1, p_.unit});
   std::string rate = p_.unit;
   rate.append("/s");

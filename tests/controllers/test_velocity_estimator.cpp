@@ -78,8 +78,8 @@ TEST(VelocityEstimator, BadParametersAreNamed) {
     return std::string("(no error)");
   };
   EXPECT_NE(msg(0, 5e-5).find("cutoff = 0"), std::string::npos);
-  EXPECT_NE(msg(2000, -1).find("sample period = -1"), std::string::npos);
-  EXPECT_NE(msg(2000, std::nan("")).find("sample period"), std::string::npos);
+  EXPECT_NE(msg(2000, -1).find("parameter sample_period = -1 s"), std::string::npos);
+  EXPECT_NE(msg(2000, std::nan("")).find("sample_period = nan"), std::string::npos);
 }
 
 }  // namespace

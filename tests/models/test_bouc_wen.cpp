@@ -527,7 +527,7 @@ TEST(BoucWen, ParameterValidation) {
   expect_message([&] { BoucWenPzt("bw4", with([](auto& p) { p.beta = 0.004; })); },
                  {"'bw4'", "beta = 0.004", "beta >= |gamma|", "gamma = 0.005"});
   expect_message([&] { BoucWenPzt("bw5", with([](auto& p) { p.gamma = -0.01; })); },
-                 {"'bw5'", "beta + gamma = 0", "beta + gamma > 0"});
+                 {"'bw5'", "parameter beta = 0.01 1/V", "beta + gamma > 0 (gamma = -0.01 1/V)"});
   expect_message([&] { BoucWenPzt("bw6", with([](auto& p) { p.beta = std::nan(""); })); }, {"'bw6'", "beta = nan", "finite"});
   expect_message([&] { BoucWenPzt("bw7", with([](auto& p) { p.d = std::numeric_limits<double>::infinity(); })); },
                  {"'bw7'", "d = inf", "finite"});
