@@ -40,8 +40,8 @@
 ///     P (a-priori error covariance, n×n) is the stabilising solution of the
 ///     filter DARE
 ///       P = Ad P Adᵀ − Ad P Cᵀ (C P Cᵀ + r)⁻¹ C P Adᵀ + Qd
-///     (solve_filter_dare: SLICOT SB02OD, generalised Schur method on the dual
-///     control problem (Adᵀ, Cᵀ)), and
+///     (solve_filter_dare, controllers/dare.hpp: SLICOT SB02OD, generalised Schur
+///     method on the dual control problem (Adᵀ, Cᵀ)), and
 ///       M = P Cᵀ (C P Cᵀ + r)⁻¹,    P⁺ = (I − M C) P  (a-posteriori covariance of
 ///                                                    e_k = x_k − x̂_k).
 ///     q in m² (variance of the input disturbance per sample), r in m².
@@ -108,6 +108,7 @@
 
 #include <Eigen/Dense>
 
+#include "controllers/dare.hpp"
 #include "core/block.hpp"
 #include "models/state_space.hpp"
 
@@ -115,8 +116,6 @@ namespace pztsim {
 
 /// Smallest accepted ratio σ_min/σ_max of the (balanced) observability matrix.
 inline constexpr double kObservabilityTolerance = 1e-10;
-/// Largest accepted relative residual of the filter DARE (see solve_filter_dare).
-inline constexpr double kDareResidualTolerance = 1e-9;
 
 enum class ObserverDesign { Kalman, Luenberger };
 
@@ -153,26 +152,6 @@ struct ZohDiscretisation {
 /// Throws std::invalid_argument on shapes, non-finite entries or ts not > 0 (finite).
 ZohDiscretisation zoh_discretise(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double ts);
 
-struct DareSolution {
-  Eigen::MatrixXd P;    ///< stabilising solution (symmetric, positive semidefinite)
-  double residual_rel;  ///< relative residual in the original coordinates, see below
-  double rcond;         ///< SB02OD's reciprocal condition estimate
-};
-
-/// Solves the filter DARE  P = Ad P Adᵀ − Ad P Cᵀ (C P Cᵀ + R)⁻¹ C P Adᵀ + Qd
-/// (Ad n×n, C p×n, Qd n×n symmetric ≥ 0, R p×p symmetric > 0) for the stabilising P
-/// with SLICOT SB02OD on the dual problem (A = Adᵀ, B = Cᵀ, DICO = 'D', SORT = 'S').
-/// The equation is solved on scaled data (R normalised to unit size, a diagonal
-/// power-of-two state scaling, refined once from √diag P) and checked in the original
-/// coordinates: the relative residual
-///   ‖Res‖_F / (‖P‖_F + ‖Ad P Adᵀ‖_F + ‖K S Kᵀ‖_F + ‖Qd‖_F),
-///   S = C P Cᵀ + R,  K = Ad P Cᵀ S⁻¹,  Res = Ad P Adᵀ − K S Kᵀ + Qd − P,
-/// must be ≤ kDareResidualTolerance, and Ad − K C must be Schur stable.
-/// Throws NumericalError naming the failed check (SB02OD INFO, residual, stability),
-/// std::invalid_argument on bad shapes or non-finite entries.
-DareSolution solve_filter_dare(const Eigen::MatrixXd& Ad, const Eigen::MatrixXd& C,
-                               const Eigen::MatrixXd& Qd, const Eigen::MatrixXd& R);
-
 /// z_i = exp(s_i ts) for the continuous poles of the Luenberger design, in the order
 /// given (explicit poles) or s_{1,2} = −ζω ± ω√(ζ²−1) (n = 2; the + root first),
 /// s_1 = −ω (n = 1). Throws SimulationError naming `who` and the parameter.
@@ -186,8 +165,11 @@ Eigen::MatrixXd current_estimator_gain(const Eigen::MatrixXd& Ad, const Eigen::M
                                        const std::vector<std::complex<double>>& z,
                                        const std::string& who = "current_estimator_gain");
 
-/// Everything the observer runs on, for the block, tests and documentation.
+/// Everything the observer runs on, for the block, tests and documentation: the
+/// result of design_state_observer, taken by the block as it is.
 struct StateObserverDesign {
+  double ts = 0.0;                ///< s, the sample period designed for
+  StateObserverOptions options;   ///< the options designed with (input_timing is the block's)
   Eigen::MatrixXd Ad, Bd, C;  ///< discrete model (n×n, n×1, 1×n)
   Eigen::MatrixXd M;          ///< n×1 current-estimator gain
   Eigen::MatrixXd Qd;         ///< q Bd Bdᵀ (Kalman), empty (Luenberger)
@@ -197,8 +179,9 @@ struct StateObserverDesign {
   double dare_residual = 0.0; ///< relative DARE residual (Kalman), 0 (Luenberger)
 };
 
-/// Validates the model and the options and designs the observer. `who` starts every
-/// error message (the block uses "state observer block 'NAME'").
+/// Validates the model and the options and designs the observer (the gain from the
+/// model, the noise or pole options and the sample time). `who` starts every error
+/// message (the block's model constructor uses "state observer block 'NAME'").
 StateObserverDesign design_state_observer(const StateSpaceModel& model, double ts,
                                           const StateObserverOptions& opt,
                                           const std::string& who = "design_state_observer");
@@ -206,7 +189,13 @@ StateObserverDesign design_state_observer(const StateSpaceModel& model, double t
 /// Block kind "state_observer"; see the file comment.
 class StateObserver : public Block {
  public:
-  StateObserver(std::string name, StateSpaceModel model, double ts, StateObserverOptions options = {});
+  /// Runs a designed observer. Throws SimulationError naming the block when the
+  /// design's shapes do not fit (Ad n×n with n ≥ 1, Bd n×1, C 1×n, M n×1, all finite)
+  /// or ts is not > 0 (finite).
+  StateObserver(std::string name, StateObserverDesign design);
+  /// Same as StateObserver(name, design_state_observer(model, ts, options,
+  /// "state observer block 'NAME'")).
+  StateObserver(std::string name, const StateSpaceModel& model, double ts, StateObserverOptions options = {});
 
   std::string kind() const override { return "state_observer"; }
   bool direct_feedthrough(int) const override { return false; }
@@ -214,9 +203,9 @@ class StateObserver : public Block {
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   EventEffect on_tick(std::int64_t k, double t, MutVec x, MutVec d, const Inputs& u) const override;
 
-  double ts() const { return ts_; }  ///< s
-  int order() const { return n_; }   ///< n
-  const StateObserverOptions& options() const { return opt_; }
+  double ts() const { return des_.ts; }  ///< s
+  int order() const { return n_; }       ///< n
+  const StateObserverOptions& options() const { return des_.options; }
   const StateObserverDesign& design() const { return des_; }
   const Eigen::MatrixXd& Ad() const { return des_.Ad; }
   const Eigen::MatrixXd& Bd() const { return des_.Bd; }
@@ -227,10 +216,8 @@ class StateObserver : public Block {
   const Eigen::MatrixXd& P_post() const { return des_.P_post; }
 
  private:
-  StateObserverOptions opt_;
-  double ts_;
-  int n_;
   StateObserverDesign des_;
+  int n_;
 };
 
 }  // namespace pztsim

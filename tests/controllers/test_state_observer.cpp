@@ -536,6 +536,68 @@ TEST(StateObserver, KalmanErrorCovarianceMatchesPosterior) {
 }
 
 // ---------------------------------------------------------------------------
+// The block runs the design it is given
+
+// A scalar design by hand (Ad = 0.5, Bd = 1, C = 1, M = 0.25, Ts = 1 s) on constant
+// inputs y = 2, u = 1: the block's estimate after each tick must follow the current
+// estimator x̄_k = Ad x̂_{k−1} + Bd u_{k−1}, x̂_k = x̄_k + M (y − C x̄_k) from rest
+// (u_{−1} = 0), whose fixed point is x̂ = 2 (0.375 x̂ + 1.25 = x̂).
+TEST(StateObserver, BlockRunsTheDesignItIsGiven) {
+  StateObserverDesign d;
+  d.ts = 1.0;
+  d.options.design = ObserverDesign::Luenberger;
+  d.Ad = MatrixXd::Constant(1, 1, 0.5);
+  d.Bd = MatrixXd::Constant(1, 1, 1.0);
+  d.C = MatrixXd::Constant(1, 1, 1.0);
+  d.M = MatrixXd::Constant(1, 1, 0.25);
+  d.Phi = (1.0 - 0.25) * d.Ad;
+  double expected = 0.0, u_prev = 0.0;
+  for (int K : {1, 2, 3, 12}) {
+    Diagram dg;
+    SineParams y{2.0, 0.0, 1e-6, 0.0, "m"}, u{1.0, 0.0, 1e-6, 0.0, "m"};  // constants: amplitude 0
+    dg.add(std::make_shared<Sine>("y", y));
+    dg.add(std::make_shared<Sine>("u", u));
+    dg.add(std::make_shared<StateObserver>("obs", d));
+    dg.connect("y", "y", "obs", "y");
+    dg.connect("u", "y", "obs", "u");
+    dg.finalize();
+    const SimulationResult r = simulate(dg, dg.make_context(), (K - 1) + 0.5, 1.0, SolverOptions{});
+    const double got = r.final_context.d[static_cast<std::size_t>(dg.discrete_index("obs", "x_hat_1"))];
+    expected = 0.0;
+    u_prev = 0.0;
+    for (int k = 0; k < K; ++k) {
+      const double xbar = 0.5 * expected + 1.0 * u_prev;
+      expected = xbar + 0.25 * (2.0 - xbar);
+      u_prev = 1.0;
+    }
+    EXPECT_DOUBLE_EQ(got, expected) << K << " ticks";
+  }
+  EXPECT_NEAR(expected, 2.0, 1e-4);  // 0.375^12 of the way from the start
+
+  // The model constructor is the design function followed by this one.
+  StateObserverOptions o;
+  const StateObserverDesign designed = design_state_observer(model35_matrices(), kTs, o);
+  const StateObserver from_design("a", designed), from_model("b", model35_matrices(), kTs, o);
+  EXPECT_EQ(from_design.M(), from_model.M());
+  EXPECT_EQ(from_design.Ad(), from_model.Ad());
+  EXPECT_EQ(from_design.P(), from_model.P());
+  EXPECT_EQ(from_design.ts(), kTs);
+
+  // A design that does not fit is refused with the block's name.
+  StateObserverDesign bad = d;
+  bad.M = MatrixXd::Constant(2, 1, 0.25);
+  try {
+    StateObserver obs("odd", bad);
+    ADD_FAILURE() << "no error";
+  } catch (const SimulationError& e) {
+    EXPECT_EQ(std::string(e.what()), "state observer block 'odd': parameter M = 2x1 violates M is n x 1 (n = 1)");
+  }
+  bad = d;
+  bad.ts = 0.0;
+  EXPECT_THROW(StateObserver("odd", bad), SimulationError);
+}
+
+// ---------------------------------------------------------------------------
 // Validation
 
 std::string error_of(const StateSpaceModel& m, double ts, const StateObserverOptions& o) {
