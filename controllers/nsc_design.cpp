@@ -386,8 +386,9 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   if (spec.increase_omega) {
     if (!from_omega) throw DesignError("increase_omega needs omega/zeta, not an explicit Q", "increase_omega");
     if (!(spec.omega_growth > 1.0) || !std::isfinite(spec.omega_growth)) {
-      throw DesignError(violation_message("", "omega_growth", value_text(spec.omega_growth), "omega_growth > 1 (finite)"),
-                        "increase_omega");
+      throw DesignError(
+          violation_message("", "omega_growth", value_text(spec.omega_growth), "omega_growth > 1 (finite)"),
+          "increase_omega");
     }
     if (spec.omega_max_iterations < 0) {
       throw DesignError(violation_message("", "omega_max_iterations", std::to_string(spec.omega_max_iterations),

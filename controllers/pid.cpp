@@ -43,7 +43,8 @@ Pid::Pid(std::string name, PidConfig config) : Block(std::move(name)), cfg_(conf
   require(std::isfinite(cfg_.ki) && cfg_.ki >= 0.0, who, "ki", cfg_.ki, "1/s", "ki >= 0 (finite)");
   require(std::isfinite(cfg_.kd) && cfg_.kd >= 0.0, who, "kd", cfg_.kd, "s", "kd >= 0 (finite)");
   require(std::isfinite(cfg_.tf) && cfg_.tf >= 0.0, who, "tf", cfg_.tf, "s", "tf >= 0 (finite)");
-  if (cfg_.kd > 0.0) require(cfg_.tf > 0.0, who, "tf", cfg_.tf, "s", "tf > 0 when kd > 0 (kd = " + num(cfg_.kd) + " s)");
+  if (cfg_.kd > 0.0)
+    require(cfg_.tf > 0.0, who, "tf", cfg_.tf, "s", "tf > 0 when kd > 0 (kd = " + num(cfg_.kd) + " s)");
   require(std::isfinite(cfg_.error_typical) && cfg_.error_typical > 0.0, who, "error_typical", cfg_.error_typical, "m",
           "error_typical > 0");
   if (!continuous())

@@ -205,7 +205,8 @@ std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& o
 std::vector<double> log_spaced_frequencies(double f_min, double f_max, int count) {
   const char* who = "log_spaced_frequencies";
   require_finite(f_min > 0.0, who, "f_min", f_min, "Hz", "f_min > 0 (finite)");
-  require_finite(f_max >= f_min, who, "f_max", f_max, "Hz", "f_max >= f_min = " + value_text(f_min, "Hz") + " (finite)");
+  require_finite(f_max >= f_min, who, "f_max", f_max, "Hz",
+                 "f_max >= f_min = " + value_text(f_min, "Hz") + " (finite)");
   require(count >= 1, who, "count", count, "", "count >= 1");
   std::vector<double> f(static_cast<std::size_t>(count));
   if (count == 1) {

@@ -26,7 +26,9 @@ using pztsim::test::MatrixNear;
 
 MatrixXd scalar(double v) { return MatrixXd::Constant(1, 1, v); }
 
-double spectral_radius(const MatrixXd& M) { return Eigen::EigenSolver<MatrixXd>(M).eigenvalues().cwiseAbs().maxCoeff(); }
+double spectral_radius(const MatrixXd& M) {
+  return Eigen::EigenSolver<MatrixXd>(M).eigenvalues().cwiseAbs().maxCoeff();
+}
 
 // ---------------------------------------------------------------------------
 // Scalar equation: a² x − x − a² b² x² / (r + b² x) + q = 0. Times (r + b² x):
@@ -101,8 +103,8 @@ std::vector<MatrixCase> matrix_cases() {
   // Three states, one of them unstable, one input.
   v.push_back({"3 states, 1 input",
                (MatrixXd(3, 3) << 1.1, 0.2, 0.0, 0.0, 0.9, 0.3, 0.1, 0.0, 0.7).finished(),
-               (MatrixXd(3, 1) << 0.0, 1.0, 0.5).finished(), VectorXd((VectorXd(3) << 1.0, 0.5, 2.0).finished()).asDiagonal(),
-               scalar(0.3)});
+               (MatrixXd(3, 1) << 0.0, 1.0, 0.5).finished(),
+               (MatrixXd(3, 3) << 1.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 2.0).finished(), scalar(0.3)});
   // The same with two inputs and a non-diagonal R.
   v.push_back({"3 states, 2 inputs", v[0].A, (MatrixXd(3, 2) << 0.0, 1.0, 1.0, 0.0, 0.5, -0.2).finished(), v[0].Q,
                (MatrixXd(2, 2) << 0.4, 0.1, 0.1, 0.2).finished()});
