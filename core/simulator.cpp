@@ -1,6 +1,7 @@
 #include "core/simulator.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -22,6 +23,45 @@ bool same_instant(double a, double b) {
 
 namespace {
 
+/// The shortest text that reads back as x ("1e-06", "nan", "-inf").
+std::string exact_text(double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace
+
+bool SolverOptions::validate(std::string* error) const {
+  std::string why;
+  const auto positive = [&](const char* name, double x) {
+    if (why.empty() && !(x > 0.0 && std::isfinite(x)))
+      why = std::string("SolverOptions::") + name + " = " + exact_text(x) + " violates " + name + " > 0 (finite)";
+  };
+  const auto at_least_one = [&](const char* name, long x) {
+    if (why.empty() && x < 1)
+      why = std::string("SolverOptions::") + name + " = " + std::to_string(x) + " violates " + name + " >= 1";
+  };
+  if (method != SolverMethod::cvode && method != SolverMethod::odeint)
+    why = "SolverOptions::method = " + std::to_string(static_cast<int>(method)) +
+          " violates method is SolverMethod::cvode or SolverMethod::odeint";
+  positive("rtol", rtol);
+  positive("atol_scale", atol_scale);
+  if (why.empty() && !(max_step >= 0.0 && std::isfinite(max_step)))
+    why = "SolverOptions::max_step = " + exact_text(max_step) + " violates max_step >= 0 (finite; 0: no limit)";
+  at_least_one("max_steps", max_steps);
+  at_least_one("chatter_max_events", chatter_max_events);
+  positive("chatter_window", chatter_window);
+  if (why.empty() && chatter_policy != ChatterPolicy::Error && chatter_policy != ChatterPolicy::Latch)
+    why = "SolverOptions::chatter_policy = " + std::to_string(static_cast<int>(chatter_policy)) +
+          " violates chatter_policy is ChatterPolicy::Error or ChatterPolicy::Latch";
+  if (why.empty()) return true;
+  if (error != nullptr) *error = why;
+  return false;
+}
+
+namespace {
+
 struct Clock {
   double period;
   std::int64_t next_k;  ///< index of the next tick not yet applied
@@ -34,6 +74,7 @@ class Driver {
          Observer* obs)
       : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs),
         sys_(dg_, ctx_.d) {
+    if (std::string why; !opt.validate(&why)) throw SimulationError("simulate: " + why);
     if (!dg_.finalized()) throw SimulationError("simulate: the diagram is not finalized");
     if (!(t_end > 0.0) || !std::isfinite(t_end))
       throw SimulationError("simulate: t_end must be a finite time > 0 s");
@@ -52,13 +93,10 @@ class Driver {
     }
     roots_.assign(std::max(1, dg_.num_guards()), 0);
     directions_ = sys_.directions();
-    if (opt.method == "cvode")
-      integ_ = make_cvode_integrator(sys_, opt);
-    else if (opt.method == "odeint")
-      integ_ = make_odeint_integrator(sys_, opt);
-    else
-      throw SimulationError("simulate: unknown solver method '" + opt.method +
-                            "' (valid: cvode, odeint)");
+    switch (opt.method) {
+      case SolverMethod::cvode: integ_ = make_cvode_integrator(sys_, opt); break;
+      case SolverMethod::odeint: integ_ = make_odeint_integrator(sys_, opt); break;
+    }
   }
 
   SimulationResult run() {

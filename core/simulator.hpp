@@ -39,24 +39,49 @@
 /// in the mode it is in — and a warning is returned.
 
 #include <cstdint>
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include "core/diagram.hpp"
+#include "core/enum_names.hpp"
 
 namespace pztsim {
 
+/// What to do with a guard that fires too often (see above).
 enum class ChatterPolicy { Error, Latch };
+/// Their names in scenario files (solver.chatter.policy).
+inline constexpr EnumNames<ChatterPolicy, 2> kChatterPolicyNames{{ChatterPolicy::Error, ChatterPolicy::Latch},
+                                                                 {"error", "latch"}};
 
+/// The integrator between events.
+enum class SolverMethod {
+  cvode,   ///< SUNDIALS CVODE: BDF, Newton iteration, dense linear solver
+  odeint,  ///< Boost.Odeint: Dormand–Prince 5(4) with dense output
+};
+/// Their names in scenario files (solver.type), run records and HDF5 attributes.
+inline constexpr EnumNames<SolverMethod, 2> kSolverMethodNames{{SolverMethod::cvode, SolverMethod::odeint},
+                                                               {"cvode", "odeint"}};
+inline std::ostream& operator<<(std::ostream& os, SolverMethod m) { return os << kSolverMethodNames.name(m); }
+
+/// Options of simulate(). validate() states the rules; simulate() checks them before
+/// anything else, so a caller in C++ (without the scenario layer, whose schema has
+/// rules of its own, e.g. rtol in [1e-14, 1e-2]) gets a message naming the option,
+/// its value and the rule instead of a failure deep inside an integrator.
 struct SolverOptions {
-  std::string method = "cvode";  ///< "cvode" (BDF, Newton, dense) or "odeint" (Dormand–Prince 5(4) dense output)
-  double rtol = 1e-9;
-  double atol_scale = 1e-6;      ///< atol_i = atol_scale × typical magnitude of state i
-  double max_step = 0.0;         ///< s; 0 = no limit
-  long max_steps = 1000000;      ///< per output interval
-  int chatter_max_events = 100;
-  double chatter_window = 1e-6;  ///< s
+  SolverMethod method = SolverMethod::cvode;
+  double rtol = 1e-9;            ///< > 0, finite
+  double atol_scale = 1e-6;      ///< > 0, finite: atol_i = atol_scale × typical magnitude of state i
+  double max_step = 0.0;         ///< s, >= 0, finite; 0 = no limit
+  long max_steps = 1000000;      ///< >= 1, per output interval
+  int chatter_max_events = 100;  ///< >= 1
+  double chatter_window = 1e-6;  ///< s, > 0, finite
   ChatterPolicy chatter_policy = ChatterPolicy::Error;
+
+  /// True when every option keeps its rule. Otherwise false, and *error (when not
+  /// null) is set to "SolverOptions::OPTION = VALUE violates RULE" for the first
+  /// option, in the order of the members above, that breaks its rule.
+  bool validate(std::string* error = nullptr) const;
 };
 
 struct SimulationStats {
@@ -85,7 +110,9 @@ struct SimulationResult {
 };
 
 /// Runs the diagram from `ctx` (normally diagram.make_context()) to t_end.
-/// Throws SimulationError on solver failure or chattering (policy error).
+/// Throws SimulationError on options that fail SolverOptions::validate() (reason
+/// internal, the message that validate() gives), on solver failure or chattering
+/// (policy error).
 SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, double grid_dt,
                           const SolverOptions& options, Observer* observer = nullptr);
 

@@ -34,7 +34,7 @@ using pztsim::testing_util::expect_message;
 
 constexpr double kPi = std::numbers::pi;
 
-SolverOptions tight(const std::string& method = "cvode") {
+SolverOptions tight(SolverMethod method = SolverMethod::cvode) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -291,7 +291,7 @@ TEST(HysteresisCompensator, RampsMatchClosedFormForNEqualsOne) {
   cp.model = BoucWenParams{0.31e-6, 0.36, 0.013, 0.004, 1.0};
   cp.amp_gain = 8.0;
   const double hb = BoucWenPzt::h_bound(cp.model), u_lin = 0.7;
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     for (const int sign : {1, -1}) {
       cp.h0 = -sign * 0.9 * hb;
       const double v_start = sign > 0 ? -20.0 : 120.0, rate = sign * 140.0;

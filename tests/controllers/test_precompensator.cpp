@@ -28,7 +28,7 @@ using pztsim::testing_blocks::Constant;
 using pztsim::testing_blocks::Ramp;
 using pztsim::testing_exact::affine_flow;
 
-SolverOptions tight(const std::string& method) {
+SolverOptions tight(SolverMethod method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -137,7 +137,7 @@ TEST(Precompensator, RealisationFrequencyResponseMatchesFormula) {
 
 TEST(Precompensator, StepResponseMatchesMatrixExponential) {
   const double e = 1e-6, t_end = 5e-3, dt = 1e-4;
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     PrecompensatorParams p;
     Diagram dg;
     dg.add(std::make_shared<Constant>("r", e));
@@ -207,7 +207,7 @@ TEST(Precompensator, ClosedInnerLoopOnFirstOrderStage) {
     EXPECT_NEAR(-(Ccl * Acl.partialPivLu().solve(Bcl))(0), 1.0, 1e-9);
   }
 
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     Diagram dg;
     dg.add(std::make_shared<Constant>("r", r));
     dg.add(std::make_shared<Constant>("lim", 0.0));
@@ -234,7 +234,7 @@ TEST(Precompensator, ClosedInnerLoopOnFirstOrderStage) {
 // integrator holds exactly, then resumes; the mode changes only in refresh_modes.
 TEST(Precompensator, ClampHoldsIntegratorExactlyWhileLimited) {
   const double e = 1e-6, t0 = 1e-3, t1 = 3e-3;
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     Diagram dg;
     dg.add(std::make_shared<Constant>("r", e));
     dg.add(std::make_shared<Constant>("y", 0.0));
@@ -276,7 +276,7 @@ TEST(Precompensator, ClampHoldsIntegratorExactlyWhileLimited) {
 // clamped from 1 ms (refresh_modes), released at the located crossing of e (one event).
 TEST(Precompensator, ClampReleasedAtLocatedErrorCrossing) {
   const double r = 1e-6, t0 = 1e-3, tc = 2e-3, a = r / tc, t_end = 4e-3;
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     PrecompensatorParams p;
     p.limit_dir_input = true;
     Diagram dg;
@@ -320,7 +320,7 @@ TEST(Precompensator, ClampReleasedAtLocatedErrorCrossing) {
 // crossing of e at t_c (one event), then held exactly to the end.
 TEST(Precompensator, ClampEnteredAtLocatedErrorCrossing) {
   const double r = 1e-6, t0 = 1e-3, tc = 2e-3, a = r / tc, t_end = 4e-3;
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     PrecompensatorParams p;
     p.limit_dir_input = true;
     Diagram dg;
@@ -365,7 +365,7 @@ TEST(Precompensator, ClampEnteredAtLocatedErrorCrossing) {
 // (u·e turns negative). By 3 ms u is still positive, so no second event.
 TEST(Precompensator, ClampDirectionFromCommandSign) {
   const double r = 1e-6, t0 = 1e-3, tc = 2e-3, a = r / tc, t_end = 3e-3;
-  for (const std::string method : {"cvode", "odeint"}) {
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
     Diagram dg;
     dg.add(std::make_shared<Constant>("r", r));
     dg.add(std::make_shared<Ramp>("y", a));
@@ -414,7 +414,7 @@ TEST(Precompensator, NoWindupBehindSaturatingAmplifier) {
   dg.finalize();
   Trace tr;
   tr.has_plant = true;
-  const auto res = simulate(dg, dg.make_context(), 10e-3, 1e-4, tight("cvode"), &tr);
+  const auto res = simulate(dg, dg.make_context(), 10e-3, 1e-4, tight(SolverMethod::cvode), &tr);
   const Context& c = res.final_context;
   EXPECT_EQ(tr.hold.back(), 1.0);
   EXPECT_DOUBLE_EQ(c.signals[static_cast<std::size_t>(dg.signal("amp", "v").offset)], 120.0);

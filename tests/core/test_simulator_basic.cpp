@@ -15,7 +15,7 @@ using namespace pztsim::testing_blocks;
 
 namespace {
 
-SolverOptions tight(const std::string& method) {
+SolverOptions tight(SolverMethod method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -23,7 +23,7 @@ SolverOptions tight(const std::string& method) {
   return o;
 }
 
-class Methods : public ::testing::TestWithParam<std::string> {};
+class Methods : public ::testing::TestWithParam<SolverMethod> {};
 
 // First-order lag driven by a constant: x(t) = u (1 − e^{−t/τ}).
 TEST_P(Methods, FirstOrderStepMatchesExactSolution) {
@@ -79,7 +79,7 @@ TEST_P(Methods, GuardCrossingMatchesAnalyticTime) {
   EXPECT_EQ(rec.event_samples[1], 1.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Methods, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(Backends, Methods, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 }  // namespace
 

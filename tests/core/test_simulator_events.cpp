@@ -89,7 +89,7 @@ TEST(Events, SimultaneousCrossingsAppliedInEvaluationOrderAtOneInstant) {
   dg.connect("lag", "y", "a_first", "u");
   dg.finalize();
   Recorder rec(dg.signal("a_first", "y"));
-  for (const char* m : {"cvode", "odeint"}) {
+  for (const SolverMethod m : {SolverMethod::cvode, SolverMethod::odeint}) {
     SolverOptions opt;
     opt.method = m;
     opt.rtol = 1e-11;
@@ -113,7 +113,7 @@ TEST(Events, BouncingBallImpactTimesMatchTheAnalyticOracle) {
   Diagram dg;
   dg.add(std::make_shared<BouncingBall>("ball", h0, e, g));
   dg.finalize();
-  for (const char* m : {"cvode", "odeint"}) {
+  for (const SolverMethod m : {SolverMethod::cvode, SolverMethod::odeint}) {
     SolverOptions opt;
     opt.method = m;
     opt.rtol = 1e-12;
@@ -218,7 +218,7 @@ TEST(Solver, CvodeAndOdeintAgreeOnAHybridRun) {
   SolverOptions a, b;
   a.rtol = b.rtol = 1e-11;
   a.atol_scale = b.atol_scale = 1e-13;
-  b.method = "odeint";
+  b.method = SolverMethod::odeint;
   Recorder ra(dg.signal("lag2", "y")), rb(dg.signal("lag2", "y"));
   simulate(dg, dg.make_context(), 4e-3, 1e-4, a, &ra);
   simulate(dg, dg.make_context(), 4e-3, 1e-4, b, &rb);
@@ -348,7 +348,7 @@ class UpperLimit : public pztsim::Block {
 // An input that starts exactly on a limit and moves outward: the crossing happens at
 // the start instant, where no root finder can see it. The simulator applies it there.
 TEST(Events, GuardLeavingZeroAtARestartIsAnEventThere) {
-  for (const char* m : {"cvode", "odeint"}) {
+  for (const SolverMethod m : {SolverMethod::cvode, SolverMethod::odeint}) {
     for (double slope : {100.0, -100.0}) {
       Diagram dg;
       dg.add(std::make_shared<RampFrom>("u", 1.0, slope));

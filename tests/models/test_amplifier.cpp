@@ -27,7 +27,7 @@ namespace {
 
 using pztsim::testing_util::expect_message;
 
-SolverOptions tight(const std::string& method) {
+SolverOptions tight(SolverMethod method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -192,7 +192,7 @@ struct AmpRun {
 
 /// Wires `source.y → amp.u` and runs it.
 std::unique_ptr<AmpRun> run(std::shared_ptr<const Block> source, const AmplifierParams& p, double t_end,
-                         double grid_dt, const std::string& method) {
+                         double grid_dt, SolverMethod method) {
   auto r = std::make_unique<AmpRun>();
   const std::string src = source->name();
   r->dg.add(std::move(source));
@@ -211,7 +211,7 @@ std::unique_ptr<AmpRun> run(std::shared_ptr<const Block> source, const Amplifier
 /// A source with the constant output `y`.
 std::shared_ptr<const Block> constant(double y) { return std::make_shared<testing_blocks::Constant>("src", y); }
 
-class AmplifierSolvers : public ::testing::TestWithParam<std::string> {};
+class AmplifierSolvers : public ::testing::TestWithParam<SolverMethod> {};
 
 // A step small enough not to slew: v = G u (1 − e^{−t/τ}), no event, not limited.
 TEST_P(AmplifierSolvers, SmallSignalStepIsFirstOrder) {
@@ -402,7 +402,7 @@ TEST_P(AmplifierSolvers, DspTicksReselectModesAndMatchPiecewiseSolution) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AmplifierBackends, AmplifierSolvers, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(AmplifierBackends, AmplifierSolvers, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 TEST(Amplifier, ModeSelectionAndGuardConvention) {
   const Amplifier a("a", {});

@@ -25,7 +25,7 @@ using pztsim::testing_util::expect_message;
 
 constexpr double kPi = std::numbers::pi;
 
-SolverOptions bw_tight(const std::string& method = "cvode") {
+SolverOptions bw_tight(SolverMethod method = SolverMethod::cvode) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -259,7 +259,7 @@ Loop loop_of(const std::vector<Row>& rows, double t0, double period, double vmin
 const BoucWenParams kDefaults{};
 constexpr double kV0 = 50.0, kA = 70.0;  // full range −20…120 V
 
-class BoucWenSolvers : public ::testing::TestWithParam<std::string> {};
+class BoucWenSolvers : public ::testing::TestWithParam<SolverMethod> {};
 
 // Every reversal of V̇ of a sine is located at t_k = (k + 1/2)/(2f), once, and the mode
 // follows sgn V̇ at every sample.
@@ -368,7 +368,7 @@ TEST_P(BoucWenSolvers, TriangleCornersAndExactSolution) {
   std::cout << "[ BoucWen ] triangle: max |h - exact| = " << err / hb << " of the bound\n";
 }
 
-INSTANTIATE_TEST_SUITE_P(BoucWen, BoucWenSolvers, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(BoucWen, BoucWenSolvers, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 // Width of the x_p(V) loop of a 1 Hz full-range sine: max over V of the vertical width
 // over the span of x_p, from the last period (5th, from the minimum at t = 3.75 s).

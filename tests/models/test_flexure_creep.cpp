@@ -29,7 +29,7 @@ using pztsim::testing_util::near_rel;
 using pztsim::testing_exact::affine_flow;
 constexpr double kPi = std::numbers::pi;
 
-SolverOptions tight(const std::string& method) {
+SolverOptions tight(SolverMethod method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -105,7 +105,7 @@ void reference_matrices(const std::vector<FlexureMode>& modes, Eigen::MatrixXd& 
   }
 }
 
-class FlexureStep : public ::testing::TestWithParam<std::string> {};
+class FlexureStep : public ::testing::TestWithParam<SolverMethod> {};
 
 TEST_P(FlexureStep, MatchesMatrixExponential) {
   const FlexureParams p;  // the two default modes
@@ -134,7 +134,7 @@ TEST_P(FlexureStep, MatchesMatrixExponential) {
   EXPECT_GT(ymax, 1.8 * u0);  // the step really rings (ζ = 0.02: 94 % overshoot)
 }
 
-INSTANTIATE_TEST_SUITE_P(FlexureBackends, FlexureStep, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(FlexureBackends, FlexureStep, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 TEST(Flexure, ModelMatchesModalSumAndDcGain) {
   const FlexureParams p;
@@ -242,7 +242,7 @@ double creep_state_space_step(const StateSpaceModel& m, const std::vector<CreepE
   return (m.C * x)(0) + m.D(0, 0);
 }
 
-class CreepStep : public ::testing::TestWithParam<std::string> {};
+class CreepStep : public ::testing::TestWithParam<SolverMethod> {};
 
 TEST_P(CreepStep, SimulatedStepMatchesClosedForm) {
   CreepParams p;
@@ -282,7 +282,7 @@ TEST_P(CreepStep, LogLawBlockShortRunMatchesClosedForm) {
         << "t = " << tr.t[i];
 }
 
-INSTANTIATE_TEST_SUITE_P(CreepBackends, CreepStep, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(CreepBackends, CreepStep, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 TEST(Creep, StateSpaceMatchesClosedFormAndTransferFunction) {
   const CreepParams p;

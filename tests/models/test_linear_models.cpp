@@ -30,7 +30,7 @@ using pztsim::testing_util::near_rel;
 
 using pztsim::testing_exact::affine_flow;
 
-SolverOptions tight(const std::string& method) {
+SolverOptions tight(SolverMethod method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -57,7 +57,7 @@ Eigen::VectorXd step_state(const StateSpaceModel& m, const Eigen::VectorXd& u0, 
 
 
 
-class LinearModels : public ::testing::TestWithParam<std::string> {};
+class LinearModels : public ::testing::TestWithParam<SolverMethod> {};
 
 // A lightly damped 2nd-order system, y = position, driven by a step and by a ramp.
 StateSpaceModel second_order() {
@@ -327,6 +327,6 @@ TEST_P(LinearModels, Model35DcGainAndStepMatchMatrixExponential) {
   expect_message([] { Model35("neg", kPaperA1, kPaperA2, -kPaperBTilde); }, {"'neg'", "b_tilde = -1140900", "positive-gain"});
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, LinearModels, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(Backends, LinearModels, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 }  // namespace

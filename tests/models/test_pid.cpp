@@ -41,7 +41,7 @@ PidConfig gains() {
   return c;
 }
 
-SolverOptions tight(const std::string& method, double rtol = 1e-11, double atol_scale = 1e-10) {
+SolverOptions tight(SolverMethod method, double rtol = 1e-11, double atol_scale = 1e-10) {
   SolverOptions o;
   o.method = method;
   o.rtol = rtol;
@@ -182,7 +182,7 @@ std::vector<double> grid_of(double t_end, double dt) {
 }
 
 
-class PidLoops : public ::testing::TestWithParam<std::string> {};
+class PidLoops : public ::testing::TestWithParam<SolverMethod> {};
 
 // Continuous PID, linear loop: the closed loop [x; I; w] is LTI; compare with its
 // matrix exponential, including the derivative kick u(0) = (kp + kd/tf) r.
@@ -436,7 +436,7 @@ TEST_P(PidLoops, ContinuousConditionalAndClampingMatchFineRk4) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, PidLoops, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(Backends, PidLoops, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 // The conditional law's own mode logic, driven by hand: saturated at +ū, the
 // integrator holds exactly while e > 0, and "error_sign" watches the next change.

@@ -22,7 +22,7 @@ namespace {
 
 using pztsim::testing_util::expect_message;
 
-SolverOptions tight(const std::string& method) {
+SolverOptions tight(SolverMethod method) {
   SolverOptions o;
   o.method = method;
   o.rtol = 1e-11;
@@ -131,7 +131,7 @@ class Trace : public Observer {
 };
 
 
-class HybridModels : public ::testing::TestWithParam<std::string> {};
+class HybridModels : public ::testing::TestWithParam<SolverMethod> {};
 
 // A sine of amplitude A > ū: crossings at asin(ū/A)/ω and its mirror images, each
 // located once (no re-triggering), the clipped time exact, the output the clipped sine.
@@ -312,6 +312,6 @@ TEST(Reference, StepHelperAndValidation) {
   expect_message([] { Reference("r3", {}); }, {"at least one step"});
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, HybridModels, ::testing::Values("cvode", "odeint"));
+INSTANTIATE_TEST_SUITE_P(Backends, HybridModels, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
 
 }  // namespace
