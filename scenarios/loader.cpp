@@ -498,7 +498,7 @@ class Reader : public VisitorBase<Reader> {
     record(path, f->value.Mark());
   }
 
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view> options,
+  void choice(std::string_view key, std::string& x, Choices options,
               std::string_view, Need need = Need::optional) {
     std::vector<std::string> valid(options.begin(), options.end());
     const auto f = lookup(key);
@@ -900,7 +900,7 @@ class Writer : public VisitorBase<Writer> {
   void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional) {
     line(std::string(key) + ": " + yaml_quoted(x));
   }
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view>, std::string_view,
+  void choice(std::string_view key, std::string& x, Choices, std::string_view,
               Need = Need::optional) {
     line(std::string(key) + ": " + x);
   }
@@ -1053,7 +1053,7 @@ class Prober : public VisitorBase<Prober> {
     note(key, "text");
     if (const auto n = scalar(key); n && charset_allows(cs, n->Scalar())) x = n->Scalar();
   }
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view> options,
+  void choice(std::string_view key, std::string& x, Choices options,
               std::string_view, Need = Need::optional) {
     note(key, "a choice");
     if (const auto n = scalar(key); n && std::find(options.begin(), options.end(), n->Scalar()) != options.end())

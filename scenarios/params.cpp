@@ -1,6 +1,6 @@
 #include "scenarios/params.hpp"
 
-#include "scenarios/block_factories.hpp"
+#include "scenarios/registry.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -94,7 +94,7 @@ class Checker : public VisitorBase<Checker> {
     if (!x.empty() && !charset_allows(cs, x))
       fail(path_of(key) + " = \"" + x + "\" must match " + std::string(charset_rule(cs)));
   }
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view> options,
+  void choice(std::string_view key, std::string& x, Choices options,
               std::string_view, Need = Need::optional) {
     if (std::find(options.begin(), options.end(), x) == options.end()) {
       std::string valid;
@@ -196,7 +196,7 @@ class PathAccess : public VisitorBase<PathAccess> {
   void text(std::string_view key, std::string&, Charset, std::string_view, Need = Need::optional) {
     other(key, "text");
   }
-  void choice(std::string_view key, std::string&, std::initializer_list<std::string_view>, std::string_view,
+  void choice(std::string_view key, std::string&, Choices, std::string_view,
               Need = Need::optional) {
     other(key, "a choice");
   }
@@ -287,7 +287,7 @@ class Flattener : public VisitorBase<Flattener> {
   void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional) {
     add(key, "\"" + x + "\"");
   }
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view>, std::string_view,
+  void choice(std::string_view key, std::string& x, Choices, std::string_view,
               Need = Need::optional) {
     add(key, x);
   }
@@ -372,7 +372,7 @@ class Describer : public VisitorBase<Describer> {
     add(key, "text", need == Need::required ? "(required)" : x.empty() ? "\"\"" : "\"" + x + "\"",
         cs == Charset::any ? "" : std::string(charset_rule(cs)), doc);
   }
-  void choice(std::string_view key, std::string& x, std::initializer_list<std::string_view> options,
+  void choice(std::string_view key, std::string& x, Choices options,
               std::string_view doc, Need need = Need::optional) {
     const auto it = overrides_.find(path_of(key));
     if (it != overrides_.end()) x = it->second;

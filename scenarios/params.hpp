@@ -72,8 +72,7 @@ class VisitorBase {
   void integer(std::string_view, Int&, const Constraint&, std::string_view) {}
   void boolean(std::string_view, bool&, std::string_view) {}
   void text(std::string_view, std::string&, Charset, std::string_view, Need = Need::optional) {}
-  void choice(std::string_view, std::string&, std::initializer_list<std::string_view>, std::string_view,
-              Need = Need::optional) {}
+  void choice(std::string_view, std::string&, Choices, std::string_view, Need = Need::optional) {}
   void numbers(std::string_view, std::vector<double>&, Unit, const Constraint&, std::string_view) {}
   void texts(std::string_view, std::vector<std::string>&, Charset, std::string_view) {}
   void matrix(std::string_view, std::optional<Eigen::MatrixXd>&, Shape, std::string_view, Need = Need::optional) {}
@@ -137,55 +136,8 @@ class VisitorBase {
 // Test support: the visitors on keys that the scenario schema does not declare
 // ---------------------------------------------------------------------------------
 
-/// The calls of the visitor protocol that take no template parameter, behind virtual
-/// functions (section takes its body as a std::function), so that a test can declare
-/// keys of its own, with a visit function written for the protocol, and run the
-/// loader's visitors on them (read_keys and write_keys in loader.hpp, describe_keys
-/// below): for value types that no schema key uses yet.
-class KeyVisitor {
- public:
-  virtual ~KeyVisitor() = default;
-  virtual void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view doc,
-                      Need need = Need::optional) = 0;
-  virtual void boolean(std::string_view key, bool& x, std::string_view doc) = 0;
-  virtual void text(std::string_view key, std::string& x, Charset cs, std::string_view doc,
-                    Need need = Need::optional) = 0;
-  virtual void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& each,
-                       std::string_view doc) = 0;
-  virtual void texts(std::string_view key, std::vector<std::string>& x, Charset each, std::string_view doc) = 0;
-  virtual void section(std::string_view key, const std::function<void()>& body, std::string_view doc,
-                       Need need = Need::optional) = 0;
-};
-
-/// A KeyVisitor that forwards every call to a visitor of the protocol.
-template <class V>
-class KeyVisitorFor final : public KeyVisitor {
- public:
-  explicit KeyVisitorFor(V& v) : v_(v) {}
-  void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view doc,
-              Need need = Need::optional) override {
-    v_.number(key, x, unit, c, doc, need);
-  }
-  void boolean(std::string_view key, bool& x, std::string_view doc) override { v_.boolean(key, x, doc); }
-  void text(std::string_view key, std::string& x, Charset cs, std::string_view doc,
-            Need need = Need::optional) override {
-    v_.text(key, x, cs, doc, need);
-  }
-  void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& each,
-               std::string_view doc) override {
-    v_.numbers(key, x, unit, each, doc);
-  }
-  void texts(std::string_view key, std::vector<std::string>& x, Charset each, std::string_view doc) override {
-    v_.texts(key, x, each, doc);
-  }
-  void section(std::string_view key, const std::function<void()>& body, std::string_view doc,
-               Need need = Need::optional) override {
-    v_.section(key, body, doc, need);
-  }
-
- private:
-  V& v_;
-};
+// KeyVisitor and KeyVisitorFor (the protocol behind virtual functions) are in
+// scenario.hpp: the registry's types declare their keys through them.
 
 /// The `pztsim list` rows of the keys that `declare` declares, each as
 /// "KEY | UNIT/TYPE | DEFAULT | RULE | MEANING".

@@ -17,7 +17,7 @@
 ///   v.integer(key, Int&, Constraint, doc)                   Int: int, long, uint64_t
 ///   v.boolean(key, bool&, doc)                               true | false
 ///   v.text(key, std::string&, Charset, doc, Need = optional)
-///   v.choice(key, std::string&, {options...}, doc, Need = optional)
+///   v.choice(key, std::string&, Choices, doc, Need = optional)     Choices: {options...} or a registry's list
 ///   v.numbers(key, std::vector<double>&, Unit, Constraint (each), doc)
 ///   v.texts(key, std::vector<std::string>&, Charset (each), doc)
 ///   v.matrix(key, std::optional<Eigen::MatrixXd>&, Shape, doc, Need = optional)
@@ -28,13 +28,21 @@
 ///                                 text after the key path ("= 0 violates tf > 0 ...").
 ///                                 key_path is relative to the current section and
 ///                                 names the key whose position the error reports.
+///   v.check_pair(ok, key_a, message_a, key_b, message_b)  a rule between two keys (params.hpp)
+///
+/// A choice whose values are an enum of core/ (solver.type, solver.chatter.policy) is
+/// declared with choice(v, key, E&, EnumNames, doc): the visitors see the name, the
+/// scenario holds the enum. The keys of each plant and controller type are declared
+/// by the type's row in the registry (scenarios/registry.hpp), through KeyVisitor.
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <initializer_list>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -43,6 +51,8 @@
 #include <vector>
 
 #include "controllers/precompensator.hpp"
+#include "core/enum_names.hpp"
+#include "core/simulator.hpp"
 #include "models/amplifier.hpp"
 #include "models/bouc_wen.hpp"
 #include "models/flexure.hpp"
@@ -74,6 +84,23 @@ struct ListRule {
   const char* scalar_key = nullptr;
 };
 
+/// The values a choice allows, in the order its messages list them: a braced list
+/// ({"none", "plant"}), the names of an EnumNames table, or a registry's list
+/// (scenarios/registry.hpp). It holds views of the names, which must outlive it.
+class Choices {
+ public:
+  Choices(std::initializer_list<std::string_view> list) : names_(list) {}
+  template <std::size_t N>
+  Choices(const std::array<std::string_view, N>& list) : names_(list.begin(), list.end()) {}
+  Choices(const std::vector<std::string_view>& list) : names_(list) {}
+  auto begin() const { return names_.begin(); }
+  auto end() const { return names_.end(); }
+  std::size_t size() const { return names_.size(); }
+
+ private:
+  std::vector<std::string_view> names_;
+};
+
 inline bool charset_allows(Charset c, std::string_view s) {
   if (c == Charset::any) return true;
   if (s.empty()) return false;
@@ -97,6 +124,166 @@ inline std::string_view charset_rule(Charset c) {
   }
   return "";
 }
+
+// ---------------------------------------------------------------------------------
+// The visitor protocol behind virtual functions
+// ---------------------------------------------------------------------------------
+
+/// The calls of the visitor protocol behind virtual functions (section takes its body
+/// as a std::function, check its message as a std::function; list takes the one item
+/// type a type's keys use, the flexure modes), so that keys can be declared by a
+/// function that is not a template: the schema of a plant or controller type in the
+/// registry (scenarios/registry.hpp), or a test's own keys run through the loader's
+/// visitors (read_keys and write_keys in loader.hpp, describe_keys in params.hpp).
+/// KeyVisitorFor<V> forwards every call to the visitor V, unchanged.
+class KeyVisitor {
+ public:
+  virtual ~KeyVisitor() = default;
+  virtual void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view doc,
+                      Need need = Need::optional) = 0;
+  virtual void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint& c,
+                               std::string_view doc) = 0;
+  virtual void integer(std::string_view key, int& x, const Constraint& c, std::string_view doc) = 0;
+  virtual void integer(std::string_view key, long& x, const Constraint& c, std::string_view doc) = 0;
+  virtual void integer(std::string_view key, std::uint64_t& x, const Constraint& c, std::string_view doc) = 0;
+  virtual void boolean(std::string_view key, bool& x, std::string_view doc) = 0;
+  virtual void text(std::string_view key, std::string& x, Charset cs, std::string_view doc,
+                    Need need = Need::optional) = 0;
+  virtual void choice(std::string_view key, std::string& x, Choices options, std::string_view doc,
+                      Need need = Need::optional) = 0;
+  virtual void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& each,
+                       std::string_view doc) = 0;
+  virtual void texts(std::string_view key, std::vector<std::string>& x, Charset each, std::string_view doc) = 0;
+  virtual void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view doc,
+                      Need need = Need::optional) = 0;
+  virtual void section(std::string_view key, const std::function<void()>& body, std::string_view doc,
+                       Need need = Need::optional) = 0;
+  virtual void list(std::string_view key, std::vector<FlexureMode>& items, ListRule rule, std::string_view doc,
+                    Need need = Need::optional) = 0;
+  virtual void excluded(std::string_view key, std::string_view reason) = 0;
+  virtual void check(bool ok, std::string_view key_path, const std::function<std::string()>& message) = 0;
+  virtual void check_pair(bool ok, std::string_view key_a, const std::function<std::string()>& message_a,
+                          std::string_view key_b, const std::function<std::string()>& message_b) = 0;
+};
+
+/// A KeyVisitor that forwards every call to a visitor of the protocol.
+template <class V>
+class KeyVisitorFor final : public KeyVisitor {
+ public:
+  explicit KeyVisitorFor(V& v) : v_(v) {}
+  void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view doc,
+              Need need = Need::optional) override {
+    v_.number(key, x, unit, c, doc, need);
+  }
+  void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint& c,
+                       std::string_view doc) override {
+    v_.optional_number(key, x, unit, c, doc);
+  }
+  void integer(std::string_view key, int& x, const Constraint& c, std::string_view doc) override {
+    v_.integer(key, x, c, doc);
+  }
+  void integer(std::string_view key, long& x, const Constraint& c, std::string_view doc) override {
+    v_.integer(key, x, c, doc);
+  }
+  void integer(std::string_view key, std::uint64_t& x, const Constraint& c, std::string_view doc) override {
+    v_.integer(key, x, c, doc);
+  }
+  void boolean(std::string_view key, bool& x, std::string_view doc) override { v_.boolean(key, x, doc); }
+  void text(std::string_view key, std::string& x, Charset cs, std::string_view doc,
+            Need need = Need::optional) override {
+    v_.text(key, x, cs, doc, need);
+  }
+  void choice(std::string_view key, std::string& x, Choices options, std::string_view doc,
+              Need need = Need::optional) override {
+    v_.choice(key, x, options, doc, need);
+  }
+  void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& each,
+               std::string_view doc) override {
+    v_.numbers(key, x, unit, each, doc);
+  }
+  void texts(std::string_view key, std::vector<std::string>& x, Charset each, std::string_view doc) override {
+    v_.texts(key, x, each, doc);
+  }
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view doc,
+              Need need = Need::optional) override {
+    v_.matrix(key, x, shape, doc, need);
+  }
+  void section(std::string_view key, const std::function<void()>& body, std::string_view doc,
+               Need need = Need::optional) override {
+    v_.section(key, body, doc, need);
+  }
+  void list(std::string_view key, std::vector<FlexureMode>& items, ListRule rule, std::string_view doc,
+            Need need = Need::optional) override {
+    v_.list(key, items, rule, doc, need);
+  }
+  void excluded(std::string_view key, std::string_view reason) override { v_.excluded(key, reason); }
+  void check(bool ok, std::string_view key_path, const std::function<std::string()>& message) override {
+    v_.check(ok, key_path, message);
+  }
+  void check_pair(bool ok, std::string_view key_a, const std::function<std::string()>& message_a,
+                  std::string_view key_b, const std::function<std::string()>& message_b) override {
+    v_.check_pair(ok, key_a, message_a, key_b, message_b);
+  }
+
+ private:
+  V& v_;
+};
+
+/// A choice held as an enum of core/: the visitors see its name from `names`.
+template <class V, class E, std::size_t N>
+void choice(V& v, std::string_view key, E& x, const EnumNames<E, N>& names, std::string_view doc,
+            Need need = Need::optional) {
+  std::string name(names.name(x));
+  v.choice(key, name, Choices(names.names), doc, need);
+  if (const auto e = names.find(name)) x = *e;
+}
+
+/// The parameters of a plant or controller type added to the registry at run time
+/// (scenarios/registry.hpp): one object of the type's own parameter struct P (any
+/// default-constructible, copyable struct), held behind a copyable, type-erased
+/// handle. The type's schema declares P's keys into use<P>(); its factory reads
+/// get<P>(). The built-in types keep their fields in ControllerSpec and PlantSpec.
+class TypeParams {
+ public:
+  TypeParams() = default;
+  TypeParams(const TypeParams& o) : p_(o.p_ ? o.p_->clone() : nullptr) {}
+  TypeParams& operator=(const TypeParams& o) {
+    if (this != &o) p_ = o.p_ ? o.p_->clone() : nullptr;
+    return *this;
+  }
+  TypeParams(TypeParams&&) noexcept = default;
+  TypeParams& operator=(TypeParams&&) noexcept = default;
+  ~TypeParams() = default;
+
+  /// The P held, made (default values) when nothing or another struct is held.
+  template <class P>
+  P& use() {
+    if (auto* h = dynamic_cast<Holder<P>*>(p_.get())) return h->value;
+    auto h = std::make_unique<Holder<P>>();
+    P& value = h->value;
+    p_ = std::move(h);
+    return value;
+  }
+  /// The P held, or nullptr.
+  template <class P>
+  const P* find() const {
+    const auto* h = dynamic_cast<const Holder<P>*>(p_.get());
+    return h ? &h->value : nullptr;
+  }
+  bool empty() const { return p_ == nullptr; }
+
+ private:
+  struct Base {
+    virtual ~Base() = default;
+    virtual std::unique_ptr<Base> clone() const = 0;
+  };
+  template <class P>
+  struct Holder final : Base {
+    P value{};
+    std::unique_ptr<Base> clone() const override { return std::make_unique<Holder<P>>(*this); }
+  };
+  std::unique_ptr<Base> p_;
+};
 
 // ---------------------------------------------------------------------------------
 // The schema
@@ -182,6 +369,7 @@ struct PlantSpec {
   std::optional<double> gain;
   StageChainSpec chain;  ///< type stage_chain
   double u_bar = 12.5e-6;  ///< m, > 0
+  TypeParams params;     ///< the parameters of a type added at run time (scenarios/registry.hpp)
 };
 
 /// Parameters of the `nsc` and `lq` controllers (the `lq` baseline is the level-0
@@ -248,10 +436,11 @@ struct OpenLoopSpec {
 
 struct ControllerSpec {
   std::string name;  ///< unique, [A-Za-z0-9_]+
-  std::string type;  ///< nsc | lq | pid | pid_aw | open_loop
+  std::string type;  ///< a name of the controller registry: nsc | lq | pid | pid_aw | open_loop | added types
   NscSpec nsc;       ///< used by nsc and lq
   PidSpec pid;       ///< used by pid and pid_aw
   OpenLoopSpec open_loop;  ///< used by open_loop
+  TypeParams params;       ///< the parameters of a type added at run time (scenarios/registry.hpp)
 };
 
 /// A step of the reference from 0 to `step` (0 for a case of open_loop runs only).
@@ -271,11 +460,11 @@ inline std::string default_case_name(double step) {
 struct ChatterSpec {
   int max_events = 100;        ///< >= 1
   double window = 1e-6;        ///< s, > 0
-  std::string policy = "error";  ///< error | latch
+  ChatterPolicy policy = ChatterPolicy::Error;  ///< error | latch (kChatterPolicyNames)
 };
 
 struct SolverSpec {
-  std::string type = "cvode";  ///< cvode | odeint
+  SolverMethod type = SolverMethod::cvode;  ///< cvode | odeint (kSolverMethodNames)
   double rtol = 1e-9;          ///< [1e-14, 1e-2]
   double atol_scale = 1e-9;    ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
   double max_step = 0;         ///< s, >= 0 (0: no limit)
@@ -325,6 +514,26 @@ struct Scenario {
   // filled by the loader:
   std::string source_file;     ///< the path as given (not a YAML key)
 };
+
+// ---------------------------------------------------------------------------------
+// The registry's part in the schema (scenarios/registry.hpp, registry.cpp)
+// ---------------------------------------------------------------------------------
+
+/// The values of plant.type and controllers[].type, in the order their messages list
+/// them, and the meaning of the key (built from each row's summary).
+Choices plant_type_choices();
+const std::string& plant_type_doc();
+Choices controller_type_choices();
+const std::string& controller_type_doc();
+/// The keys of the plant's type (its row's schema); none for an unknown type.
+void declare_plant_keys(KeyVisitor& v, PlantSpec& p);
+/// The keys of the controller's type (its row's schema); none for an unknown type.
+void declare_controller_keys(KeyVisitor& v, ControllerSpec& c);
+/// The rules of controller i's type that involve the rest of the scenario.
+void declare_controller_rules(KeyVisitor& v, const Scenario& s, const ControllerSpec& c, std::size_t i);
+/// False for a type driven by its own signal, whose cases have no step (open_loop);
+/// true otherwise, also for an unknown type.
+bool controller_needs_step(std::string_view type);
 
 // ---------------------------------------------------------------------------------
 // The visit functions
@@ -565,63 +774,73 @@ void visit(V& v, StageChainSpec& c) {
   });
 }
 
+/// Keys of plant.type plant1: (1).
 template <class V>
-void visit(V& v, PlantSpec& s) {
-  v.choice("type", s.type, {"model35", "plant1", "state_space", "transfer_function", "stage_chain"},
-           "plant model: model35 (35), plant1 (1), state_space, transfer_function, stage_chain");
-  if (s.type == "stage_chain") visit(v, s.chain);
-  if (s.type == "model35") {
-    visit_companion(v, s.model35);
-  } else if (s.type == "plant1") {
-    v.number("tau0", s.tau0, Unit::Time, Constraint::positive(), "tau0 of (1): 1/((tau0 s + 1)^2 (tau1 s + 1)^3)");
-    v.number("tau1", s.tau1, Unit::Time, Constraint::positive(), "tau1 of (1)");
-  } else if (s.type == "state_space") {
-    v.matrix("A", s.A, Shape::square, "state matrix (n x n)", Need::required);
-    v.matrix("B", s.B, Shape::column, "input matrix (n x 1)", Need::required);
-    v.matrix("C", s.C, Shape::row, "output matrix (1 x n)", Need::required);
-    v.matrix("D", s.D, Shape::row, "feedthrough (1 x 1); default 0");
-    detail::check_state_space_shapes(v, s.A, s.B, s.C, &s.D);
-    detail::visit_state_labels(v, s.state_names, s.state_units, s.A ? s.A->rows() : 0);
-  } else if (s.type == "transfer_function") {
-    v.numbers("num", s.num, Unit::Dimensionless, Constraint::any(),
-              "numerator coefficients, descending powers of s (SI)");
-    v.numbers("den", s.den, Unit::Dimensionless, Constraint::any(),
-              "denominator coefficients, descending powers of s (SI); leading one != 0");
-    v.numbers("zeros", s.zeros, Unit::Dimensionless, Constraint::any(), "real zeros in rad/s (instead of num/den)");
-    v.numbers("poles", s.poles, Unit::Dimensionless, Constraint::any(), "real poles in rad/s (instead of num/den)");
-    v.optional_number("gain", s.gain, Unit::Dimensionless, Constraint::not_zero(),
-                      "gain k of k prod(s - z) / prod(s - p) (with zeros/poles)");
-    const bool tf_form = !s.num.empty() || !s.den.empty();
-    const bool zpk_form = !s.zeros.empty() || !s.poles.empty() || s.gain.has_value();
-    const char* zpk_key = !s.zeros.empty() ? "zeros" : !s.poles.empty() ? "poles" : "gain";
-    v.check(!(tf_form && zpk_form), zpk_key,
-            [] { return "is given together with num/den: write one form only, num/den or zeros/poles/gain"; });
-    v.check(tf_form || zpk_form, "type",
-            [] { return "= transfer_function needs num and den, or poles and gain (and zeros)"; });
-    if (tf_form && !zpk_form) {
-      v.check(!s.num.empty(), "num", [] { return "is missing: den is given, num is needed too"; });
-      v.check(!s.den.empty(), "den", [] { return "is missing: num is given, den is needed too"; });
-      if (!s.den.empty()) v.check(s.den.front() != 0, "den", [] { return "has leading coefficient 0"; });
-      std::size_t first = 0;
-      while (first < s.num.size() && s.num[first] == 0) ++first;
-      if (!s.num.empty()) {
-        v.check(first < s.num.size(), "num", [] { return "is all zeros (the zero transfer function)"; });
-        const std::size_t deg_num = s.num.size() - 1 - std::min(first, s.num.size() - 1);
-        if (!s.den.empty())
-          v.check(deg_num <= s.den.size() - 1, "num", [&] {
-            return "has degree " + std::to_string(deg_num) + " > degree " + std::to_string(s.den.size() - 1) +
-                   " of den: the transfer function must be proper";
-          });
-      }
-    }
-    if (zpk_form && !tf_form) {
-      v.check(s.gain.has_value(), "gain", [] { return "is missing: the zeros/poles form needs gain"; });
-      v.check(s.zeros.size() <= s.poles.size(), "zeros", [&] {
-        return "has " + std::to_string(s.zeros.size()) + " entries, more than the " + std::to_string(s.poles.size()) +
-               " poles: the transfer function must be proper";
-      });
+void visit_plant1(V& v, PlantSpec& s) {
+  v.number("tau0", s.tau0, Unit::Time, Constraint::positive(), "tau0 of (1): 1/((tau0 s + 1)^2 (tau1 s + 1)^3)");
+  v.number("tau1", s.tau1, Unit::Time, Constraint::positive(), "tau1 of (1)");
+}
+
+/// Keys of plant.type state_space: (A, B, C[, D]) and the state labels.
+template <class V>
+void visit_state_space(V& v, PlantSpec& s) {
+  v.matrix("A", s.A, Shape::square, "state matrix (n x n)", Need::required);
+  v.matrix("B", s.B, Shape::column, "input matrix (n x 1)", Need::required);
+  v.matrix("C", s.C, Shape::row, "output matrix (1 x n)", Need::required);
+  v.matrix("D", s.D, Shape::row, "feedthrough (1 x 1); default 0");
+  detail::check_state_space_shapes(v, s.A, s.B, s.C, &s.D);
+  detail::visit_state_labels(v, s.state_names, s.state_units, s.A ? s.A->rows() : 0);
+}
+
+/// Keys of plant.type transfer_function: num/den or zeros/poles/gain.
+template <class V>
+void visit_transfer_function(V& v, PlantSpec& s) {
+  v.numbers("num", s.num, Unit::Dimensionless, Constraint::any(),
+            "numerator coefficients, descending powers of s (SI)");
+  v.numbers("den", s.den, Unit::Dimensionless, Constraint::any(),
+            "denominator coefficients, descending powers of s (SI); leading one != 0");
+  v.numbers("zeros", s.zeros, Unit::Dimensionless, Constraint::any(), "real zeros in rad/s (instead of num/den)");
+  v.numbers("poles", s.poles, Unit::Dimensionless, Constraint::any(), "real poles in rad/s (instead of num/den)");
+  v.optional_number("gain", s.gain, Unit::Dimensionless, Constraint::not_zero(),
+                    "gain k of k prod(s - z) / prod(s - p) (with zeros/poles)");
+  const bool tf_form = !s.num.empty() || !s.den.empty();
+  const bool zpk_form = !s.zeros.empty() || !s.poles.empty() || s.gain.has_value();
+  const char* zpk_key = !s.zeros.empty() ? "zeros" : !s.poles.empty() ? "poles" : "gain";
+  v.check(!(tf_form && zpk_form), zpk_key,
+          [] { return "is given together with num/den: write one form only, num/den or zeros/poles/gain"; });
+  v.check(tf_form || zpk_form, "type",
+          [] { return "= transfer_function needs num and den, or poles and gain (and zeros)"; });
+  if (tf_form && !zpk_form) {
+    v.check(!s.num.empty(), "num", [] { return "is missing: den is given, num is needed too"; });
+    v.check(!s.den.empty(), "den", [] { return "is missing: num is given, den is needed too"; });
+    if (!s.den.empty()) v.check(s.den.front() != 0, "den", [] { return "has leading coefficient 0"; });
+    std::size_t first = 0;
+    while (first < s.num.size() && s.num[first] == 0) ++first;
+    if (!s.num.empty()) {
+      v.check(first < s.num.size(), "num", [] { return "is all zeros (the zero transfer function)"; });
+      const std::size_t deg_num = s.num.size() - 1 - std::min(first, s.num.size() - 1);
+      if (!s.den.empty())
+        v.check(deg_num <= s.den.size() - 1, "num", [&] {
+          return "has degree " + std::to_string(deg_num) + " > degree " + std::to_string(s.den.size() - 1) +
+                 " of den: the transfer function must be proper";
+        });
     }
   }
+  if (zpk_form && !tf_form) {
+    v.check(s.gain.has_value(), "gain", [] { return "is missing: the zeros/poles form needs gain"; });
+    v.check(s.zeros.size() <= s.poles.size(), "zeros", [&] {
+      return "has " + std::to_string(s.zeros.size()) + " entries, more than the " + std::to_string(s.poles.size()) +
+             " poles: the transfer function must be proper";
+    });
+  }
+}
+
+/// The plant: its type (a name of the plant registry), the keys of that type, u_bar.
+template <class V>
+void visit(V& v, PlantSpec& s) {
+  v.choice("type", s.type, plant_type_choices(), plant_type_doc());
+  KeyVisitorFor<V> k(v);
+  declare_plant_keys(k, s);
   v.number("u_bar", s.u_bar, Unit::Length, Constraint::positive(), "input saturation level: sat(u) clips at +-u_bar");
 }
 
@@ -761,27 +980,26 @@ void visit(V& v, PidSpec& s, bool anti_windup) {
   }
 }
 
+/// Keys of controllers[].type open_loop: the input it drives and the sine.
+template <class V>
+void visit(V& v, OpenLoopSpec& o) {
+  v.choice("input", o.input, {"position", "amplifier"},
+           "position: the plant's command input (m); amplifier: a stage_chain's amplifier input (V)");
+  const Unit u = o.input == "amplifier" ? Unit::Voltage : Unit::Length;
+  v.section("sine", [&] {
+    v.number("offset", o.offset, u, Constraint::any(), "mean of the drive (m, or V for input: amplifier)");
+    v.number("amplitude", o.amplitude, u, Constraint::not_zero(), "amplitude of the drive", Need::required);
+    v.number("frequency", o.frequency, Unit::Frequency, Constraint::positive(), "frequency (Hz)");
+  }, "the drive offset + amplitude sin(2 pi f t - pi/2)", Need::required);
+}
+
+/// A controller: name, type (a name of the controller registry), the keys of that type.
 template <class V>
 void visit(V& v, ControllerSpec& s) {
   v.text("name", s.name, Charset::identifier, "unique controller name", Need::required);
-  v.choice("type", s.type, {"nsc", "lq", "pid", "pid_aw", "open_loop"},
-           "nsc (nested switching), lq (level-0 LQ only), pid, pid_aw (PID with anti-windup), "
-           "open_loop (a sine drives the plant, no feedback)", Need::required);
-  if (s.type == "nsc" || s.type == "lq") {
-    visit(v, s.nsc, s.type);
-  } else if (s.type == "pid" || s.type == "pid_aw") {
-    visit(v, s.pid, s.type == "pid_aw");
-  } else if (s.type == "open_loop") {
-    auto& o = s.open_loop;
-    v.choice("input", o.input, {"position", "amplifier"},
-             "position: the plant's command input (m); amplifier: a stage_chain's amplifier input (V)");
-    const Unit u = o.input == "amplifier" ? Unit::Voltage : Unit::Length;
-    v.section("sine", [&] {
-      v.number("offset", o.offset, u, Constraint::any(), "mean of the drive (m, or V for input: amplifier)");
-      v.number("amplitude", o.amplitude, u, Constraint::not_zero(), "amplitude of the drive", Need::required);
-      v.number("frequency", o.frequency, Unit::Frequency, Constraint::positive(), "frequency (Hz)");
-    }, "the drive offset + amplitude sin(2 pi f t - pi/2)", Need::required);
-  }
+  v.choice("type", s.type, controller_type_choices(), controller_type_doc(), Need::required);
+  KeyVisitorFor<V> k(v);
+  declare_controller_keys(k, s);
 }
 
 template <class V>
@@ -796,12 +1014,12 @@ template <class V>
 void visit(V& v, ChatterSpec& s) {
   v.integer("max_events", s.max_events, Constraint::at_least(1), "guard events allowed within window");
   v.number("window", s.window, Unit::Time, Constraint::positive(), "time window of the chattering test");
-  v.choice("policy", s.policy, {"error", "latch"}, "on chattering: stop with an error, or latch the switch");
+  choice(v, "policy", s.policy, kChatterPolicyNames, "on chattering: stop with an error, or latch the switch");
 }
 
 template <class V>
 void visit(V& v, SolverSpec& s) {
-  v.choice("type", s.type, {"cvode", "odeint"}, "integrator: SUNDIALS CVODE (BDF) or Boost.Odeint");
+  choice(v, "type", s.type, kSolverMethodNames, "integrator: SUNDIALS CVODE (BDF) or Boost.Odeint");
   v.number("rtol", s.rtol, Unit::Dimensionless, Constraint::closed(1e-14, 1e-2), "relative tolerance");
   v.number("atol_scale", s.atol_scale, Unit::Dimensionless, Constraint::open_closed(0, 1),
            "absolute tolerance of each state = atol_scale x its typical magnitude");
@@ -887,7 +1105,7 @@ void visit(V& v, Scenario& s) {
     const CaseSpec& k = s.cases[i];
     const std::string at = "cases[" + std::to_string(i) + "]";
     for (const auto& c : s.controllers) {
-      const bool open = c.type == "open_loop";
+      const bool open = !controller_needs_step(c.type);
       if (open && k.step != 0) {
         v.check(false, at + ".step", [&] {
           return "= " + format_number(k.step) + " m, but controller '" + c.name +
@@ -904,23 +1122,9 @@ void visit(V& v, Scenario& s) {
     }
     v.check(!k.name.empty(), at + ".name", [] { return "is missing: a case without a step needs a name"; });
   }
-  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
-    const auto& c = s.controllers[i];
-    if ((c.type == "nsc" || c.type == "lq") && c.nsc.state_source == "observer" && s.plant.type == "stage_chain")
-      v.check(s.plant.chain.dac.delay_samples == 1, "plant.dac.delay_samples", [&] {
-        return "= " + std::to_string(s.plant.chain.dac.delay_samples) + " but controller '" + c.name +
-               "' uses state_source: observer, which assumes the DAC's one sample of computation delay";
-      });
-    if (c.type == "open_loop")
-      v.check(s.duration >= 2.0 / c.open_loop.frequency, "duration", [&] {
-        return "= " + format_number(s.duration) + " s is shorter than two periods of controller '" + c.name +
-               "' (sine frequency " + format_number(c.open_loop.frequency) +
-               " Hz): the hysteresis loop is measured over the last of at least two periods";
-      });
-    if (c.type == "open_loop" && c.open_loop.input == "amplifier")
-      v.check(s.plant.type == "stage_chain", "controllers[" + std::to_string(i) + "].input", [&] {
-        return "= amplifier needs plant.type stage_chain (plant.type is " + s.plant.type + ")";
-      });
+  {
+    KeyVisitorFor<V> k(v);
+    for (std::size_t i = 0; i < s.controllers.size(); ++i) declare_controller_rules(k, s, s.controllers[i], i);
   }
   for (std::size_t i = 0; i < s.cases.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
