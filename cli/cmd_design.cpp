@@ -12,6 +12,7 @@
 #include "core/text.hpp"
 #include "scenarios/block_factories.hpp"
 #include "scenarios/loader.hpp"
+#include "scenarios/registry.hpp"
 #include "scenarios/runner.hpp"
 
 namespace pztsim::cli {
@@ -234,7 +235,8 @@ int cmd_design(const Args& a) {
   int count = 0;
   bool failed = false;
   for (const auto& c : s.controllers) {
-    if (c.type != "nsc" && c.type != "lq") continue;
+    // The types with a design report (nsc, lq).
+    if (const auto* t = scenario::find_controller_type(c.type); t == nullptr || !t->design) continue;
     ControllerDesign cd;
     try {
       cd = controller_design(s, c);

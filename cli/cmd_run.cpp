@@ -13,6 +13,7 @@
 #include "output/result_kind.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/loader.hpp"
+#include "scenarios/registry.hpp"
 #include "scenarios/runner.hpp"
 
 namespace fs = std::filesystem;
@@ -102,7 +103,7 @@ int cmd_validate(const Args& a) {
   for (const auto& c : s.controllers)
     for (const auto& k : s.cases) {
       std::vector<std::string> w = scenario::plausibility_warnings(s, c, k);
-      if (c.type == "nsc" || c.type == "lq")
+      if (const auto* t = scenario::find_controller_type(c.type); t != nullptr && t->design)
         for (const auto& ch : scenario::design_for(s, c, k).checks)
           if (!ch.passed && ch.severity == nsc::Check::Severity::warning) w.push_back("design: " + ch.name + ": " + ch.detail);
       for (const auto& text : w) {

@@ -19,7 +19,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "pztsim/version.hpp"
-#include "scenarios/block_factories.hpp"
+#include "scenarios/registry.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/units.hpp"
 

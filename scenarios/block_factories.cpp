@@ -19,33 +19,14 @@
 #include "models/state_space.hpp"
 #include "models/transfer_function.hpp"
 #include "models/waveform.hpp"
+#include "scenarios/builtin_types.hpp"
 #include "scenarios/preflight.hpp"
+#include "scenarios/registry.hpp"
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario {
 
-const std::vector<std::string>& plant_types() {
-  static const std::vector<std::string> t = {"model35", "plant1", "stage_chain", "state_space", "transfer_function"};
-  return t;
-}
-const std::vector<std::string>& controller_types() {
-  static const std::vector<std::string> t = {"lq", "nsc", "open_loop", "pid", "pid_aw"};
-  return t;
-}
-
 namespace {
-
-struct PlantInfo {
-  bool has_ydot = false;
-  int order = 0;
-  std::vector<std::string> names, units;
-  // Where the plant is fed and read ("block", "port"):
-  std::string in_block = "plant", in_port = "u";      ///< the command ũ (m)
-  std::string y_block = "plant", y_port = "y";        ///< true position (m)
-  std::string meas_block = "plant", meas_port = "y";  ///< what a controller measures (m)
-  std::string x_block = "plant", x_port = "x";        ///< the recorded state
-  std::string amp_block;                              ///< stage_chain: the amplifier
-};
 
 CompensatedStageParams chain_params(const Scenario& s, bool open_loop) {
   const StageChainSpec& c = s.plant.chain;
@@ -116,82 +97,108 @@ void add_stage_chain_dac(const Scenario& s, Diagram& dg, const std::string& bloc
   dg.connect("dac", "u_held", block, port);
 }
 
-namespace {
+// ---------------------------------------------------------------------------------
+// The factories of the built-in plant types (registry.cpp): one block "plant", or
+// the blocks of the stage chain; input "u"; outputs "y", "x" and, where the model
+// provides it, the exact derivative "ydot".
+// ---------------------------------------------------------------------------------
 
-/// Adds the plant (one block "plant", or the blocks of the stage chain): input "u";
-/// outputs "y", "x" and, where the model provides it, the exact derivative "ydot".
-PlantInfo add_plant(const Scenario& s, Diagram& dg, bool amplifier_input = false) {
+PlantPorts build_stage_chain_plant(const Scenario& s, Diagram& dg, bool amplifier_input) {
+  PlantPorts info;
+  const StageChainLayout lay = add_stage_chain_plant(s, dg, amplifier_input);
+  info.order = 4;
+  info.names = {"v_amp", "h", "y", "y_analog"};
+  info.units = {"V", "m", "m", "m"};
+  info.in_block = lay.input_block;
+  info.in_port = lay.input_port;
+  info.y_block = lay.position_block;
+  info.meas_block = lay.sensor;
+  info.meas_port = "y_meas";
+  info.x_block = "chain_x";
+  info.x_port = "y";
+  info.amp_block = lay.amplifier;
+  return info;
+}
+
+PlantPorts build_model35_plant(const Scenario& s, Diagram& dg, bool) {
   const PlantSpec& p = s.plant;
-  PlantInfo info;
-  if (p.type == "stage_chain") {
-    const StageChainLayout lay = add_stage_chain_plant(s, dg, amplifier_input);
-    info.order = 4;
-    info.names = {"v_amp", "h", "y", "y_analog"};
-    info.units = {"V", "m", "m", "m"};
-    info.in_block = lay.input_block;
-    info.in_port = lay.input_port;
-    info.y_block = lay.position_block;
-    info.meas_block = lay.sensor;
-    info.meas_port = "y_meas";
-    info.x_block = "chain_x";
-    info.x_port = "y";
-    info.amp_block = lay.amplifier;
-  } else if (p.type == "model35") {
-    dg.add(std::make_shared<Model35>("plant", p.model35.a1, p.model35.a2, p.model35.b_tilde));
-    info.has_ydot = true;
-    info.order = 2;
-    info.names = {"position", "velocity"};
-    info.units = {"m", "m/s"};
-  } else if (p.type == "plant1") {
-    dg.add(make_plant1("plant", p.tau0, p.tau1));
-    info.has_ydot = true;
-    info.order = 5;
-    for (const auto& st : dg.block(dg.num_blocks() - 1).states()) {
-      info.names.push_back(st.name);
-      info.units.push_back(st.unit);
-    }
-  } else if (p.type == "state_space") {
-    Eigen::MatrixXd D = p.D ? *p.D : Eigen::MatrixXd::Zero(p.C->rows(), p.B->cols());
-    const int n = static_cast<int>(p.A->rows());
-    // Units as declared (state_names, state_units), else unknown: nothing in a general
-    // (A, B, C) says what its states are.
-    StateSpaceOptions so;
-    so.states = numbered_states(n, output::kUnknownUnit);
-    for (int i = 0; i < n; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      if (k < p.state_names.size()) so.states[k].name = p.state_names[k];
-      if (k < p.state_units.size()) so.states[k].unit = p.state_units[k];
-    }
-    auto b = std::make_shared<StateSpace>("plant", *p.A, *p.B, *p.C, D, so);
-    info.order = n;
-    for (const auto& st : b->states()) {
-      info.names.push_back(st.name);
-      info.units.push_back(st.unit);
-    }
-    dg.add(b);
-  } else if (p.type == "transfer_function") {
-    TransferFunction tf = [&] {
-      if (!p.den.empty()) return TransferFunction::from_coefficients(p.num, p.den);
-      std::vector<std::complex<double>> z(p.zeros.begin(), p.zeros.end()), q(p.poles.begin(), p.poles.end());
-      return TransferFunction::from_zpk(z, q, p.gain.value_or(1.0));
-    }();
-    auto b = make_transfer_function_block("plant", tf);
-    info.order = tf.order();
-    // The controllable canonical form (models/transfer_function.hpp): x_k = w^(k-1) with
-    // w^(n) + ... = u (m), so w is in m s^n and x_k in m s^(n-k+1).
-    for (const auto& st : b->states()) {
-      const int power = info.order - static_cast<int>(info.names.size());
-      info.names.push_back(st.name);
-      info.units.push_back(power == 1 ? std::string("m*s") : "m*s^" + std::to_string(power));
-    }
-    dg.add(b);
-  } else {
-    throw SimulationError("unknown plant type '" + p.type + "'");
+  PlantPorts info;
+  dg.add(std::make_shared<Model35>("plant", p.model35.a1, p.model35.a2, p.model35.b_tilde));
+  info.has_ydot = true;
+  info.order = 2;
+  info.names = {"position", "velocity"};
+  info.units = {"m", "m/s"};
+  return info;
+}
+
+PlantPorts build_plant1_plant(const Scenario& s, Diagram& dg, bool) {
+  const PlantSpec& p = s.plant;
+  PlantPorts info;
+  dg.add(make_plant1("plant", p.tau0, p.tau1));
+  info.has_ydot = true;
+  info.order = 5;
+  for (const auto& st : dg.block(dg.num_blocks() - 1).states()) {
+    info.names.push_back(st.name);
+    info.units.push_back(st.unit);
   }
   return info;
 }
 
-PidConfig pid_config(const Scenario& s, const ControllerSpec& c) {
+PlantPorts build_state_space_plant(const Scenario& s, Diagram& dg, bool) {
+  const PlantSpec& p = s.plant;
+  PlantPorts info;
+  Eigen::MatrixXd D = p.D ? *p.D : Eigen::MatrixXd::Zero(p.C->rows(), p.B->cols());
+  const int n = static_cast<int>(p.A->rows());
+  // Units as declared (state_names, state_units), else unknown: nothing in a general
+  // (A, B, C) says what its states are.
+  StateSpaceOptions so;
+  so.states = numbered_states(n, output::kUnknownUnit);
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (k < p.state_names.size()) so.states[k].name = p.state_names[k];
+    if (k < p.state_units.size()) so.states[k].unit = p.state_units[k];
+  }
+  auto b = std::make_shared<StateSpace>("plant", *p.A, *p.B, *p.C, D, so);
+  info.order = n;
+  for (const auto& st : b->states()) {
+    info.names.push_back(st.name);
+    info.units.push_back(st.unit);
+  }
+  dg.add(b);
+  return info;
+}
+
+PlantPorts build_transfer_function_plant(const Scenario& s, Diagram& dg, bool) {
+  const PlantSpec& p = s.plant;
+  PlantPorts info;
+  TransferFunction tf = [&] {
+    if (!p.den.empty()) return TransferFunction::from_coefficients(p.num, p.den);
+    std::vector<std::complex<double>> z(p.zeros.begin(), p.zeros.end()), q(p.poles.begin(), p.poles.end());
+    return TransferFunction::from_zpk(z, q, p.gain.value_or(1.0));
+  }();
+  auto b = make_transfer_function_block("plant", tf);
+  info.order = tf.order();
+  // The controllable canonical form (models/transfer_function.hpp): x_k = w^(k-1) with
+  // w^(n) + ... = u (m), so w is in m s^n and x_k in m s^(n-k+1).
+  for (const auto& st : b->states()) {
+    const int power = info.order - static_cast<int>(info.names.size());
+    info.names.push_back(st.name);
+    info.units.push_back(power == 1 ? std::string("m*s") : "m*s^" + std::to_string(power));
+  }
+  dg.add(b);
+  return info;
+}
+
+namespace {
+
+/// Adds the plant of the scenario's type (its registry row's factory).
+PlantPorts add_plant(const Scenario& s, Diagram& dg, bool amplifier_input = false) {
+  const PlantType* t = find_plant_type(s.plant.type);
+  if (t == nullptr) throw SimulationError("unknown plant type '" + s.plant.type + "'");
+  return t->build(s, dg, amplifier_input);
+}
+
+PidConfig pid_config(const Scenario& s, const ControllerSpec& c, bool anti_windup) {
   PidConfig cfg;
   cfg.kp = c.pid.kp;
   cfg.ki = c.pid.ki;
@@ -200,7 +207,7 @@ PidConfig pid_config(const Scenario& s, const ControllerSpec& c) {
   cfg.timing = c.pid.timing == "sampled" ? PidTiming::Sampled : PidTiming::Continuous;
   cfg.ts = cfg.timing == PidTiming::Sampled ? 1.0 / s.sample_rate : 0.0;
   cfg.u_bar = s.plant.u_bar;
-  if (c.type == "pid_aw") {
+  if (anti_windup) {
     if (c.pid.anti_windup == "back_calculation") cfg.anti_windup = AntiWindup::BackCalculation;
     if (c.pid.anti_windup == "conditional") cfg.anti_windup = AntiWindup::Conditional;
     if (c.pid.anti_windup == "clamping") cfg.anti_windup = AntiWindup::Clamping;
@@ -212,8 +219,8 @@ PidConfig pid_config(const Scenario& s, const ControllerSpec& c) {
 }  // namespace
 
 AnalysisPorts add_plant_for_analysis(const Scenario& s, Diagram& dg) {
-  const PlantInfo plant = add_plant(s, dg);
-  const bool chain = s.plant.type == "stage_chain";
+  const PlantPorts plant = add_plant(s, dg);
+  const bool chain = is_stage_chain(s.plant);
   return {plant.in_block, plant.in_port, chain ? plant.meas_block : plant.y_block, chain ? "y_analog" : plant.y_port};
 }
 
@@ -276,7 +283,9 @@ void design_state_names(const Scenario& s, const ControllerSpec& c, const nsc::D
   const DesignModelSpec& dm = c.nsc.design_model;
   std::vector<std::string> base_names = dm.state_names, base_units = dm.state_units;
   const PlantSpec& p = s.plant;
-  if (base_names.empty() && base_units.empty() && p.type == "state_space" && p.A && dm.A && dm.B && dm.C &&
+  const PlantType* pt = find_plant_type(p.type);
+  if (base_names.empty() && base_units.empty() && pt != nullptr && pt->holds_state && p.A && p.B && p.C && dm.A &&
+      dm.B && dm.C &&
       *p.A == *dm.A && *p.B == *dm.B && *p.C == *dm.C) {
     base_names = p.state_names;
     base_units = p.state_units;
@@ -290,7 +299,7 @@ void design_state_names(const Scenario& s, const ControllerSpec& c, const nsc::D
 }  // namespace
 
 ObserverSetup observer_setup(const Scenario& s, const ControllerSpec& c) {
-  const bool chain = s.plant.type == "stage_chain";
+  const bool chain = is_stage_chain(s.plant);
   const std::string cpath = path_of(s, c);
   const nsc::DesignModel m = design_model_for(s, c);
   ObserverSetup o;
@@ -324,170 +333,215 @@ void design_state_labels(const Scenario& s, const ControllerSpec& c, const nsc::
   design_state_names(s, c, m, names, units);
 }
 
+// ---------------------------------------------------------------------------------
+// The loop of one run
+// ---------------------------------------------------------------------------------
+
+ControllerLoop::ControllerLoop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg,
+                               output::RunRecord& rec)
+    : s_(s), c_(c), k_(k), dg_(dg), rec_(rec), path_(path_of(s, c)), chain_(is_stage_chain(s.plant)) {}
+
+const PlantPorts& ControllerLoop::plant(bool amplifier_input) {
+  if (!plant_added_) {
+    plant_ = add_plant(s_, dg_, amplifier_input);
+    plant_added_ = true;
+  }
+  return plant_;
+}
+
+void ControllerLoop::add_step_reference() { dg_.add(Reference::step("ref", k_.step)); }
+
+void ControllerLoop::add_saturation() { dg_.add(std::make_shared<Saturation>("sat", s_.plant.u_bar)); }
+
+void ControllerLoop::record_plant_signals() {
+  lay_.x_names = plant_.names;
+  lay_.x_units = plant_.units;
+  lay_.y = dg_.signal(plant_.y_block, plant_.y_port);
+  lay_.y_meas = dg_.signal(plant_.meas_block, plant_.meas_port);
+  lay_.plant_x = dg_.signal(plant_.x_block, plant_.x_port);
+  if (!plant_.amp_block.empty()) {
+    lay_.v_amp = dg_.signal(plant_.amp_block, "v");
+    lay_.amp_mode = dg_.discrete_index(plant_.amp_block, "mode");
+    lay_.amp_v_min = s_.plant.chain.amplifier.v_min;
+    lay_.amp_v_max = s_.plant.chain.amplifier.v_max;
+  }
+}
+
+void ControllerLoop::close_loop() {
+  const PlantPorts& p = plant();
+  if (chain_) {
+    // The DAC last: at a tick it reads the command the controller has just computed.
+    add_stage_chain_dac(s_, dg_, p.in_block, p.in_port);
+    dg_.connect("sat", "y", "dac", "u");
+  } else {
+    dg_.connect("sat", "y", p.in_block, p.in_port);
+  }
+  dg_.finalize();
+  record_plant_signals();
+  lay_.r = dg_.signal("ref", "r");
+  lay_.u = dg_.signal("sat", "y");
+  lay_.clipped = dg_.signal("sat", "clipped");
+  if (chain_) lay_.dac_clipped = dg_.signal("dac", "clipped");
+}
+
+void ControllerLoop::finish_open_loop() {
+  plant();
+  dg_.finalize();
+  record_plant_signals();
+}
+
 LoopLayout build_loop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg,
                       output::RunRecord& rec) {
-  LoopLayout lay;
-  const std::string cpath = path_of(s, c);
-  const bool chain = s.plant.type == "stage_chain";
-  const bool is_nsc = c.type == "nsc" || c.type == "lq";
-  const bool open = c.type == "open_loop";
-  const bool sampled = is_nsc ? c.nsc.timing == "sampled" : (!open && c.pid.timing == "sampled");
-  const double ts = sampled ? 1.0 / s.sample_rate : 0.0;
-
+  const ControllerType* t = find_controller_type(c.type);
+  if (t == nullptr) throw SimulationError("unknown controller type '" + c.type + "'");
+  ControllerLoop loop(s, c, k, dg, rec);
   // The stage chain goes first: its sensor must tick before the sampled controller
   // and estimator of the same rate read it (blocks tick in the order they are added).
-  PlantInfo plant;
-  if (chain) plant = add_plant(s, dg, open && c.open_loop.input == "amplifier");
-  std::string cmd_block = "sat", cmd_port = "y";  // what feeds the plant's command input
+  if (loop.stage_chain()) loop.plant(t->drives_amplifier && t->drives_amplifier(c));
+  t->build(loop);
+  return loop.layout();
+}
 
-  if (open) {
-    const OpenLoopSpec& o = c.open_loop;
-    const bool amp = o.input == "amplifier";
-    dg.add(std::make_shared<Sine>("ref", SineParams{o.offset, o.amplitude, o.frequency, -std::numbers::pi / 2,
-                                                    amp ? "V" : "m"}));
-    if (!chain) plant = add_plant(s, dg);
-    dg.connect("ref", "y", plant.in_block, plant.in_port);
-    dg.finalize();
-    lay.mode_fixed = -1;
-    lay.x_names = plant.names;
-    lay.x_units = plant.units;
-    lay.r = dg.signal("ref", "y");
-    lay.u = lay.r;
-    lay.clipped = SignalRef{-1, 0};  // no command clip: the drive bypasses sigma_p (the amplifier's limits: amp_mode)
-    lay.y = dg.signal(plant.y_block, plant.y_port);
-    lay.y_meas = dg.signal(plant.meas_block, plant.meas_port);
-    lay.plant_x = dg.signal(plant.x_block, plant.x_port);
-    if (!plant.amp_block.empty()) {
-      lay.v_amp = dg.signal(plant.amp_block, "v");
-      lay.amp_mode = dg.discrete_index(plant.amp_block, "mode");
-      lay.amp_v_min = s.plant.chain.amplifier.v_min;
-      lay.amp_v_max = s.plant.chain.amplifier.v_max;
-    }
-    lay.command_unit = amp ? "V" : "m";
-    lay.drive_period = 1.0 / o.frequency;
-    return lay;
-  }
+// ---------------------------------------------------------------------------------
+// The factories of the built-in controller types (registry.cpp)
+// ---------------------------------------------------------------------------------
 
-  dg.add(Reference::step("ref", k.step));
-  if (is_nsc) {
-    const nsc::Design design = design_for(s, c, k);
-    for (const auto& l : design.levels) rec.design.push_back({l.rho, l.P, l.K, l.K_physical, l.mu});
-    for (const auto& ch : design.checks)
-      if (!ch.passed && ch.severity == nsc::Check::Severity::warning)
-        rec.warnings.push_back("design: " + ch.name + ": " + ch.detail);
-    const int n = static_cast<int>(design.x0.size());
-    std::string state_from;  // "block.port" feeding the controller's x input
-    if (c.nsc.state_source == "estimated") {
-      if (n != 2)
-        throw ConfigIssue(cpath + ".state_source",
-                          cpath + ".state_source = estimated needs a 2-state design model [position, velocity], "
-                                  "but the design model of controller '" + c.name + "' has " + std::to_string(n) +
-                              " states; " + state_source_hint(n));
-      dg.add(std::make_shared<VelocityEstimator>("estimator", c.nsc.velocity_filter_hz, ts));
-      state_from = "estimator.x";
-    } else if (c.nsc.state_source == "observer") {
-      const ObserverSetup o = observer_setup(s, c);
-      dg.add(std::make_shared<StateObserver>("estimator", o.model, o.ts, o.options));
-      state_from = "estimator.x";
+namespace {
+
+/// nsc (switching between the levels of the design) and lq (level 0 only).
+void build_state_feedback(ControllerLoop& loop) {
+  const Scenario& s = loop.scenario();
+  const ControllerSpec& c = loop.controller();
+  Diagram& dg = loop.diagram();
+  LoopLayout& lay = loop.layout();
+  output::RunRecord& rec = loop.record();
+  const std::string& cpath = loop.path();
+  const double ts = c.nsc.timing == "sampled" ? 1.0 / s.sample_rate : 0.0;
+
+  loop.add_step_reference();
+  const nsc::Design design = design_for(s, c, loop.run_case());
+  for (const auto& l : design.levels) rec.design.push_back({l.rho, l.P, l.K, l.K_physical, l.mu});
+  for (const auto& ch : design.checks)
+    if (!ch.passed && ch.severity == nsc::Check::Severity::warning)
+      rec.warnings.push_back("design: " + ch.name + ": " + ch.detail);
+  const int n = static_cast<int>(design.x0.size());
+  std::string state_from;  // "block.port" feeding the controller's x input
+  if (c.nsc.state_source == "estimated") {
+    if (n != 2)
+      throw ConfigIssue(cpath + ".state_source",
+                        cpath + ".state_source = estimated needs a 2-state design model [position, velocity], "
+                                "but the design model of controller '" + c.name + "' has " + std::to_string(n) +
+                            " states; " + state_source_hint(n));
+    dg.add(std::make_shared<VelocityEstimator>("estimator", c.nsc.velocity_filter_hz, ts));
+    state_from = "estimator.x";
+  } else if (c.nsc.state_source == "observer") {
+    const ObserverSetup o = observer_setup(s, c);
+    dg.add(std::make_shared<StateObserver>("estimator", o.model, o.ts, o.options));
+    state_from = "estimator.x";
+  }
+  NscControllerOptions opt;
+  opt.kind = c.type;
+  opt.sample_period = ts;
+  opt.switching = c.nsc.switching == "hysteresis" ? NscSwitching::Hysteresis : NscSwitching::LatchInward;
+  opt.hysteresis = c.nsc.hysteresis;
+  dg.add(std::make_shared<NscController>("controller", design, opt));
+  loop.add_saturation();
+  const PlantPorts& plant = loop.plant();
+  if (state_from.empty()) {
+    // The exact state: the plant's own state where it is the design model's state
+    // (model35 for a 2-state model, a state_space plant of the design order), or
+    // [y, ẏ] from the exact output derivative of plants that have one.
+    const PlantType* pt = find_plant_type(s.plant.type);
+    const bool holds = pt != nullptr && pt->holds_state;
+    if (holds && plant.order == n) {
+      state_from = "plant.x";
+    } else if (plant.has_ydot && n == 2) {
+      dg.add(std::make_shared<Mux>("state", 2));
+      dg.connect("plant", "y", "state", "in0");
+      dg.connect("plant", "ydot", "state", "in1");
+      state_from = "state.y";
+    } else {
+      std::string have = "plant " + s.plant.type;
+      if (holds)
+        have += " has " + std::to_string(plant.order) + " states";
+      else if (pt != nullptr && !pt->state_note.empty())
+        have += pt->state_note;
+      else
+        have += " has no state of the design model";
+      throw ConfigIssue(cpath + ".state_source",
+                        cpath + ".state_source = exact needs the plant to hold the design model's state, but the "
+                                "design model of controller '" + c.name + "' has " + std::to_string(n) +
+                            " states and " + have + "; " + state_source_hint(n));
     }
-    NscControllerOptions opt;
-    opt.kind = c.type;
-    opt.sample_period = ts;
-    opt.switching = c.nsc.switching == "hysteresis" ? NscSwitching::Hysteresis : NscSwitching::LatchInward;
-    opt.hysteresis = c.nsc.hysteresis;
-    dg.add(std::make_shared<NscController>("controller", design, opt));
-    dg.add(std::make_shared<Saturation>("sat", s.plant.u_bar));
-    if (!chain) plant = add_plant(s, dg);
-    if (state_from.empty()) {
-      // The exact state: the plant's own state where it is the design model's state
-      // (model35 for a 2-state model, a state_space plant of the design order), or
-      // [y, ẏ] from the exact output derivative of plants that have one.
-      if ((s.plant.type == "model35" && n == 2) || (s.plant.type == "state_space" && plant.order == n)) {
-        state_from = "plant.x";
-      } else if (plant.has_ydot && n == 2) {
-        dg.add(std::make_shared<Mux>("state", 2));
-        dg.connect("plant", "y", "state", "in0");
-        dg.connect("plant", "ydot", "state", "in1");
-        state_from = "state.y";
-      } else {
-        std::string have = "plant " + s.plant.type;
-        if (s.plant.type == "state_space" || s.plant.type == "model35")
-          have += " has " + std::to_string(plant.order) + " states";
-        else if (s.plant.type == "transfer_function")
-          have += "'s states are those of its canonical form, not the design model's";
-        else if (s.plant.type == "plant1")
-          have += " gives [y, dy/dt] only";
-        else
-          have += " has no state of the design model";
-        throw ConfigIssue(cpath + ".state_source",
-                          cpath + ".state_source = exact needs the plant to hold the design model's state, but the "
-                                  "design model of controller '" + c.name + "' has " + std::to_string(n) +
-                              " states and " + have + "; " + state_source_hint(n));
-      }
-    }
-    const auto dot = state_from.find('.');
-    dg.connect(state_from.substr(0, dot), state_from.substr(dot + 1), "controller", "x");
-    if (c.nsc.state_source != "exact") dg.connect(plant.meas_block, plant.meas_port, "estimator", "y");
-    if (c.nsc.state_source == "observer") dg.connect("sat", "y", "estimator", "u");
-    dg.connect("controller", "u", "sat", "u");
-    lay.level = SignalRef{0, 0};  // set after finalize
-    design_state_names(s, c, design_model_for(s, c), lay.xe_names, lay.xe_units);
-    lay.mode_fixed = 0;
-  } else if (c.type == "pid" || c.type == "pid_aw") {
-    const PidConfig cfg = pid_config(s, c);
-    auto pid = std::make_shared<Pid>("controller", cfg);
-    const bool wants_ydot = pid->inputs().size() > 2;
-    dg.add(pid);
-    dg.add(std::make_shared<Saturation>("sat", s.plant.u_bar));
-    if (!chain) plant = add_plant(s, dg);
-    dg.connect("ref", "r", "controller", "r");
-    dg.connect(plant.meas_block, plant.meas_port, "controller", "y");
-    if (wants_ydot) {
-      if (!plant.has_ydot)
-        throw ConfigIssue(cpath + ".anti_windup",
-                          cpath + ".anti_windup = clamping with timing: continuous needs the exact output "
-                                  "derivative of the plant, which plant " + s.plant.type +
-                              " does not give; use timing: sampled, or anti_windup: back_calculation or "
-                              "conditional");
-      dg.connect("plant", "ydot", "controller", "ydot");
-    }
-    dg.connect("controller", "u", "sat", "u");
-    lay.mode_fixed = -1;
-  } else {
-    throw SimulationError("unknown controller type '" + c.type + "'");
   }
-  if (chain) {
-    // The DAC last: at a tick it reads the command the controller has just computed.
-    add_stage_chain_dac(s, dg, plant.in_block, plant.in_port);
-    dg.connect(cmd_block, cmd_port, "dac", "u");
-  } else {
-    dg.connect(cmd_block, cmd_port, plant.in_block, plant.in_port);
+  const auto dot = state_from.find('.');
+  dg.connect(state_from.substr(0, dot), state_from.substr(dot + 1), "controller", "x");
+  if (c.nsc.state_source != "exact") dg.connect(plant.meas_block, plant.meas_port, "estimator", "y");
+  if (c.nsc.state_source == "observer") dg.connect("sat", "y", "estimator", "u");
+  dg.connect("controller", "u", "sat", "u");
+  loop.close_loop();
+  design_state_names(s, c, design_model_for(s, c), lay.xe_names, lay.xe_units);
+  lay.mode_fixed = 0;
+  lay.level = dg.signal("controller", "level");
+  lay.xe = dg.signal("controller", "xe");
+  lay.ctrl_clipped = dg.signal("controller", "clipped");
+  lay.switch_count = dg.discrete_index("controller", "switch_count");
+  lay.last_switch_t = dg.discrete_index("controller", "last_switch_t");
+  lay.last_switch_from = dg.discrete_index("controller", "last_switch_from");
+}
+
+/// pid, and pid_aw (anti_windup).
+void build_pid_loop(ControllerLoop& loop, bool anti_windup) {
+  const Scenario& s = loop.scenario();
+  const ControllerSpec& c = loop.controller();
+  Diagram& dg = loop.diagram();
+  const std::string& cpath = loop.path();
+  loop.add_step_reference();
+  const PidConfig cfg = pid_config(s, c, anti_windup);
+  auto pid = std::make_shared<Pid>("controller", cfg);
+  const bool wants_ydot = pid->inputs().size() > 2;
+  dg.add(pid);
+  loop.add_saturation();
+  const PlantPorts& plant = loop.plant();
+  dg.connect("ref", "r", "controller", "r");
+  dg.connect(plant.meas_block, plant.meas_port, "controller", "y");
+  if (wants_ydot) {
+    if (!plant.has_ydot)
+      throw ConfigIssue(cpath + ".anti_windup",
+                        cpath + ".anti_windup = clamping with timing: continuous needs the exact output "
+                                "derivative of the plant, which plant " + s.plant.type +
+                            " does not give; use timing: sampled, or anti_windup: back_calculation or "
+                            "conditional");
+    dg.connect("plant", "ydot", "controller", "ydot");
   }
-  dg.finalize();
-  if (is_nsc) {
-    lay.level = dg.signal("controller", "level");
-    lay.xe = dg.signal("controller", "xe");
-    lay.ctrl_clipped = dg.signal("controller", "clipped");
-    lay.switch_count = dg.discrete_index("controller", "switch_count");
-    lay.last_switch_t = dg.discrete_index("controller", "last_switch_t");
-    lay.last_switch_from = dg.discrete_index("controller", "last_switch_from");
-  }
-  lay.x_names = plant.names;
-  lay.x_units = plant.units;
-  lay.y = dg.signal(plant.y_block, plant.y_port);
-  lay.y_meas = dg.signal(plant.meas_block, plant.meas_port);
-  lay.r = dg.signal("ref", "r");
-  lay.u = dg.signal("sat", "y");
-  lay.clipped = dg.signal("sat", "clipped");
-  lay.plant_x = dg.signal(plant.x_block, plant.x_port);
-  if (!plant.amp_block.empty()) {
-    lay.v_amp = dg.signal(plant.amp_block, "v");
-    lay.amp_mode = dg.discrete_index(plant.amp_block, "mode");
-    lay.amp_v_min = s.plant.chain.amplifier.v_min;
-    lay.amp_v_max = s.plant.chain.amplifier.v_max;
-  }
-  if (chain) lay.dac_clipped = dg.signal("dac", "clipped");
-  return lay;
+  dg.connect("controller", "u", "sat", "u");
+  loop.close_loop();
+  loop.layout().mode_fixed = -1;
+}
+
+}  // namespace
+
+void build_nsc_loop(ControllerLoop& loop) { build_state_feedback(loop); }
+void build_lq_loop(ControllerLoop& loop) { build_state_feedback(loop); }
+void build_pid_loop(ControllerLoop& loop) { build_pid_loop(loop, false); }
+void build_pid_aw_loop(ControllerLoop& loop) { build_pid_loop(loop, true); }
+
+void build_open_loop(ControllerLoop& loop) {
+  const OpenLoopSpec& o = loop.controller().open_loop;
+  Diagram& dg = loop.diagram();
+  LoopLayout& lay = loop.layout();
+  const bool amp = o.input == "amplifier";
+  dg.add(std::make_shared<Sine>("ref", SineParams{o.offset, o.amplitude, o.frequency, -std::numbers::pi / 2,
+                                                  amp ? "V" : "m"}));
+  const PlantPorts& plant = loop.plant();
+  dg.connect("ref", "y", plant.in_block, plant.in_port);
+  loop.finish_open_loop();
+  lay.mode_fixed = -1;
+  lay.r = dg.signal("ref", "y");
+  lay.u = lay.r;
+  lay.clipped = SignalRef{-1, 0};  // no command clip: the drive bypasses sigma_p (the amplifier's limits: amp_mode)
+  lay.command_unit = amp ? "V" : "m";
+  lay.drive_period = 1.0 / o.frequency;
 }
 
 }  // namespace pztsim::scenario

@@ -1,8 +1,8 @@
 #pragma once
 /// \file
-/// Builds the closed loop of one run from a scenario: the one place that maps
-/// scenario `type` names to blocks (one visible table per category, no static
-/// self-registration).
+/// Builds the closed loop of one run from a scenario, through the registries of
+/// plant and controller types (scenarios/registry.hpp: each type's factory), and the
+/// blocks of the built-in types.
 ///
 /// Plants (plant.type): model35, plant1, stage_chain, state_space, transfer_function.
 /// Controllers (controllers[i].type): nsc, lq, pid, pid_aw, open_loop.
@@ -35,6 +35,18 @@ struct LoopLayout {
   double amp_v_min = 0, amp_v_max = 0;  ///< V, the amplifier's range (for messages)
 };
 
+/// Where a plant, once added to a diagram, is fed and read ("block", "port"), and what
+/// it offers a controller.
+struct PlantPorts {
+  bool has_ydot = false;  ///< block "plant" has the exact output derivative "ydot"
+  int order = 0;          ///< states of the recorded state "x"
+  std::vector<std::string> names, units;                 ///< of the recorded state
+  std::string in_block = "plant", in_port = "u";         ///< the command u~ (m, or V at an amplifier input)
+  std::string y_block = "plant", y_port = "y";           ///< true position (m)
+  std::string meas_block = "plant", meas_port = "y";     ///< what a controller measures (m)
+  std::string x_block = "plant", x_port = "x";           ///< the recorded state
+  std::string amp_block;                                 ///< stage_chain: the amplifier
+};
 
 /// Adds the blocks of the loop to `dg`, connects and finalizes it. For nsc/lq the
 /// design goes into rec.design. A configuration no loop can be built with throws
@@ -84,9 +96,5 @@ ObserverSetup observer_setup(const Scenario& s, const ControllerSpec& c);
 /// when the design model is that plant; else xe1..xen in unit "unknown".
 void design_state_labels(const Scenario& s, const ControllerSpec& c, const nsc::DesignModel& m,
                          std::vector<std::string>& names, std::vector<std::string>& units);
-
-/// The registry tables, sorted, for listings and error messages.
-const std::vector<std::string>& plant_types();
-const std::vector<std::string>& controller_types();
 
 }  // namespace pztsim::scenario

@@ -19,6 +19,8 @@
 #include "output/hysteresis.hpp"
 #include "output/metrics.hpp"
 #include "scenarios/block_factories.hpp"
+#include "scenarios/builtin_types.hpp"
+#include "scenarios/registry.hpp"
 
 namespace pztsim::scenario {
 
@@ -39,8 +41,16 @@ nsc::DesignModel design_model_for(const Scenario& s, const ControllerSpec& c) {
 }
 
 nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpec& k) {
-  if (c.type != "nsc" && c.type != "lq")
+  const ControllerType* t = find_controller_type(c.type);
+  if (t == nullptr || !t->design)
     throw DesignError("controller '" + c.name + "' is of type " + c.type + ", not nsc or lq");
+  return t->design(s, c, k);
+}
+
+namespace {
+
+/// The design of an nsc (switching: with interim levels) or lq controller.
+nsc::Design state_feedback_design(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, bool switching) {
   const NscSpec& n = c.nsc;
   nsc::DesignSpec spec;
   if (n.Q) {
@@ -50,8 +60,8 @@ nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpe
     spec.zeta = n.zeta;
   }
   spec.r = n.r;
-  spec.levels_only_zero = c.type == "lq";
-  if (c.type == "nsc") {
+  spec.levels_only_zero = !switching;
+  if (switching) {
     spec.interim_rho = n.interim_rho;
     spec.interim_count = n.interim_count;
     spec.increase_omega = n.increase_omega;
@@ -60,6 +70,15 @@ nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpe
   }
   spec.warn_only = n.checks == "warn";
   return nsc::design(design_model_for(s, c), s.plant.u_bar, k.step, spec);
+}
+
+}  // namespace
+
+nsc::Design nsc_design(const Scenario& s, const ControllerSpec& c, const CaseSpec& k) {
+  return state_feedback_design(s, c, k, true);
+}
+nsc::Design lq_design(const Scenario& s, const ControllerSpec& c, const CaseSpec& k) {
+  return state_feedback_design(s, c, k, false);
 }
 
 namespace {
@@ -137,7 +156,7 @@ SolverOptions solver_options(const SolverSpec& s) {
   o.max_steps = s.max_steps;
   o.chatter_max_events = s.chatter.max_events;
   o.chatter_window = s.chatter.window;
-  o.chatter_policy = s.chatter.policy == "latch" ? ChatterPolicy::Latch : ChatterPolicy::Error;
+  o.chatter_policy = s.chatter.policy;
   return o;
 }
 
@@ -176,11 +195,11 @@ std::pair<std::string, std::string> end_limit(const LoopLayout& lay, const Conte
 std::vector<std::string> plausibility_warnings(const Scenario& s, const ControllerSpec& c, const CaseSpec& k) {
   std::vector<std::string> w;
   const auto um = [](double x) { return format_value(x * 1e6, 4) + " um"; };
-  if (c.type != "open_loop" && k.step != 0 && std::abs(k.step) <= s.settle_band)
+  if (controller_needs_step(c.type) && k.step != 0 && std::abs(k.step) <= s.settle_band)
     w.push_back("the step of " + format_value(k.step * 1e9, 4) + " nm is not larger than the settling band of +-" +
                 format_value(s.settle_band * 1e9, 4) +
                 " nm: the run is inside the band from its start and counts as settled at t = 0");
-  if (s.plant.type == "stage_chain") {
+  if (is_stage_chain(s.plant)) {
     const StageChainSpec& ch = s.plant.chain;
     double g = 0;
     for (const auto& mode : ch.flexure.modes) g += mode.gain;
@@ -204,7 +223,7 @@ output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const Case
   rec.controller_type = c.type;
   rec.case_name = k.name;
   rec.step_m = k.step;
-  rec.solver = s.solver.type;
+  rec.solver = std::string(kSolverMethodNames.name(s.solver.type));
   const auto t0 = std::chrono::steady_clock::now();
   rec.warnings = plausibility_warnings(s, c, k);
   try {

@@ -62,7 +62,7 @@ void expect_common_loop(const Scenario& s) {
   }
   EXPECT_EQ(s.duration, 10e-3);
   EXPECT_EQ(s.sample_rate, 20e3);
-  EXPECT_EQ(s.solver.type, "cvode");
+  EXPECT_EQ(s.solver.type, SolverMethod::cvode);
   EXPECT_EQ(s.solver.rtol, 1e-10);
   EXPECT_EQ(s.output.grid, 10e-6);
   EXPECT_EQ(s.settle_band, 30e-9);
