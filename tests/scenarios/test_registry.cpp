@@ -1,0 +1,218 @@
+// The registries of plant and controller types (scenarios/registry.hpp): a
+// controller type added at run time, through the registry alone, is a full citizen
+// of the scenario format — it loads, validates, runs, writes and lists — and the
+// tables stay sorted and refuse duplicates.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "core/block.hpp"
+#include "scenario_test_util.hpp"
+#include "scenarios/params.hpp"
+#include "scenarios/registry.hpp"
+#include "scenarios/runner.hpp"
+
+namespace pztsim::scenario::testing {
+namespace {
+
+/// u = kp (r - y): a pure proportional controller, written here and nowhere else.
+class ErrorGain : public Block {
+ public:
+  ErrorGain(std::string name, double kp) : Block(std::move(name)), kp_(kp) {
+    declare_input({"r", 1, "m"});
+    declare_input({"y", 1, "m"});
+    declare_output({"u", 1, "m"});
+    declare_parameter({"kp", kp, "1", "proportional gain"});
+  }
+  std::string kind() const override { return "test_error_gain"; }
+  void outputs(double, ConstVec, ConstVec, const Inputs& u, MutVec y) const override {
+    y[0] = kp_ * (u.scalar(0) - u.scalar(1));
+  }
+
+ private:
+  double kp_;
+};
+
+/// The parameters of the type: its own struct, not a field of ControllerSpec.
+struct GainParams {
+  double kp = 1.0;
+};
+
+ControllerType gain_type() {
+  ControllerType t;
+  t.name = "pgain";
+  t.summary = "pgain (u = kp e)";
+  t.schema = [](KeyVisitor& v, ControllerSpec& c) {
+    GainParams& p = c.params.use<GainParams>();
+    v.number("kp", p.kp, Unit::Dimensionless, Constraint::positive(), "proportional gain (m/m)", Need::required);
+  };
+  t.build = [](ControllerLoop& loop) {
+    const GainParams* p = loop.controller().params.find<GainParams>();
+    ASSERT_NE(p, nullptr);
+    Diagram& dg = loop.diagram();
+    loop.add_step_reference();
+    dg.add(std::make_shared<ErrorGain>("controller", p->kp));
+    loop.add_saturation();
+    const PlantPorts& plant = loop.plant();
+    dg.connect("ref", "r", "controller", "r");
+    dg.connect(plant.meas_block, plant.meas_port, "controller", "y");
+    dg.connect("controller", "u", "sat", "u");
+    loop.close_loop();
+  };
+  return t;
+}
+
+/// The type is registered for one test and removed after it.
+class Registry : public ::testing::Test {
+ protected:
+  void SetUp() override { add_controller_type(gain_type()); }
+  void TearDown() override { remove_controller_type("pgain"); }
+};
+
+// First-order plant P(s) = 1 / (tau s + 1), tau = 1 ms, under u = kp (r - y):
+//   tau y' = -y + kp (r - y)  =>  y(t) = r kp/(1 + kp) (1 - exp(-(1 + kp) t / tau)).
+const std::string kGainScenario =
+    "name: gain\n"                 // line 1
+    "plant:\n"                     // line 2
+    "  type: transfer_function\n"  // line 3
+    "  num: [1]\n"                 // line 4
+    "  den: [1e-3, 1]\n"           // line 5
+    "controllers:\n"               // line 6
+    "  - name: p\n"                // line 7
+    "    type: pgain\n"            // line 8
+    "    kp: 4\n"                  // line 9
+    "cases:\n"                     // line 10
+    "  - 100 nm\n"                 // line 11
+    "duration: 3 ms\n"             // line 12
+    "output:\n"                    // line 13
+    "  grid: 20 us\n";             // line 14
+
+TEST_F(Registry, AnAddedControllerTypeRunsAndMatchesTheClosedFormResponse) {
+  const Scenario s = load_scenario_text(kGainScenario, "t.yaml");
+  ASSERT_EQ(s.controllers.size(), 1u);
+  ASSERT_NE(s.controllers[0].params.find<GainParams>(), nullptr);
+  EXPECT_EQ(s.controllers[0].params.find<GainParams>()->kp, 4.0);
+  validate(s, "code");
+
+  const output::RunRecord r = run_one(s, s.controllers[0], s.cases[0]);
+  ASSERT_EQ(r.status, "ok") << r.message;
+  EXPECT_EQ(r.controller_type, "pgain");
+  const double tau = 1e-3, kp = 4, step = 100e-9;
+  const auto& tr = r.trace;
+  ASSERT_GT(tr.t.size(), 100u);
+  double worst = 0;
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    const double exact = step * kp / (1 + kp) * (1 - std::exp(-(1 + kp) * tr.t[i] / tau));
+    worst = std::max(worst, std::abs(tr.y[i] - exact));
+    EXPECT_NEAR(tr.u[i], kp * (step - tr.y[i]), 1e-12 * step) << "t = " << tr.t[i];
+  }
+  EXPECT_LT(worst, 1e-6 * step);
+  EXPECT_NEAR(tr.y.back(), step * kp / (1 + kp), 1e-6 * step);  // settled, with the proportional offset
+}
+
+TEST_F(Registry, BadAndMissingValuesOfAnAddedKeyAreErrorsAtTheirPosition) {
+  EXPECT_EQ(error_of(with(kGainScenario, "    kp: 4\n", "    kp: -2\n")),
+            "t.yaml:9:9: error: controllers[0].kp = -2 violates kp > 0");
+  EXPECT_EQ(error_of(with(kGainScenario, "    kp: 4\n", "")), "t.yaml:7:5: error: missing required key 'controllers[0].kp'");
+  // A key the type does not declare is an unknown key, with the valid ones listed.
+  EXPECT_EQ(error_of(with(kGainScenario, "    kp: 4\n", "    kp: 4\n    ki: 1\n")),
+            "t.yaml:10:5: error: unknown key 'ki' in controllers[0] (type pgain); valid keys here: name, type, kp");
+}
+
+TEST_F(Registry, TheAddedTypeIsListedAfterTheBuiltInOnesInMessagesAndSortedInTables) {
+  EXPECT_EQ(error_of(with(kMinimal, "    type: nsc\n", "    type: hinf\n")),
+            "t.yaml:6:11: error: controllers[0].type = hinf is not a known type; valid: nsc, lq, pid, pid_aw, "
+            "open_loop, pgain");
+  const auto names = controller_types();
+  EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
+  EXPECT_EQ(names, (std::vector<std::string>{"lq", "nsc", "open_loop", "pgain", "pid", "pid_aw"}));
+  const auto& table = controller_type_table();
+  EXPECT_TRUE(std::is_sorted(table.begin(), table.end(),
+                             [](const ControllerType& a, const ControllerType& b) { return a.name < b.name; }));
+  // pztsim list: a group of its own, with its key.
+  const std::string listing = describe_parameters();
+  EXPECT_TRUE(contains(listing, "controllers[], type: pgain\n"));
+  EXPECT_TRUE(contains(listing, "controllers[].kp"));
+  EXPECT_TRUE(contains(listing, "pgain (u = kp e)"));
+}
+
+TEST_F(Registry, TheAddedKeysTakePartInPathsSetWriteAndEquivalence) {
+  Scenario s = load_scenario_text(kGainScenario, "t.yaml");
+  const auto paths = parameter_paths(s);
+  EXPECT_NE(std::find(paths.begin(), paths.end(), "controllers[0].kp"), paths.end());
+  EXPECT_EQ(get_parameter(s, "controllers[0].kp"), 4.0);
+  set_parameter(s, "controllers[0].kp", 2.5);
+  EXPECT_EQ(s.controllers[0].params.find<GainParams>()->kp, 2.5);
+  EXPECT_THROW(set_parameter(s, "controllers[0].kp", -1.0), ScenarioError);
+  EXPECT_EQ(s.controllers[0].params.find<GainParams>()->kp, 2.5);  // unchanged
+
+  const std::string yaml = resolved_yaml(s);
+  EXPECT_TRUE(contains(yaml, "kp: 2.5"));
+  const Scenario back = load_scenario_text(yaml, "resolved.yaml");
+  EXPECT_TRUE(equivalent(s, back));
+  const Scenario original = load_scenario_text(kGainScenario, "t.yaml");
+  EXPECT_FALSE(equivalent(s, original));  // kp differs: the held parameters are compared
+  const Scenario via_set = load_scenario_text(kGainScenario, "t.yaml", {"controllers[0].kp=2.5"});
+  EXPECT_TRUE(equivalent(s, via_set));
+}
+
+TEST(RegistryTables, BuiltInTablesAreSortedAndRefuseDuplicatesAndBadRows) {
+  EXPECT_EQ(plant_types(),
+            (std::vector<std::string>{"model35", "plant1", "stage_chain", "state_space", "transfer_function"}));
+  EXPECT_EQ(controller_types(), (std::vector<std::string>{"lq", "nsc", "open_loop", "pid", "pid_aw"}));
+  ControllerType dup = gain_type();
+  dup.name = "nsc";
+  EXPECT_THROW(add_controller_type(dup), std::invalid_argument);
+  ControllerType bad = gain_type();
+  bad.name = "has space";
+  EXPECT_THROW(add_controller_type(bad), std::invalid_argument);
+  ControllerType no_build = gain_type();
+  no_build.build = nullptr;
+  EXPECT_THROW(add_controller_type(no_build), std::invalid_argument);
+  EXPECT_THROW(remove_controller_type("nsc"), std::invalid_argument);
+  EXPECT_THROW(remove_controller_type("not_there"), std::invalid_argument);
+  add_controller_type(gain_type());
+  EXPECT_THROW(add_controller_type(gain_type()), std::invalid_argument);
+  remove_controller_type("pgain");
+  EXPECT_EQ(controller_types(), (std::vector<std::string>{"lq", "nsc", "open_loop", "pid", "pid_aw"}));
+  // The flags the runner and the CLI ask.
+  EXPECT_FALSE(controller_needs_step("open_loop"));
+  EXPECT_TRUE(controller_needs_step("pid"));
+  EXPECT_TRUE(static_cast<bool>(find_controller_type("nsc")->design));
+  EXPECT_FALSE(static_cast<bool>(find_controller_type("pid")->design));
+  EXPECT_TRUE(find_plant_type("stage_chain")->stage_chain);
+  EXPECT_FALSE(find_plant_type("model35")->stage_chain);
+}
+
+TEST(RegistryTables, TypeParamsCopiesAreIndependent) {
+  TypeParams a;
+  EXPECT_TRUE(a.empty());
+  a.use<GainParams>().kp = 3;
+  TypeParams b = a;
+  b.use<GainParams>().kp = 5;
+  EXPECT_EQ(a.find<GainParams>()->kp, 3.0);
+  EXPECT_EQ(b.find<GainParams>()->kp, 5.0);
+  EXPECT_EQ(a.find<double>(), nullptr);
+}
+
+TEST(EnumChoices, SolverTypeAndChatterPolicyAreParsedIntoTheCoreEnums) {
+  const Scenario s =
+      load_scenario_text(kMinimal + "solver:\n  type: odeint\n  chatter:\n    policy: latch\n", "t.yaml");
+  EXPECT_EQ(s.solver.type, SolverMethod::odeint);
+  EXPECT_EQ(s.solver.chatter.policy, ChatterPolicy::Latch);
+  const std::string yaml = resolved_yaml(s);
+  EXPECT_TRUE(contains(yaml, "type: odeint"));
+  EXPECT_TRUE(contains(yaml, "policy: latch"));
+  EXPECT_EQ(error_of(kMinimal + "solver:\n  type: rk4\n"),
+            "t.yaml:12:9: error: solver.type = rk4 is not a known type; valid: cvode, odeint");
+  EXPECT_EQ(error_of(kMinimal + "solver:\n  chatter:\n    policy: ignore\n"),
+            "t.yaml:13:13: error: solver.chatter.policy = ignore is not a known policy; valid: error, latch");
+}
+
+}  // namespace
+}  // namespace pztsim::scenario::testing
