@@ -284,9 +284,9 @@ void design_state_names(const Scenario& s, const ControllerSpec& c, const nsc::D
   std::vector<std::string> base_names = dm.state_names, base_units = dm.state_units;
   const PlantSpec& p = s.plant;
   const PlantType* pt = find_plant_type(p.type);
+  // (Only a state_space plant, of the plant types that hold the state, has A, B, C.)
   if (base_names.empty() && base_units.empty() && pt != nullptr && pt->holds_state && p.A && p.B && p.C && dm.A &&
-      dm.B && dm.C &&
-      *p.A == *dm.A && *p.B == *dm.B && *p.C == *dm.C) {
+      dm.B && dm.C && *p.A == *dm.A && *p.B == *dm.B && *p.C == *dm.C) {
     base_names = p.state_names;
     base_units = p.state_units;
   }

@@ -7,11 +7,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "core/block.hpp"
+#include "models/state_space.hpp"
 #include "scenario_test_util.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/registry.hpp"
@@ -112,6 +114,8 @@ TEST_F(Registry, AnAddedControllerTypeRunsAndMatchesTheClosedFormResponse) {
     EXPECT_NEAR(tr.u[i], kp * (step - tr.y[i]), 1e-12 * step) << "t = " << tr.t[i];
   }
   EXPECT_LT(worst, 1e-6 * step);
+  std::cout << "[ Registry ] pgain on 1/(tau s + 1): max |y - closed form| = " << worst / step << " of the step over "
+            << tr.t.size() << " samples\n";
   EXPECT_NEAR(tr.y.back(), step * kp / (1 + kp), 1e-6 * step);  // settled, with the proportional offset
 }
 
@@ -159,6 +163,71 @@ TEST_F(Registry, TheAddedKeysTakePartInPathsSetWriteAndEquivalence) {
   EXPECT_FALSE(equivalent(s, original));  // kp differs: the held parameters are compared
   const Scenario via_set = load_scenario_text(kGainScenario, "t.yaml", {"controllers[0].kp=2.5"});
   EXPECT_TRUE(equivalent(s, via_set));
+}
+
+/// A plant type added at run time: P(s) = k / (tau s + 1), its own keys tau and k.
+struct LagParams {
+  double tau = 1e-3;
+  double k = 1.0;
+};
+
+PlantType lag_type() {
+  PlantType t;
+  t.name = "first_order";
+  t.schema = [](KeyVisitor& v, PlantSpec& p) {
+    LagParams& q = p.params.use<LagParams>();
+    v.number("tau", q.tau, Unit::Time, Constraint::positive(), "time constant");
+    v.number("k", q.k, Unit::Dimensionless, Constraint::not_zero(), "DC gain");
+  };
+  t.build = [](const Scenario& s, Diagram& dg, bool) {
+    const LagParams* q = s.plant.params.find<LagParams>();
+    if (q == nullptr) throw std::logic_error("first_order plant without its parameters");
+    // x' = -x/tau + (k/tau) u, y = x.
+    Eigen::MatrixXd A(1, 1), B(1, 1), C(1, 1), D = Eigen::MatrixXd::Zero(1, 1);
+    A << -1.0 / q->tau;
+    B << q->k / q->tau;
+    C << 1.0;
+    dg.add(std::make_shared<StateSpace>("plant", A, B, C, D));
+    PlantPorts ports;
+    ports.order = 1;
+    ports.names = {"x1"};
+    ports.units = {"m"};
+    return ports;
+  };
+  return t;
+}
+
+TEST(RegistryPlants, AnAddedPlantTypeRunsUnderABuiltInControllerAndMatchesTheClosedForm) {
+  add_plant_type(lag_type());
+  const std::string text =
+      "name: lag\n"
+      "plant:\n"
+      "  type: first_order\n"
+      "  tau: 2 ms\n"
+      "  k: 0.5\n"
+      "controllers:\n"
+      "  - name: p\n"
+      "    type: pid\n"
+      "    kp: 6\n"
+      "cases:\n"
+      "  - 200 nm\n"
+      "duration: 4 ms\n";
+  const Scenario s = load_scenario_text(text, "t.yaml");
+  const output::RunRecord r = run_one(s, s.controllers[0], s.cases[0]);
+  EXPECT_EQ(r.status, "ok") << r.message;
+  // tau y' = -y + k kp (r - y)  =>  y = r k kp/(1 + k kp) (1 - exp(-(1 + k kp) t / tau)).
+  const double tau = 2e-3, k = 0.5, kp = 6, step = 200e-9, g = k * kp;
+  double worst = 0;
+  for (std::size_t i = 0; i < r.trace.t.size(); ++i)
+    worst = std::max(worst, std::abs(r.trace.y[i] - step * g / (1 + g) * (1 - std::exp(-(1 + g) * r.trace.t[i] / tau))));
+  EXPECT_GT(r.trace.t.size(), 100u);
+  EXPECT_LT(worst, 1e-6 * step);
+  std::cout << "[ Registry ] pid on first_order: max |y - closed form| = " << worst / step << " of the step\n";
+  EXPECT_EQ(error_of(with(text, "  k: 0.5\n", "  k: 0\n")), "t.yaml:5:6: error: plant.k = 0 violates k != 0");
+  EXPECT_EQ(error_of(with(text, "  type: first_order\n", "  type: first_ordr\n")),
+            "t.yaml:3:9: error: plant.type = first_ordr is not a known type; valid: model35, plant1, state_space, "
+            "transfer_function, stage_chain, first_order; did you mean 'first_order'?");
+  remove_plant_type("first_order");
 }
 
 TEST(RegistryTables, BuiltInTablesAreSortedAndRefuseDuplicatesAndBadRows) {
