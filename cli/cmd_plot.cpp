@@ -12,6 +12,7 @@
 #include "cli/commands.hpp"
 #include "output/hdf5_reader.hpp"
 #include "output/result_kind.hpp"
+#include "scenarios/registry.hpp"
 
 namespace fs = std::filesystem;
 
@@ -58,8 +59,10 @@ int cmd_plot(const Args& a) {
     name = "plot_bode.py";
   } else if (kind == "runs") {
     const auto runs = output::read_hdf5(in);
+    // Runs of a type driven by its own signal (open_loop: no step) are hysteresis loops.
     const bool open = !runs.empty() && std::all_of(runs.begin(), runs.end(), [](const output::RunRecord& r) {
-      return r.controller_type == "open_loop";
+      const scenario::ControllerType* t = scenario::find_controller_type(r.controller_type);
+      return t != nullptr && !t->needs_step;
     });
     if (open) name = "plot_hysteresis.py";
   }
