@@ -204,13 +204,11 @@ PidConfig pid_config(const Scenario& s, const ControllerSpec& c, bool anti_windu
   cfg.ki = c.pid.ki;
   cfg.kd = c.pid.kd;
   cfg.tf = c.pid.tf;
-  cfg.timing = c.pid.timing == "sampled" ? PidTiming::Sampled : PidTiming::Continuous;
+  cfg.timing = c.pid.timing;
   cfg.ts = cfg.timing == PidTiming::Sampled ? 1.0 / s.sample_rate : 0.0;
   cfg.u_bar = s.plant.u_bar;
   if (anti_windup) {
-    if (c.pid.anti_windup == "back_calculation") cfg.anti_windup = AntiWindup::BackCalculation;
-    if (c.pid.anti_windup == "conditional") cfg.anti_windup = AntiWindup::Conditional;
-    if (c.pid.anti_windup == "clamping") cfg.anti_windup = AntiWindup::Clamping;
+    cfg.anti_windup = c.pid.anti_windup;
     cfg.tracking_time = tracking_time(c.pid);
   }
   return cfg;
@@ -309,7 +307,7 @@ ObserverSetup observer_setup(const Scenario& s, const ControllerSpec& c) {
   o.model.D = Eigen::MatrixXd::Zero(1, 1);
   o.ts = 1.0 / s.sample_rate;
   StateObserverOptions& oo = o.options;
-  oo.design = c.nsc.observer_design == "luenberger" ? ObserverDesign::Luenberger : ObserverDesign::Kalman;
+  oo.design = c.nsc.observer_design;
   oo.q = c.nsc.observer_process_rms * c.nsc.observer_process_rms;
   const double noise = c.nsc.observer_noise_rms.value_or(chain ? s.plant.chain.sensor.sigma : 4.7e-9);
   if (oo.design == ObserverDesign::Kalman && !(noise > 0))
@@ -442,7 +440,7 @@ void build_state_feedback(ControllerLoop& loop) {
   NscControllerOptions opt;
   opt.kind = c.type;
   opt.sample_period = ts;
-  opt.switching = c.nsc.switching == "hysteresis" ? NscSwitching::Hysteresis : NscSwitching::LatchInward;
+  opt.switching = c.nsc.switching;
   opt.hysteresis = c.nsc.hysteresis;
   dg.add(std::make_shared<NscController>("controller", design, opt));
   loop.add_saturation();

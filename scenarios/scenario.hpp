@@ -50,7 +50,10 @@
 #include <utility>
 #include <vector>
 
+#include "controllers/nsc_controller.hpp"
+#include "controllers/pid.hpp"
 #include "controllers/precompensator.hpp"
+#include "controllers/state_observer.hpp"
 #include "core/enum_names.hpp"
 #include "core/simulator.hpp"
 #include "models/amplifier.hpp"
@@ -289,6 +292,18 @@ class TypeParams {
 // The schema
 // ---------------------------------------------------------------------------------
 
+/// The names of the controllers' enums in scenario files (the choices below).
+inline constexpr EnumNames<PidTiming, 2> kPidTimingNames{{PidTiming::Continuous, PidTiming::Sampled},
+                                                         {"continuous", "sampled"}};
+/// AntiWindup::None is plain pid: not a value of pid_aw's anti_windup key.
+inline constexpr EnumNames<AntiWindup, 3> kAntiWindupNames{
+    {AntiWindup::BackCalculation, AntiWindup::Conditional, AntiWindup::Clamping},
+    {"back_calculation", "conditional", "clamping"}};
+inline constexpr EnumNames<NscSwitching, 2> kNscSwitchingNames{{NscSwitching::LatchInward, NscSwitching::Hysteresis},
+                                                               {"latch_inward", "hysteresis"}};
+inline constexpr EnumNames<ObserverDesign, 2> kObserverDesignNames{{ObserverDesign::Kalman, ObserverDesign::Luenberger},
+                                                                   {"kalman", "luenberger"}};
+
 /// Design model (35) in positive-gain form
 ///   ẋ = A x + [0; b̃] σ(ũ),  A = [0 1; a1 a2],  y = [1 0] x,  state [m, m/s],
 /// or a general n-th order model ẋ = A x + B σ(ũ), y = C x (A n×n, B n×1, C 1×n).
@@ -390,12 +405,12 @@ struct NscSpec {
   std::string state_source = "exact";         ///< exact | estimated | observer
   double velocity_filter_hz = 2000;           ///< Hz (not angular), > 0; state_source estimated only
   /// state_source observer (controllers/state_observer.hpp), sampled timing only:
-  std::string observer_design = "kalman";     ///< kalman | luenberger
+  ObserverDesign observer_design = ObserverDesign::Kalman;  ///< kalman | luenberger (kObserverDesignNames)
   double observer_process_rms = 10e-9;        ///< m, >= 0: rms of the input disturbance (Kalman q = rms²)
   std::optional<double> observer_noise_rms;   ///< m, > 0: measurement noise (Kalman r = rms²); default the sensor's
   double observer_omega = 2 * std::numbers::pi * 1000;  ///< rad/s, > 0 (Luenberger)
   double observer_zeta = 0.7;                 ///< > 0 (Luenberger)
-  std::string switching = "latch_inward";     ///< nsc only: latch_inward | hysteresis
+  NscSwitching switching = NscSwitching::LatchInward;  ///< nsc only: latch_inward | hysteresis (kNscSwitchingNames)
   double hysteresis = 0.01;                   ///< nsc only, switching hysteresis only, (0, 1)
 };
 
@@ -406,8 +421,9 @@ struct PidSpec {
   double ki = 0;   ///< 1/s, >= 0 (> 0 for pid_aw)
   double kd = 0;   ///< s, >= 0
   double tf = 0;   ///< s, >= 0, > 0 when kd > 0
-  std::string timing = "continuous";             ///< continuous | sampled
-  std::string anti_windup = "back_calculation";  ///< pid_aw only: back_calculation | conditional | clamping
+  PidTiming timing = PidTiming::Continuous;  ///< continuous | sampled (kPidTimingNames)
+  /// pid_aw only: back_calculation | conditional | clamping (kAntiWindupNames)
+  AntiWindup anti_windup = AntiWindup::BackCalculation;
   double tt = 0;   ///< s, pid_aw back_calculation only, >= 0; 0 = automatic, see tracking_time()
 };
 
@@ -919,8 +935,8 @@ void visit(V& v, NscSpec& s, const std::string& type) {
   if (s.state_source == "observer") {
     v.check(s.timing == "sampled", "state_source", [] { return "= observer needs timing: sampled"; });
     v.section("observer", [&] {
-      v.choice("design", s.observer_design, {"kalman", "luenberger"}, "steady-state Kalman filter, or pole placement");
-      if (s.observer_design == "kalman") {
+      choice(v, "design", s.observer_design, kObserverDesignNames, "steady-state Kalman filter, or pole placement");
+      if (s.observer_design == ObserverDesign::Kalman) {
         v.number("process_noise", s.observer_process_rms, Unit::Length, Constraint::non_negative(),
                  "rms of the disturbance on the input (m), q = rms^2");
         v.optional_number("measurement_noise", s.observer_noise_rms, Unit::Length, Constraint::positive(),
@@ -943,9 +959,9 @@ void visit(V& v, NscSpec& s, const std::string& type) {
   else
     v.excluded("velocity_filter", "it applies only with state_source: estimated");
   if (nsc) {
-    v.choice("switching", s.switching, {"latch_inward", "hysteresis"},
-             "switching rule: latch to inner levels only, or a hysteresis band on mu");
-    if (s.switching == "hysteresis")
+    choice(v, "switching", s.switching, kNscSwitchingNames,
+           "switching rule: latch to inner levels only, or a hysteresis band on mu");
+    if (s.switching == NscSwitching::Hysteresis)
       v.number("hysteresis", s.hysteresis, Unit::Dimensionless, Constraint::open(0, 1),
                "relative band on mu of the hysteresis switching rule");
     else
@@ -965,14 +981,13 @@ void visit(V& v, PidSpec& s, bool anti_windup) {
   v.check(!(s.kd > 0) || s.tf > 0, "tf", [&] {
     return "= " + format_number(s.tf) + " s violates tf > 0 when kd > 0 (kd = " + format_number(s.kd) + " s)";
   });
-  v.choice("timing", s.timing, {"continuous", "sampled"}, "continuous law, or sampled at sampling.rate with ZOH");
+  choice(v, "timing", s.timing, kPidTimingNames, "continuous law, or sampled at sampling.rate with ZOH");
   if (anti_windup) {
     v.check(s.ki > 0, "ki", [&] {
       return "= " + format_number(s.ki) + " 1/s violates ki > 0 for pid_aw (anti-windup acts on the integral)";
     });
-    v.choice("anti_windup", s.anti_windup, {"back_calculation", "conditional", "clamping"},
-             "anti-windup scheme of the integral");
-    if (s.anti_windup == "back_calculation")
+    choice(v, "anti_windup", s.anti_windup, kAntiWindupNames, "anti-windup scheme of the integral");
+    if (s.anti_windup == AntiWindup::BackCalculation)
       v.number("tt", s.tt, Unit::Time, Constraint::non_negative(),
                "tracking time constant; 0: sqrt(kd/ki) if kd > 0, else kp/ki if kp > 0, else 1/ki");
     else

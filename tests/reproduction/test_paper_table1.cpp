@@ -142,7 +142,7 @@ TEST(PaperTable1, NscMatchesAnExactPiecewiseSolution) {
 TEST(PaperTable1, Pid53MatchesAnExactPiecewiseSolution) {
   const auto& s = paper();
   const auto& c = controller("pid");
-  ASSERT_EQ(c.pid.timing, "continuous");
+  ASSERT_EQ(c.pid.timing, PidTiming::Continuous);
   const auto m = nsc::companion_model(s.plant.model35.a1, s.plant.model35.a2, s.plant.model35.b_tilde);
   const double kp = c.pid.kp, ki = c.pid.ki, kd = c.pid.kd, tf = c.pid.tf, ub = s.plant.u_bar;
   for (const auto& k : s.cases) {

@@ -27,7 +27,7 @@ void expect_common_loop(const Scenario& s) {
   EXPECT_EQ(nsc.type, "nsc");
   EXPECT_EQ(nsc.nsc.timing, "continuous");
   EXPECT_EQ(nsc.nsc.state_source, "exact");
-  EXPECT_EQ(nsc.nsc.switching, "latch_inward");
+  EXPECT_EQ(nsc.nsc.switching, NscSwitching::LatchInward);
   EXPECT_DOUBLE_EQ(nsc.nsc.omega, kTwoPi * 300);
   EXPECT_EQ(nsc.nsc.zeta, 0.785);
   EXPECT_FALSE(nsc.nsc.design_model.A.has_value());
@@ -43,7 +43,7 @@ void expect_common_loop(const Scenario& s) {
   EXPECT_DOUBLE_EQ(lq.nsc.omega, kTwoPi * 300);
   const auto& aw = controller(s, "pid_aw");
   EXPECT_EQ(aw.type, "pid_aw");
-  EXPECT_EQ(aw.pid.anti_windup, "back_calculation");
+  EXPECT_EQ(aw.pid.anti_windup, AntiWindup::BackCalculation);
   // The gains tuned in docs/reproduction.md, as written in the file.
   EXPECT_DOUBLE_EQ(aw.pid.kp, 0.5184);
   EXPECT_DOUBLE_EQ(aw.pid.ki, 483.4);
