@@ -860,10 +860,10 @@ void visit(V& v, PlantSpec& s) {
   v.number("u_bar", s.u_bar, Unit::Length, Constraint::positive(), "input saturation level: sat(u) clips at +-u_bar");
 }
 
-/// Fields of nsc and lq controllers; `type` is the controller's type.
+/// Fields of nsc and lq controllers; `nsc` is true for nsc (switching between the
+/// levels: interim levels, rho_n, switching rule), false for lq.
 template <class V>
-void visit(V& v, NscSpec& s, const std::string& type) {
-  const bool nsc = type == "nsc";
+void visit(V& v, NscSpec& s, bool nsc) {
   v.section("design_model", [&] { visit(v, s.design_model); }, "design model of the controller; default (35)");
   v.choice("checks", s.checks, {"strict", "warn"},
            "strict: (39) and (40) are errors; warn: they are warnings (they are sufficient for Q-bar > 0, "
