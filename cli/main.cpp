@@ -23,7 +23,7 @@
 #include "core/error.hpp"
 #include "core/interrupt.hpp"
 #include "pztsim/version.hpp"
-#include "scenarios/block_factories.hpp"
+#include "scenarios/registry.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/units.hpp"
 
