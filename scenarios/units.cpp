@@ -298,6 +298,11 @@ std::size_t edit_distance(std::string_view a, std::string_view b, bool ignore_ca
   return d[n][m];
 }
 
+/// The difference of the lengths: a lower bound of the edit distance.
+std::size_t length_gap(std::string_view a, std::string_view b) {
+  return a.size() > b.size() ? a.size() - b.size() : b.size() - a.size();
+}
+
 /// The edit distance up to which closest_match suggests a word.
 std::size_t match_limit(std::string_view word) {
   return word.size() <= 2 ? 0 : word.size() <= 4 ? 1 : word.size() <= 8 ? 2 : 3;
@@ -311,7 +316,7 @@ std::optional<std::string> closest_match(std::string_view word, const std::vecto
   std::optional<std::string> best;
   std::size_t best_d = limit + 1;
   for (const auto& c : candidates) {
-    if (c.size() > 200) continue;
+    if (c.size() > 200 || length_gap(word, c) > limit) continue;  // the distance is at least the gap
     const std::size_t dist = edit_distance(word, c);
     if (dist < best_d) {
       best_d = dist;
@@ -359,6 +364,7 @@ std::optional<std::string> closest_unit(std::string_view symbol, Unit unit) {
   std::optional<std::string> best;
   std::pair<std::size_t, std::size_t> best_rank{limit + 1, 0};
   for (const auto& spelling : unit_spellings(unit)) {
+    if (length_gap(symbol, spelling) > limit) continue;  // the distance is at least the gap
     const std::pair rank{edit_distance(symbol, spelling), edit_distance(symbol, spelling, false)};
     if (rank.first <= limit && (!best || rank < best_rank)) {
       best_rank = rank;
