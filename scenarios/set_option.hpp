@@ -12,7 +12,9 @@
 ///   KEY on a mapping             descends, creating an empty mapping for a missing
 ///                                key, or, when the next step is an INDEX, the list
 ///                                that the schema declares there with its default
-///                                entries (Prober); the last KEY is set to VALUE
+///                                entries (Prober; a key the schema does not declare
+///                                there gets VALUE itself, and the reader reports it
+///                                unknown at the option); the last KEY is set to VALUE
 ///   KEY on null                  turns it into a mapping first
 ///   KEY on a scalar or a list    fails ("not a mapping")
 ///   INDEX on a list              needs INDEX < size; a bare-scalar entry of a
