@@ -12,6 +12,7 @@ option(PZTSIM_WERROR "Treat warnings in pztsim's own code as errors" OFF)
 option(PZTSIM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(PZTSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PZTSIM_BUILD_BENCH "Build the benchmarks in bench/" OFF)
+option(PZTSIM_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz/ (needs clang; see `make fuzz`)" OFF)
 
 # --- dependencies (Debian packages; tools/install-deps.sh installs them) ---
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -33,13 +34,27 @@ target_link_libraries(pztsim_slicot INTERFACE ${SLICOT_LIBRARY} LAPACK::LAPACK B
 # --- warnings for the project's own code ---
 add_library(pztsim_warnings INTERFACE)
 target_compile_options(pztsim_warnings INTERFACE -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
-  -Wno-restrict)  # GCC 12 false positives in std::string (GCC bug 105651)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)  # GCC 12 false positives in std::string (GCC bug 105651)
 if(PZTSIM_WERROR)
   target_compile_options(pztsim_warnings INTERFACE -Werror)
 endif()
 if(PZTSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+# libFuzzer: the pztsim libraries get coverage instrumentation and the sanitizers,
+# the fuzz targets (tests/fuzz/) link the fuzzer's main. Fortran has no such flags:
+# SLICOT is a prebuilt library, linked with gfortran's runtime as usual.
+if(PZTSIM_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PZTSIM_BUILD_FUZZ needs clang for C and C++ (libFuzzer): configure with "
+                        "-DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++, or run `make fuzz`")
+  endif()
+  set(PZTSIM_FUZZ_SANITIZERS address,undefined)
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fsanitize=fuzzer-no-link,${PZTSIM_FUZZ_SANITIZERS}>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-sanitize-recover=undefined>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-omit-frame-pointer>)
 endif()
 
 configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pztsim/version.hpp @ONLY)
@@ -57,4 +72,7 @@ if(PZTSIM_BUILD_TESTS)
 endif()
 if(PZTSIM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PZTSIM_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

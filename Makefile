@@ -1,11 +1,13 @@
 # Thin wrapper over CMake. Quick start: `make demo` and `make test`.
 #   make demo   builds the pztsim program only, runs paper_table1 and draws it
 #   make test   builds everything (the test suites too) and runs ctest
+#   make fuzz   builds the libFuzzer targets with clang in build-fuzz and runs each
+#               for FUZZ_SECONDS (default 60); fails on any crash, leak, timeout or OOM
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 PZTSIM := $(BUILD_DIR)/cli/pztsim
 
-.PHONY: all deps configure build pztsim demo test bench clean
+.PHONY: all deps configure build pztsim demo test bench fuzz clean
 
 all: build
 
@@ -39,6 +41,18 @@ bench: deps
 	@cmake -S . -B $(BUILD_DIR) $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DPZTSIM_BUILD_BENCH=ON >/dev/null
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@for b in $(BUILD_DIR)/bench/bench_*; do $$b; done
+
+# The fuzz build: clang with libFuzzer, ASan and UBSan, the libraries the targets
+# link and the targets only (tests/fuzz/). Crash inputs are kept under FUZZ_DIR.
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+fuzz:
+	@bash tools/install-deps.sh fuzz
+	@cmake -S . -B $(FUZZ_DIR) $(if $(wildcard $(FUZZ_DIR)/CMakeCache.txt),,$(if $(shell command -v ninja 2>/dev/null),-G Ninja)) \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DPZTSIM_BUILD_FUZZ=ON -DPZTSIM_BUILD_TESTS=OFF $(CMAKE_ARGS) >/dev/null
+	@cmake --build $(FUZZ_DIR) -j $(JOBS) --target fuzz_targets
+	@bash tools/run-fuzz.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -2,6 +2,11 @@
 # Installs the Debian packages pztsim needs to build, test and plot.
 # Idempotent: packages already present are not touched, and apt-get runs only
 # when something is missing.
+#
+# Usage: install-deps.sh [GROUP...]
+#   (none)    the default group: build, test and plot
+#   fuzz      the default group and clang with its runtime libraries (libFuzzer,
+#             the sanitizers), for `make fuzz`
 set -euo pipefail
 
 packages=(
@@ -12,6 +17,13 @@ packages=(
   python3-h5py python3-matplotlib python3-numpy python3-scipy python3-yaml
   ninja-build
 )
+
+for group in "$@"; do
+  case "$group" in
+    fuzz) packages+=(clang libclang-rt-14-dev) ;;
+    *) echo "install-deps: unknown group '$group' (known: fuzz)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do
