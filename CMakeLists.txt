@@ -13,6 +13,7 @@ option(PZTSIM_SANITIZE "Build with address and undefined-behaviour sanitizers (a
 option(PZTSIM_COVERAGE "Build with gcov instrumentation for make coverage" OFF)
 option(PZTSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PZTSIM_BUILD_BENCH "Build the benchmarks in bench/" OFF)
+option(PZTSIM_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz/ (needs clang; see `make fuzz`)" OFF)
 
 # --- dependencies (Debian packages; tools/install-deps.sh installs them) ---
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -34,7 +35,7 @@ target_link_libraries(pztsim_slicot INTERFACE ${SLICOT_LIBRARY} LAPACK::LAPACK B
 # --- warnings for the project's own code ---
 add_library(pztsim_warnings INTERFACE)
 target_compile_options(pztsim_warnings INTERFACE -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion
-  -Wno-restrict)  # GCC 12 false positives in std::string (GCC bug 105651)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)  # GCC 12 false positives in std::string (GCC bug 105651)
 if(PZTSIM_WERROR)
   target_compile_options(pztsim_warnings INTERFACE -Werror)
 endif()
@@ -52,6 +53,20 @@ endif()
 # compile_commands.json, for clang-tidy (make lint) and editors.
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# libFuzzer: the pztsim libraries get coverage instrumentation and the sanitizers,
+# the fuzz targets (tests/fuzz/) link the fuzzer's main. Fortran has no such flags:
+# SLICOT is a prebuilt library, linked with gfortran's runtime as usual.
+if(PZTSIM_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PZTSIM_BUILD_FUZZ needs clang for C and C++ (libFuzzer): configure with "
+                        "-DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++, or run `make fuzz`")
+  endif()
+  set(PZTSIM_FUZZ_SANITIZERS address,undefined)
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fsanitize=fuzzer-no-link,${PZTSIM_FUZZ_SANITIZERS}>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-sanitize-recover=undefined>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-omit-frame-pointer>)
+endif()
+
 configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pztsim/version.hpp @ONLY)
 
 add_subdirectory(core)
@@ -67,4 +82,7 @@ if(PZTSIM_BUILD_TESTS)
 endif()
 if(PZTSIM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PZTSIM_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -5,11 +5,13 @@
 #   make test-sanitize   the whole suite under ASan + UBSan (build-sanitize/)
 #   make lint            clang-format and clang-tidy over the production code
 #   make coverage        line coverage of the suite, per folder (build-coverage/)
+#   make fuzz            builds the libFuzzer targets with clang in build-fuzz and runs each
+#                        for FUZZ_SECONDS (default 60); fails on any crash, leak, timeout or OOM
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 PZTSIM := $(BUILD_DIR)/cli/pztsim
 
-.PHONY: all deps configure build pztsim demo test test-sanitize lint coverage bench clean
+.PHONY: all deps configure build pztsim demo test test-sanitize lint coverage fuzz bench clean
 
 all: build
 
@@ -64,5 +66,17 @@ bench: deps
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@for b in $(BUILD_DIR)/bench/bench_*; do $$b; done
 
+# The fuzz build: clang with libFuzzer, ASan and UBSan, the libraries the targets
+# link and the targets only (tests/fuzz/). Crash inputs are kept under FUZZ_DIR.
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+fuzz:
+	@bash tools/install-deps.sh fuzz
+	@cmake -S . -B $(FUZZ_DIR) $(if $(wildcard $(FUZZ_DIR)/CMakeCache.txt),,$(if $(shell command -v ninja 2>/dev/null),-G Ninja)) \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DPZTSIM_BUILD_FUZZ=ON -DPZTSIM_BUILD_TESTS=OFF $(CMAKE_ARGS) >/dev/null
+	@cmake --build $(FUZZ_DIR) -j $(JOBS) --target fuzz_targets
+	@bash tools/run-fuzz.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
+
 clean:
-	rm -rf $(BUILD_DIR) build-sanitize build-coverage build-lint
+	rm -rf $(BUILD_DIR) build-sanitize build-coverage build-lint build-fuzz

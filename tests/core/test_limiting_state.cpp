@@ -74,7 +74,7 @@ Failure failure_of(const Diagram& dg, const SolverOptions& opt, double t_end) {
 }
 
 struct Case {
-  std::string method;
+  SolverMethod method;
   int tight;  ///< index of the state with the small typical magnitude
 };
 
@@ -106,9 +106,13 @@ TEST_P(TightestState, TooManyStepsNamesTheStateWithTheSmallestAtol) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Drills, TightestState,
-                         ::testing::Values(Case{"cvode", 0}, Case{"cvode", 1}, Case{"cvode", 2}, Case{"odeint", 0},
-                                           Case{"odeint", 1}, Case{"odeint", 2}),
-                         [](const auto& p) { return p.param.method + "_x" + std::to_string(p.param.tight); });
+                         ::testing::Values(Case{SolverMethod::cvode, 0}, Case{SolverMethod::cvode, 1},
+                                           Case{SolverMethod::cvode, 2}, Case{SolverMethod::odeint, 0},
+                                           Case{SolverMethod::odeint, 1}, Case{SolverMethod::odeint, 2}),
+                         [](const auto& p) {
+                           return std::string(kSolverMethodNames.name(p.param.method)) + "_x" +
+                                  std::to_string(p.param.tight);
+                         });
 
 // The tolerances are below the rounding of the states' values (rtol = 0, and
 // |x| / atol = 1e20 for one of them; unit roundoff ≈ 2.2e-16): CVODE stops with
