@@ -114,7 +114,8 @@ INSTANTIATE_TEST_SUITE_P(Drills, TightestState,
                                   std::to_string(p.param.tight);
                          });
 
-// The tolerances are below the rounding of the states' values (rtol = 0, and
+// The tolerances are below the rounding of the states' values (rtol = 1e-30,
+// since SolverOptions::validate() requires rtol > 0, and
 // |x| / atol = 1e20 for one of them; unit roundoff ≈ 2.2e-16): CVODE stops with
 // CV_TOO_MUCH_ACC, naming the state whose tolerance is the furthest below the
 // rounding of its value — the one with the largest |x_i| / atol_i.
@@ -123,7 +124,7 @@ TEST(TightestStateCvode, TooMuchAccuracyNamesTheStateFurthestBelowRounding) {
   dg.add(std::make_shared<Held>("held", std::vector<double>{1.0, 1e-3, 1e-14}));
   dg.finalize();
   SolverOptions opt;
-  opt.rtol = 0.0;
+  opt.rtol = 1e-30;
   opt.atol_scale = 1e-6;  // atol = 1e-6, 1e-9, 1e-20 m
   const Failure f = failure_of(dg, opt, 1.0);
   EXPECT_EQ(f.reason, FailureReason::solver_error) << f.message;
