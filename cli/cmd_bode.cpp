@@ -51,8 +51,8 @@ int cmd_bode(const Args& a) {
     return kExitUsage;
   }
   if (!a.quiet)
-    std::cerr << "pztsim: bode of " << s.name << " (plant " << s.plant.type << "): linearised on "
-              << s.bode.points << " points, " << s.bode.f_min << " ... " << s.bode.f_max << " Hz"
+    std::cerr << "pztsim: bode of " << s.name << " (plant " << s.plant.type << "): linearised on " << s.bode.points
+              << " points, " << s.bode.f_min << " ... " << s.bode.f_max << " Hz"
               << (s.bode.sweep ? "; sine sweep on " + std::to_string(s.bode.sweep_points) + " points" : "")
               << (s.bode.reference == "plant1" ? "; reference: the paper's plant (1)" : "") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
@@ -80,8 +80,8 @@ int cmd_bode(const Args& a) {
     if (std::system(cmd.c_str()) == 0) {
       if (!a.quiet) std::cerr << "pztsim: wrote " << png.string() << "\n";
     } else {
-      std::cerr << "pztsim: warning: the plot was not written (" << cmd << " failed); the data is in "
-                << out.string() << "\n";
+      std::cerr << "pztsim: warning: the plot was not written (" << cmd << " failed); the data is in " << out.string()
+                << "\n";
     }
   }
   return kExitOk;

@@ -209,14 +209,13 @@ void design_text(std::ostream& os, const ControllerSpec& c, const CaseSpec& k, c
   if (std::isfinite(d.omega))  // a design made from omega and zeta (not from Q)
     os << ", omega " << d.omega << " rad/s (" << d.omega / kTwoPi << " Hz), zeta " << d.zeta;
   os << ", r " << d.r << "\n  H = " << d.H << ", u_bar = " << d.u_bar << " m, u_s_bar = " << d.u_s_bar
-     << " m, x0 = " << d.x0.transpose().format(fmt) << " (state " << units_text(cd.state_names, cd.state_units)
-     << ")\n"
+     << " m, x0 = " << d.x0.transpose().format(fmt) << " (state " << units_text(cd.state_names, cd.state_units) << ")\n"
      << "  Q = " << d.Q.format(fmt) << "\n";
   for (std::size_t i = 0; i < d.levels.size(); ++i) {
     const auto& l = d.levels[i];
-    os << "  level " << i << ": rho = " << l.rho << ", mu = " << l.mu << "\n      P = "
-       << l.P.format(fmt) << "\n      K = " << l.K.format(fmt)
-       << " (normalised), K_physical = " << l.K_physical.format(fmt) << " (m per state unit)\n";
+    os << "  level " << i << ": rho = " << l.rho << ", mu = " << l.mu << "\n      P = " << l.P.format(fmt)
+       << "\n      K = " << l.K.format(fmt) << " (normalised), K_physical = " << l.K_physical.format(fmt)
+       << " (m per state unit)\n";
   }
   os << "  starts in level " << d.initial_level << "\n";
   for (const auto& ch : d.checks) os << "  [" << nsc::check_label(ch) << "] " << ch.name << ": " << ch.detail << "\n";
@@ -260,8 +259,8 @@ int cmd_design(const Args& a) {
           design_text(std::cout, c, k, d, cd);
       } catch (const std::exception& e) {
         failed = true;
-        std::cerr << s.source_file << ": error: design of controller '" << c.name << "' for case '"
-                  << k.name << "' failed: " << e.what() << "\n";
+        std::cerr << s.source_file << ": error: design of controller '" << c.name << "' for case '" << k.name
+                  << "' failed: " << e.what() << "\n";
       }
     }
   }

@@ -111,7 +111,7 @@ int cmd_plot(const Args& a) {
     return kExitRunFailed;
   }
   if (!WIFEXITED(rc)) return kExitRunFailed;  // killed by a signal
-  return WEXITSTATUS(rc);  // 0, 1 (no run to draw) or 2 (not a run file, unknown case)
+  return WEXITSTATUS(rc);                     // 0, 1 (no run to draw) or 2 (not a run file, unknown case)
 }
 
 }  // namespace pztsim::cli

@@ -44,8 +44,9 @@ int cmd_run(const Args& a) {
     return kExitUsage;
   }
   if (output::result_file_kind(out) == "bode") {
-    std::cerr << out.string() << ": error: the file holds a frequency response of pztsim bode, not runs; it is "
-                                 "not overwritten (give another -o, or remove it)\n";
+    std::cerr << out.string()
+              << ": error: the file holds a frequency response of pztsim bode, not runs; it is "
+                 "not overwritten (give another -o, or remove it)\n";
     return kExitUsage;
   }
   if (const std::string why = prepare_output_directory(out); !why.empty()) {
@@ -56,14 +57,13 @@ int cmd_run(const Args& a) {
   scenario::RunOptions opt;
   const auto total = s.controllers.size() * s.cases.size();
   if (!a.quiet)
-    std::cerr << "pztsim: " << s.name << ": " << s.controllers.size() << " controllers x "
-              << s.cases.size() << " cases = " << total << " runs, " << s.duration * 1e3
-              << " ms each, solver " << s.solver.type << "\n";
+    std::cerr << "pztsim: " << s.name << ": " << s.controllers.size() << " controllers x " << s.cases.size()
+              << " cases = " << total << " runs, " << s.duration * 1e3 << " ms each, solver " << s.solver.type << "\n";
   opt.progress = [&](std::size_t i, std::size_t n, const output::RunRecord& r) {
     if (!a.quiet) {
       char line[256];
-      std::snprintf(line, sizeof line, "  [%2zu/%zu] %-10s %-14s %-6s %7.1f ms wall\n", i, n,
-                    r.controller.c_str(), r.case_name.c_str(), r.status.c_str(), r.wall_time_s * 1e3);
+      std::snprintf(line, sizeof line, "  [%2zu/%zu] %-10s %-14s %-6s %7.1f ms wall\n", i, n, r.controller.c_str(),
+                    r.case_name.c_str(), r.status.c_str(), r.wall_time_s * 1e3);
       std::cerr << line;
     }
     // Failures and warnings are not progress: -q does not silence them.
@@ -90,7 +90,8 @@ int cmd_run(const Args& a) {
   for (const auto& r : runs)
     if (!std::isnan(r.loop_width_ratio)) {
       char line[256];
-      std::snprintf(line, sizeof line, "%s on %s: hysteresis loop width %.2f %% of the span (last period, y against %s)\n",
+      std::snprintf(line, sizeof line,
+                    "%s on %s: hysteresis loop width %.2f %% of the span (last period, y against %s)\n",
                     r.controller.c_str(), r.case_name.c_str(), 100 * r.loop_width_ratio,
                     r.trace.command_unit == "V" ? "v_amp" : "r");
       std::cout << line;
@@ -113,15 +114,16 @@ int cmd_validate(const Args& a) {
       std::vector<std::string> w = scenario::plausibility_warnings(s, c, k);
       if (const auto* t = scenario::find_controller_type(c.type); t != nullptr && t->design)
         for (const auto& ch : scenario::design_for(s, c, k).checks)
-          if (!ch.passed && ch.severity == nsc::Check::Severity::warning) w.push_back("design: " + ch.name + ": " + ch.detail);
+          if (!ch.passed && ch.severity == nsc::Check::Severity::warning)
+            w.push_back("design: " + ch.name + ": " + ch.detail);
       for (const auto& text : w) {
         if (std::find(seen.begin(), seen.end(), text) != seen.end()) continue;
         seen.push_back(text);
         std::cerr << s.source_file << ": warning: " << c.name << " on " << k.name << ": " << text << "\n";
       }
     }
-  std::cout << s.source_file << ": ok: scenario '" << s.name << "', " << s.controllers.size()
-            << " controllers, " << s.cases.size() << " cases, plant " << s.plant.type
+  std::cout << s.source_file << ": ok: scenario '" << s.name << "', " << s.controllers.size() << " controllers, "
+            << s.cases.size() << " cases, plant " << s.plant.type
             << (seen.empty() ? "" : ", " + std::to_string(seen.size()) + " warning" + (seen.size() == 1 ? "" : "s"))
             << "\n";
   return kExitOk;

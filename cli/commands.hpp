@@ -15,14 +15,14 @@ inline constexpr int kExitOk = 0, kExitRunFailed = 1, kExitUsage = 2;
 
 /// Everything the subcommands read from the command line.
 struct Args {
-  std::string scenario;             ///< the scenario file (run, design, bode, validate)
-  std::string output;               ///< -o
-  std::vector<std::string> sets;    ///< --set PATH=VALUE
-  bool json = false;                ///< design --json
-  bool quiet = false;               ///< -q: no progress output (errors are still printed)
-  bool no_png = false;              ///< bode --no-png
-  std::string file;                 ///< plot: the result file
-  std::vector<std::string> cases;   ///< plot --cases
+  std::string scenario;            ///< the scenario file (run, design, bode, validate)
+  std::string output;              ///< -o
+  std::vector<std::string> sets;   ///< --set PATH=VALUE
+  bool json = false;               ///< design --json
+  bool quiet = false;              ///< -q: no progress output (errors are still printed)
+  bool no_png = false;             ///< bode --no-png
+  std::string file;                ///< plot: the result file
+  std::vector<std::string> cases;  ///< plot --cases
 };
 
 int cmd_run(const Args& a);

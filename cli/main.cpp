@@ -12,8 +12,8 @@
 // a usage or scenario error (nothing is written); 130 / 143 when interrupted by
 // SIGINT / SIGTERM (run and bode: no file is left half-written).
 
-#include <CLI/CLI.hpp>
 #include <hdf5.h>
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
 #include <string>
@@ -23,8 +23,8 @@
 #include "core/error.hpp"
 #include "core/interrupt.hpp"
 #include "pztsim/version.hpp"
-#include "scenarios/registry.hpp"
 #include "scenarios/params.hpp"
+#include "scenarios/registry.hpp"
 #include "scenarios/units.hpp"
 
 using namespace pztsim;
@@ -51,9 +51,8 @@ int unknown_subcommand(const std::string& word, const std::vector<std::string>& 
   const auto near = scenario::closest_match(word, names);
   std::string list;
   for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-  std::cerr << "pztsim: error: unknown command '" << word << "'"
-            << (near ? "; did you mean '" + *near + "'?" : "") << " (commands: " << list
-            << "; pztsim --help lists them)\n";
+  std::cerr << "pztsim: error: unknown command '" << word << "'" << (near ? "; did you mean '" + *near + "'?" : "")
+            << " (commands: " << list << "; pztsim --help lists them)\n";
   return kExitUsage;
 }
 

@@ -19,15 +19,11 @@
 // DOUBLE PRECISION RCOND, arrays; LOGICAL BWORK(*) (default kind = 4-byte int).
 // gfortran (>= 8) appends the lengths of the five CHARACTER arguments, in order,
 // as hidden trailing arguments of type size_t.
-extern "C" void sb02md_(const char* dico, const char* hinv, const char* uplo,
-                        const char* scal, const char* sort, const int* n, double* a,
-                        const int* lda, double* g, const int* ldg, double* q,
-                        const int* ldq, double* rcond, double* wr, double* wi,
-                        double* s, const int* lds, double* u, const int* ldu,
-                        int* iwork, double* dwork, const int* ldwork, int* bwork,
-                        int* info, std::size_t dico_len, std::size_t hinv_len,
-                        std::size_t uplo_len, std::size_t scal_len,
-                        std::size_t sort_len);
+extern "C" void sb02md_(const char* dico, const char* hinv, const char* uplo, const char* scal, const char* sort,
+                        const int* n, double* a, const int* lda, double* g, const int* ldg, double* q, const int* ldq,
+                        double* rcond, double* wr, double* wi, double* s, const int* lds, double* u, const int* ldu,
+                        int* iwork, double* dwork, const int* ldwork, int* bwork, int* info, std::size_t dico_len,
+                        std::size_t hinv_len, std::size_t uplo_len, std::size_t scal_len, std::size_t sort_len);
 
 namespace pztsim {
 namespace {
@@ -39,13 +35,11 @@ std::string num(double v) { return format_value(v, 6); }
 
 void require_square(const MatrixXd& M, Eigen::Index n, const char* name) {
   if (M.rows() != n || M.cols() != n) {
-    throw std::invalid_argument(std::string("solve_care: ") + name + " is " +
-                                std::to_string(M.rows()) + "x" + std::to_string(M.cols()) +
-                                ", expected " + std::to_string(n) + "x" + std::to_string(n));
+    throw std::invalid_argument(std::string("solve_care: ") + name + " is " + std::to_string(M.rows()) + "x" +
+                                std::to_string(M.cols()) + ", expected " + std::to_string(n) + "x" + std::to_string(n));
   }
   if (!M.allFinite()) {
-    throw std::invalid_argument(std::string("solve_care: ") + name +
-                                " has non-finite entries");
+    throw std::invalid_argument(std::string("solve_care: ") + name + " has non-finite entries");
   }
 }
 
@@ -78,8 +72,8 @@ VectorXd hamiltonian_balance(const MatrixXd& A, const MatrixXd& G, const MatrixX
         r += g_ij * g_ij;
       }
       if (!(c > 0.0) || !(r > 0.0)) continue;
-      const int e = std::clamp(static_cast<int>(std::lround(0.25 * std::log2(r / c))),
-                               -kMaxStepExponent, kMaxStepExponent);
+      const int e =
+          std::clamp(static_cast<int>(std::lround(0.25 * std::log2(r / c))), -kMaxStepExponent, kMaxStepExponent);
       const int current = std::ilogb(t(i));
       if (e != 0 && std::abs(current + e) <= kMaxExponent) {
         t(i) = std::ldexp(t(i), e);
@@ -91,8 +85,7 @@ VectorXd hamiltonian_balance(const MatrixXd& A, const MatrixXd& G, const MatrixX
   return t;
 }
 
-double relative_residual(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q,
-                         const MatrixXd& P) {
+double relative_residual(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const MatrixXd& P) {
   const MatrixXd AtP = A.transpose() * P;
   const MatrixXd PGP = P * G * P;
   const MatrixXd Res = AtP + AtP.transpose() + Q - PGP;
@@ -108,8 +101,7 @@ struct RawSolution {
 };
 
 /// One SB02MD call on the given (already scaled) data.
-RawSolution call_sb02md(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q,
-                        char scal) {
+RawSolution call_sb02md(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, char scal) {
   const int n = static_cast<int>(A.rows());
   // Column-major working copies; SB02MD may overwrite A and G and returns X in Q.
   MatrixXd a = A, g = G, q = Q;
@@ -125,33 +117,40 @@ RawSolution call_sb02md(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q,
   double rcond = 0.0;
   int info = 0;
   const char dico = 'C', hinv = 'D', uplo = 'U', sort = 'S';
-  sb02md_(&dico, &hinv, &uplo, &scal, &sort, &n, a.data(), &ld, g.data(), &ld, q.data(),
-          &ld, &rcond, wr.data(), wi.data(), s.data(), &ld2, u.data(), &ld2, iwork.data(),
-          dwork.data(), &ldwork, bwork.data(), &info, 1, 1, 1, 1, 1);
+  sb02md_(&dico, &hinv, &uplo, &scal, &sort, &n, a.data(), &ld, g.data(), &ld, q.data(), &ld, &rcond, wr.data(),
+          wi.data(), s.data(), &ld2, u.data(), &ld2, iwork.data(), dwork.data(), &ldwork, bwork.data(), &info, 1, 1, 1,
+          1, 1);
   if (info != 0) {
     std::string why;
     switch (info) {
-      case 2: why = "the Hamiltonian cannot be reduced to real Schur form"; break;
-      case 3: why = "the real Schur form of the Hamiltonian cannot be ordered"; break;
+      case 2:
+        why = "the Hamiltonian cannot be reduced to real Schur form";
+        break;
+      case 3:
+        why = "the real Schur form of the Hamiltonian cannot be ordered";
+        break;
       case 4:
-        why = "the Hamiltonian has fewer than n stable eigenvalues (eigenvalues on the "
-              "imaginary axis: (A,G) not stabilisable or (Q,A) not detectable)";
+        why =
+            "the Hamiltonian has fewer than n stable eigenvalues (eigenvalues on the "
+            "imaginary axis: (A,G) not stabilisable or (Q,A) not detectable)";
         break;
       case 5:
-        why = "the linear system for X is singular (U11 singular: no stabilising "
-              "solution)";
+        why =
+            "the linear system for X is singular (U11 singular: no stabilising "
+            "solution)";
         break;
-      default: why = info < 0 ? "illegal value of argument " + std::to_string(-info) : "";
+      default:
+        why = info < 0 ? "illegal value of argument " + std::to_string(-info) : "";
     }
-    throw NumericalError("solve_care: SLICOT SB02MD failed with INFO = " +
-                         std::to_string(info) + (why.empty() ? "" : ": " + why));
+    throw NumericalError("solve_care: SLICOT SB02MD failed with INFO = " + std::to_string(info) +
+                         (why.empty() ? "" : ": " + why));
   }
   for (int k = 0; k < n; ++k) {
     if (!(wr[static_cast<std::size_t>(k)] < 0.0)) {
-      throw NumericalError("solve_care: SB02MD returned a non-stabilising solution "
-                           "(closed-loop eigenvalue " +
-                           num(wr[static_cast<std::size_t>(k)]) + " + " +
-                           num(wi[static_cast<std::size_t>(k)]) + "i)");
+      throw NumericalError(
+          "solve_care: SB02MD returned a non-stabilising solution "
+          "(closed-loop eigenvalue " +
+          num(wr[static_cast<std::size_t>(k)]) + " + " + num(wi[static_cast<std::size_t>(k)]) + "i)");
     }
   }
   return {q, rcond};
@@ -185,8 +184,8 @@ CareSolution solve_care(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q)
 
   const double res = relative_residual(A, Gs, Qs, P);
   if (!(res <= kCareResidualTolerance)) {
-    throw NumericalError("solve_care: relative Riccati residual " + num(res) +
-                         " exceeds tolerance " + num(kCareResidualTolerance));
+    throw NumericalError("solve_care: relative Riccati residual " + num(res) + " exceeds tolerance " +
+                         num(kCareResidualTolerance));
   }
 
   // Positive definiteness: Cholesky (insensitive to the diagonal scaling of P).
@@ -197,18 +196,16 @@ CareSolution solve_care(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q)
     const MatrixXd Pz = t.asDiagonal() * P * t.asDiagonal();
     Eigen::SelfAdjointEigenSolver<MatrixXd> es(P, Eigen::EigenvaluesOnly);
     Eigen::SelfAdjointEigenSolver<MatrixXd> esz(Pz, Eigen::EigenvaluesOnly);
-    throw NumericalError("solve_care: P not positive definite (min eigenvalue " +
-                         num(es.eigenvalues().minCoeff()) + ", of the balanced Tᵀ P T " +
-                         num(esz.eigenvalues().minCoeff()) + ")");
+    throw NumericalError("solve_care: P not positive definite (min eigenvalue " + num(es.eigenvalues().minCoeff()) +
+                         ", of the balanced Tᵀ P T " + num(esz.eigenvalues().minCoeff()) + ")");
   }
   return {P, res, raw.rcond};
 }
 
-CareSolution solve_care(const MatrixXd& A, const MatrixXd& B, const MatrixXd& R,
-                        const MatrixXd& Q) {
+CareSolution solve_care(const MatrixXd& A, const MatrixXd& B, const MatrixXd& R, const MatrixXd& Q) {
   if (B.rows() != A.rows()) {
-    throw std::invalid_argument("solve_care: B has " + std::to_string(B.rows()) +
-                                " rows, A has " + std::to_string(A.rows()));
+    throw std::invalid_argument("solve_care: B has " + std::to_string(B.rows()) + " rows, A has " +
+                                std::to_string(A.rows()));
   }
   require_square(R, B.cols(), "R");
   if (!B.allFinite()) throw std::invalid_argument("solve_care: B has non-finite entries");

@@ -40,11 +40,10 @@ struct CareSolution {
 /// (continuous time, Schur method). G and Q must be symmetric (only their upper
 /// triangles are read). Throws NumericalError naming SB02MD and its INFO, or the
 /// residual, or "P not positive definite" (min eigenvalue) when a check fails.
-CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G,
-                        const Eigen::MatrixXd& Q);
+CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, const Eigen::MatrixXd& Q);
 
 /// Convenience: G = B R⁻¹ Bᵀ (R symmetric positive definite, m×m; B n×m).
-CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                        const Eigen::MatrixXd& R, const Eigen::MatrixXd& Q);
+CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& R,
+                        const Eigen::MatrixXd& Q);
 
 }  // namespace pztsim

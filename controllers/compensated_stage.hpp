@@ -46,9 +46,9 @@ namespace pztsim {
 struct CompensatedStageParams {
   StageChainParams chain;
   PrecompensatorParams precompensator;
-  bool open_loop = false;   ///< true: no inner loop, the command drives the amplifier input
-  bool inner_loop = true;   ///< false: u = r / k̂_p (precompensator.k_p_hat), no feedback
-  bool irc = false;         ///< add the IRC damping loop (irc_params)
+  bool open_loop = false;  ///< true: no inner loop, the command drives the amplifier input
+  bool inner_loop = true;  ///< false: u = r / k̂_p (precompensator.k_p_hat), no feedback
+  bool irc = false;        ///< add the IRC damping loop (irc_params)
   IrcParams irc_params;
   bool inverse_bouc_wen = false;  ///< add the inverse-Bouc-Wen feedforward (hysteresis)
   HysteresisCompensatorParams hysteresis;

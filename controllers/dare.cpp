@@ -21,17 +21,14 @@
 // INFO; DOUBLE PRECISION RCOND, TOL, arrays; LOGICAL BWORK(*) (4-byte int).
 // gfortran (>= 8) appends the lengths of the six CHARACTER arguments, in order, as
 // hidden trailing arguments of type size_t.
-extern "C" void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo,
-                        const char* jobl, const char* sort, const int* n, const int* m,
-                        const int* p, const double* a, const int* lda, const double* b,
-                        const int* ldb, const double* q, const int* ldq, const double* r,
-                        const int* ldr, const double* l, const int* ldl, double* rcond,
-                        double* x, const int* ldx, double* alfar, double* alfai, double* beta,
-                        double* s, const int* lds, double* t, const int* ldt, double* u,
-                        const int* ldu, const double* tol, int* iwork, double* dwork,
-                        const int* ldwork, int* bwork, int* info, std::size_t dico_len,
-                        std::size_t jobb_len, std::size_t fact_len, std::size_t uplo_len,
-                        std::size_t jobl_len, std::size_t sort_len);
+extern "C" void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo, const char* jobl,
+                        const char* sort, const int* n, const int* m, const int* p, const double* a, const int* lda,
+                        const double* b, const int* ldb, const double* q, const int* ldq, const double* r,
+                        const int* ldr, const double* l, const int* ldl, double* rcond, double* x, const int* ldx,
+                        double* alfar, double* alfai, double* beta, double* s, const int* lds, double* t,
+                        const int* ldt, double* u, const int* ldu, const double* tol, int* iwork, double* dwork,
+                        const int* ldwork, int* bwork, int* info, std::size_t dico_len, std::size_t jobb_len,
+                        std::size_t fact_len, std::size_t uplo_len, std::size_t jobl_len, std::size_t sort_len);
 
 namespace pztsim {
 namespace {
@@ -54,10 +51,10 @@ struct Form {
   const char* subspace;  ///< the likely cause of SB02OD INFO = 5
 };
 
-constexpr Form kControlForm{"solve_dare", "A", "B", "Q", "X", "A - B K",
-                            "(A, B) not stabilisable or (Q, A) not detectable"};
-constexpr Form kFilterForm{"solve_filter_dare", "Ad", "C", "Qd", "P", "Ad - K C",
-                           "(Ad, C) not detectable or (Ad, Qd) not stabilisable"};
+constexpr Form kControlForm{
+    "solve_dare", "A", "B", "Q", "X", "A - B K", "(A, B) not stabilisable or (Q, A) not detectable"};
+constexpr Form kFilterForm{
+    "solve_filter_dare", "Ad", "C", "Qd", "P", "Ad - K C", "(Ad, C) not detectable or (Ad, Qd) not stabilisable"};
 
 void require_shape(const Form& f, const MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
   if (M.rows() != rows || M.cols() != cols)
@@ -73,8 +70,7 @@ struct Residual {
   MatrixXd L;  ///< n×m, Lᵀ = K (control gain); L = K_filter
 };
 
-Residual residual_of(const MatrixXd& At, const MatrixXd& Bt, const MatrixXd& Q, const MatrixXd& R,
-                     const MatrixXd& X) {
+Residual residual_of(const MatrixXd& At, const MatrixXd& Bt, const MatrixXd& Q, const MatrixXd& R, const MatrixXd& X) {
   const MatrixXd S = Bt * X * Bt.transpose() + R;
   const MatrixXd AtXB = At * X * Bt.transpose();
   const MatrixXd L = S.ldlt().solve(AtXB.transpose()).transpose();
@@ -84,8 +80,10 @@ Residual residual_of(const MatrixXd& At, const MatrixXd& Bt, const MatrixXd& Q, 
   const double denom = X.norm() + AtXA.norm() + LSL.norm() + Q.norm();
   const double numer = Res.norm();
   double rel = 0.0;
-  if (denom > 0.0) rel = numer / denom;
-  else if (numer != 0.0) rel = INFINITY;
+  if (denom > 0.0)
+    rel = numer / denom;
+  else if (numer != 0.0)
+    rel = INFINITY;
   if (!std::isfinite(numer)) rel = INFINITY;
   return {rel, L};
 }
@@ -119,23 +117,36 @@ RawDare call_sb02od(const Form& f, const MatrixXd& A, const MatrixXd& B, const M
   const double tol = 0.0;
   int info = 0;
   const char dico = 'D', jobb = 'B', fact = 'N', uplo = 'U', jobl = 'Z', sort = 'S';
-  sb02od_(&dico, &jobb, &fact, &uplo, &jobl, &sort, &n, &m, &p_unused, a.data(), &ldn, b.data(), &ldn,
-          q.data(), &ldn, r.data(), &ldm, &l_dummy, &ldl, &rcond, x.data(), &ldn, alfar.data(),
-          alfai.data(), beta.data(), s.data(), &ld2, t.data(), &ld2, u.data(), &ldu, &tol, iwork.data(),
-          dwork.data(), &ldwork, bwork.data(), &info, 1, 1, 1, 1, 1, 1);
+  sb02od_(&dico, &jobb, &fact, &uplo, &jobl, &sort, &n, &m, &p_unused, a.data(), &ldn, b.data(), &ldn, q.data(), &ldn,
+          r.data(), &ldm, &l_dummy, &ldl, &rcond, x.data(), &ldn, alfar.data(), alfai.data(), beta.data(), s.data(),
+          &ld2, t.data(), &ld2, u.data(), &ldu, &tol, iwork.data(), dwork.data(), &ldwork, bwork.data(), &info, 1, 1, 1,
+          1, 1, 1);
   if (info != 0) {
     std::string why;
     switch (info) {
-      case 1: why = "the extended matrix pencil is singular"; break;
-      case 2: why = "the QZ algorithm failed"; break;
-      case 3: why = "reordering of the generalised eigenvalues failed"; break;
-      case 4: why = "after reordering, the leading eigenvalues are no longer stable"; break;
-      case 5:
-        why = std::string("the stable deflating subspace does not have dimension n (eigenvalues on the unit "
-                          "circle: ") + f.subspace + ")";
+      case 1:
+        why = "the extended matrix pencil is singular";
         break;
-      case 6: why = "singular matrix in the computation of X (no stabilising solution)"; break;
-      default: why = info < 0 ? "illegal value of argument " + std::to_string(-info) : "";
+      case 2:
+        why = "the QZ algorithm failed";
+        break;
+      case 3:
+        why = "reordering of the generalised eigenvalues failed";
+        break;
+      case 4:
+        why = "after reordering, the leading eigenvalues are no longer stable";
+        break;
+      case 5:
+        why = std::string(
+                  "the stable deflating subspace does not have dimension n (eigenvalues on the unit "
+                  "circle: ") +
+              f.subspace + ")";
+        break;
+      case 6:
+        why = "singular matrix in the computation of X (no stabilising solution)";
+        break;
+      default:
+        why = info < 0 ? "illegal value of argument " + std::to_string(-info) : "";
     }
     throw NumericalError(std::string(f.fn) + ": SLICOT SB02OD failed with INFO = " + std::to_string(info) +
                          (why.empty() ? "" : ": " + why));
@@ -144,7 +155,8 @@ RawDare call_sb02od(const Form& f, const MatrixXd& A, const MatrixXd& B, const M
     const auto i = sz(k);
     const double mag = std::abs(std::complex<double>(alfar[i], alfai[i]));
     if (!(mag < std::abs(beta[i]))) {
-      throw NumericalError(std::string(f.fn) + ": SB02OD returned a non-stabilising solution (closed-loop "
+      throw NumericalError(std::string(f.fn) +
+                           ": SB02OD returned a non-stabilising solution (closed-loop "
                            "eigenvalue of modulus " +
                            num(beta[i] != 0.0 ? mag / std::abs(beta[i]) : INFINITY) + ")");
     }
@@ -154,8 +166,7 @@ RawDare call_sb02od(const Form& f, const MatrixXd& A, const MatrixXd& B, const M
 
 /// The solver of the file comment on checked inputs (A n×n, B n×m, Q n×n, R m×m, all
 /// finite, n, m ≥ 1).
-DareSolution solve_checked(const Form& f, const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q,
-                           const MatrixXd& R) {
+DareSolution solve_checked(const Form& f, const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R) {
   const Eigen::Index n = A.rows();
   const MatrixXd Qs = 0.5 * (Q + Q.transpose());
   const MatrixXd Rs = 0.5 * (R + R.transpose());
@@ -224,7 +235,8 @@ DareSolution solve_checked(const Form& f, const MatrixXd& A, const MatrixXd& B, 
   if (min_eig < -1e-9)
     throw NumericalError(std::string(f.fn) + ": " + f.x +
                          " not positive semidefinite (min eigenvalue of the unit-diagonal "
-                         "scaling " + num(min_eig) + ")");
+                         "scaling " +
+                         num(min_eig) + ")");
   return best;
 }
 

@@ -68,8 +68,8 @@ DareSolution solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, cons
 
 /// Filter form: P = Ad P Adᵀ − Ad P Cᵀ (C P Cᵀ + R)⁻¹ C P Adᵀ + Qd for the stabilising
 /// P (returned as DareSolution::X), solved as the control form of (Adᵀ, Cᵀ, Qd, R).
-DareSolution solve_filter_dare(const Eigen::MatrixXd& Ad, const Eigen::MatrixXd& C,
-                               const Eigen::MatrixXd& Qd, const Eigen::MatrixXd& R);
+DareSolution solve_filter_dare(const Eigen::MatrixXd& Ad, const Eigen::MatrixXd& C, const Eigen::MatrixXd& Qd,
+                               const Eigen::MatrixXd& R);
 
 /// The control gain K = (R + Bᵀ X B)⁻¹ Bᵀ X A of u_k = −K x_k (m×n) for a solution X.
 Eigen::MatrixXd dare_gain(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& R,

@@ -18,7 +18,7 @@ void validate(const HysteresisCompensatorParams& p, const std::string& who) {
   const double hb = BoucWenPzt::h_bound(p.model);
   if (!std::isfinite(p.h0) || !(std::abs(p.h0) <= hb))
     throw_violation(who, "h0", p.h0, "m",
-           "|h0| <= (alpha d/(beta + gamma))^(1/n) = " + format_value(hb) + " m (finite)");
+                    "|h0| <= (alpha d/(beta + gamma))^(1/n) = " + format_value(hb) + " m (finite)");
 }
 
 HysteresisCompensator::HysteresisCompensator(std::string name, HysteresisCompensatorParams p)
@@ -50,8 +50,7 @@ void HysteresisCompensator::outputs(double, ConstVec x, ConstVec, const Inputs& 
   y[1] = x[0];
 }
 
-void HysteresisCompensator::derivatives(double, ConstVec x, ConstVec d, const Inputs& u,
-                                        MutVec xdot) const {
+void HysteresisCompensator::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const {
   const int s = d[0] < 0.0 ? -1 : 1;
   xdot[0] = BoucWenPzt::h_rate(p_.model, x[0], u.scalar(InputVdot), s);
 }

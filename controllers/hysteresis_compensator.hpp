@@ -102,8 +102,7 @@ class HysteresisCompensator : public Block {
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
-  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                       const Inputs& u) const override;
+  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const override;
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   const HysteresisCompensatorParams& params() const { return p_; }

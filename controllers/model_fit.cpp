@@ -73,7 +73,7 @@ SecondOrderFit fit_second_order(const std::vector<double>& omega, const std::vec
       r(i + 1) = rk.imag();
       if (J) {
         const cd d0 = -q0 * g0 * (s * s + q1 * s) / (D * D) / g[k];  // ∂r/∂ln c0
-        const cd d1 = q1 * q0 * g0 * s / (D * D) / g[k];               // ∂r/∂ln c1
+        const cd d1 = q1 * q0 * g0 * s / (D * D) / g[k];             // ∂r/∂ln c1
         (*J)(i, 0) = d0.real();
         (*J)(i + 1, 0) = d0.imag();
         (*J)(i, 1) = d1.real();

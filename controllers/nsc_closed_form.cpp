@@ -49,8 +49,7 @@ Eigen::Matrix2d P(const Companion& m, double q1_, double q2_, double rho, double
   return out;
 }
 
-Eigen::Matrix2d P_omega_zeta(const Companion& m, double omega, double zeta, double rho,
-                             double r) {
+Eigen::Matrix2d P_omega_zeta(const Companion& m, double omega, double zeta, double rho, double r) {
   return P(m, r * q1(omega, m.a1, m.b), r * q2(omega, zeta, m.a1, m.a2, m.b), rho, r);
 }
 
@@ -64,17 +63,13 @@ double mu_squared(const Companion& m, const Eigen::Matrix2d& P_, double rho, dou
   return r * r / (one_minus_k0 * one_minus_k0 * m.b * m.b * P_(1, 1));
 }
 
-double eq48_mu0_squared(double omega, double zeta, double a2) {
-  return 1.0 / (a2 + 2.0 * zeta * omega);
-}
+double eq48_mu0_squared(double omega, double zeta, double a2) { return 1.0 / (a2 + 2.0 * zeta * omega); }
 
 double eq49_lhs(const Companion& m, double omega, double zeta, double y_r) {
-  return y_r * y_r * (2.0 * zeta * omega * omega * omega - m.a1 * m.a2) -
-         m.b * m.b / (m.a2 + 2.0 * zeta * omega);
+  return y_r * y_r * (2.0 * zeta * omega * omega * omega - m.a1 * m.a2) - m.b * m.b / (m.a2 + 2.0 * zeta * omega);
 }
 
-double eq50_residual(const Companion& m, double omega, double zeta, double y_r,
-                     double rho) {
+double eq50_residual(const Companion& m, double omega, double zeta, double y_r, double rho) {
   const Eigen::Matrix2d Pr = P_omega_zeta(m, omega, zeta, rho);
   return (rho + 2.0) / (2.0 * std::abs(m.b) * std::sqrt(Pr(0, 0) * Pr(1, 1))) - std::abs(y_r);
 }

@@ -62,11 +62,9 @@ struct Companion {
 /// P̄_ρ of (41), (42), corrected (43) in its general-q1 form, (44), for Q̄ = diag(q1, q2).
 Eigen::Matrix2d P(const Companion& m, double q1, double q2, double rho, double r = 1.0);
 /// P̄_ρ for the pole-placement weights Q̄ = r·diag(q1(37), q2(38)) at (ω, ζ).
-Eigen::Matrix2d P_omega_zeta(const Companion& m, double omega, double zeta, double rho,
-                             double r = 1.0);
+Eigen::Matrix2d P_omega_zeta(const Companion& m, double omega, double zeta, double rho, double r = 1.0);
 /// K_ρ of (23)/(45): −(1/(κ₁ r)) Bᵀ P̄_ρ = −(b/(κ₁ r)) [p2, p3], normalised input.
-Eigen::RowVector2d K(const Companion& m, const Eigen::Matrix2d& P, double rho,
-                     double r = 1.0);
+Eigen::RowVector2d K(const Companion& m, const Eigen::Matrix2d& P, double rho, double r = 1.0);
 /// μ_ρ² from (24): r² / ((1−κ₀)² b² p3). At ρ = 0 and Q̄ from (36)–(38), r = 1 this is (48).
 double mu_squared(const Companion& m, const Eigen::Matrix2d& P, double rho, double r = 1.0);
 /// (48): μ₀² = 1/(a2 + 2ζω) (r = 1).

@@ -47,9 +47,7 @@ Eigen::VectorXd NscController::error_state(const Inputs& u) const {
   return xe;
 }
 
-double NscController::quad(int level, const Eigen::VectorXd& xe) const {
-  return xe.dot(design_.levels[level].P * xe);
-}
+double NscController::quad(int level, const Eigen::VectorXd& xe) const { return xe.dot(design_.levels[level].P * xe); }
 
 int NscController::inward_level(int level, const Eigen::VectorXd& xe) const {
   while (level > 0) {
@@ -125,8 +123,7 @@ void NscController::guard_values(double, ConstVec, ConstVec d, const Inputs& u, 
   g[kSatLow] = v + 1.0;
 }
 
-EventEffect NscController::on_guard(int guard, int direction, double t, MutVec, MutVec d,
-                                    const Inputs& u) const {
+EventEffect NscController::on_guard(int guard, int direction, double t, MutVec, MutVec d, const Inputs& u) const {
   const Eigen::VectorXd xe = error_state(u);
   const int level = static_cast<int>(d[kLevel]);
   EventEffect effect;

@@ -1,8 +1,8 @@
 #include "controllers/nsc_design.hpp"
 
 #include <algorithm>
-#include <complex>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -40,8 +40,7 @@ struct CompanionData {
 /// The model is the 2nd-order companion form of companion_model() (exactly).
 std::optional<CompanionData> as_companion(const DesignModel& m) {
   if (m.A.rows() != 2) return std::nullopt;
-  if (m.A(0, 0) != 0.0 || m.A(0, 1) != 1.0 || m.B(0) != 0.0 || m.C(0) != 1.0 ||
-      m.C(1) != 0.0) {
+  if (m.A(0, 0) != 0.0 || m.A(0, 1) != 1.0 || m.B(0) != 0.0 || m.C(0) != 1.0 || m.C(1) != 0.0) {
     return std::nullopt;
   }
   return CompanionData{m.A(1, 0), m.A(1, 1), m.B(1)};
@@ -50,9 +49,9 @@ std::optional<CompanionData> as_companion(const DesignModel& m) {
 void validate_model(const DesignModel& m) {
   const Eigen::Index n = m.A.rows();
   if (n < 1 || m.A.cols() != n || m.B.size() != n || m.C.size() != n) {
-    throw DesignError("design model has inconsistent sizes: A " + std::to_string(m.A.rows()) +
-                          "x" + std::to_string(m.A.cols()) + ", B " + std::to_string(m.B.size()) +
-                          ", C " + std::to_string(m.C.size()),
+    throw DesignError("design model has inconsistent sizes: A " + std::to_string(m.A.rows()) + "x" +
+                          std::to_string(m.A.cols()) + ", B " + std::to_string(m.B.size()) + ", C " +
+                          std::to_string(m.C.size()),
                       "design_model");
   }
   if (!m.A.allFinite() || !m.B.allFinite() || !m.C.allFinite()) {
@@ -65,16 +64,15 @@ void validate_model(const DesignModel& m) {
   for (Eigen::Index i = 0; i < ev.size(); ++i) {
     if (ev(i).real() < 0.0) continue;
     Eigen::MatrixXcd pbh(n, n + 1);
-    pbh.leftCols(n) = m.A.cast<std::complex<double>>() -
-                      ev(i) * Eigen::MatrixXcd::Identity(n, n);
+    pbh.leftCols(n) = m.A.cast<std::complex<double>>() - ev(i) * Eigen::MatrixXcd::Identity(n, n);
     const double bmax = m.B.cwiseAbs().maxCoeff();
     pbh.col(n) = (bmax > 0.0 ? VectorXd(m.B * (scale / bmax)) : VectorXd(m.B)).cast<std::complex<double>>();
     const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(pbh).singularValues();
     if (!(sv(n - 1) > 1e-10 * sv(0))) {
       throw DesignError("design model (A, B) is not stabilisable: the mode at s = " + num(ev(i).real()) +
                             (ev(i).imag() != 0.0 ? " + " + num(ev(i).imag()) + "j" : std::string()) +
-                            " 1/s (Re >= 0) cannot be moved by the input (rank [A - sI, B] < " +
-                            std::to_string(n) + "): no state feedback stabilises it",
+                            " 1/s (Re >= 0) cannot be moved by the input (rank [A - sI, B] < " + std::to_string(n) +
+                            "): no state feedback stabilises it",
                         "design_model");
     }
   }
@@ -87,8 +85,8 @@ void validate_model(const DesignModel& m) {
 /// largest entry, and a rank below n + 1 (relative pivot below 1e-12) means that no
 /// constant input holds the output at a step: the model has a zero at s = 0.
 struct SteadyState {
-  VectorXd x_per_m;   ///< x_r / y_r
-  double u_per_m;     ///< u_r / y_r = H
+  VectorXd x_per_m;  ///< x_r / y_r
+  double u_per_m;    ///< u_r / y_r = H
 };
 
 SteadyState steady_state(const DesignModel& m) {
@@ -126,9 +124,9 @@ SteadyState steady_state(const DesignModel& m) {
 /// Validated explicit Q̄: n×n, symmetric, positive definite.
 MatrixXd validate_explicit_Q(const MatrixXd& Q, Eigen::Index n) {
   if (Q.rows() != n || Q.cols() != n) {
-    throw DesignError("explicit Q is " + std::to_string(Q.rows()) + "x" +
-                      std::to_string(Q.cols()) + ", expected " + std::to_string(n) + "x" +
-                      std::to_string(n), "Q");
+    throw DesignError("explicit Q is " + std::to_string(Q.rows()) + "x" + std::to_string(Q.cols()) + ", expected " +
+                          std::to_string(n) + "x" + std::to_string(n),
+                      "Q");
   }
   if (!Q.allFinite()) throw DesignError("explicit Q has non-finite entries", "Q");
   const double scale = Q.cwiseAbs().maxCoeff();
@@ -140,8 +138,8 @@ MatrixXd validate_explicit_Q(const MatrixXd& Q, Eigen::Index n) {
   Eigen::LLT<MatrixXd> llt(Qs);
   if (llt.info() != Eigen::Success || !(scale > 0.0)) {
     Eigen::SelfAdjointEigenSolver<MatrixXd> es(Qs, Eigen::EigenvaluesOnly);
-    throw DesignError("explicit Q is not positive definite (min eigenvalue " +
-                      num(es.eigenvalues().minCoeff()) + ")", "Q");
+    throw DesignError("explicit Q is not positive definite (min eigenvalue " + num(es.eigenvalues().minCoeff()) + ")",
+                      "Q");
   }
   return Qs;
 }
@@ -150,8 +148,8 @@ MatrixXd validate_explicit_Q(const MatrixXd& Q, Eigen::Index n) {
 /// `warn_only` a violated (39) or (40) is appended to `violations` instead of
 /// thrown (design option checks: warn): (39)–(40) are sufficient for Q̄ > 0, and
 /// the CARE may still have a stabilising solution with a slightly indefinite Q̄.
-MatrixXd pole_placement_Q(const CompanionData& c, double b, double omega, double zeta,
-                          double r, bool warn_only, std::vector<std::string>* violations) {
+MatrixXd pole_placement_Q(const CompanionData& c, double b, double omega, double zeta, double r, bool warn_only,
+                          std::vector<std::string>* violations) {
   const auto violated = [&](const std::string& message, const char* parameter) {
     if (!warn_only) throw DesignError(message, parameter);
     if (violations) violations->push_back(message);
@@ -172,8 +170,8 @@ MatrixXd pole_placement_Q(const CompanionData& c, double b, double omega, double
   if (!(zeta * zeta > bound)) {
     violated(violation_message("", "zeta", value_text(zeta),
                                "(40): zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " + value_text(bound) +
-                                   " (zeta^2 = " + value_text(zeta * zeta) + ", omega = " +
-                                   value_text(omega, "rad/s") + "; q2 of (38) is <= 0)"),
+                                   " (zeta^2 = " + value_text(zeta * zeta) + ", omega = " + value_text(omega, "rad/s") +
+                                   "; q2 of (38) is <= 0)"),
              "zeta");
   }
   MatrixXd Q = MatrixXd::Zero(2, 2);
@@ -187,8 +185,7 @@ struct LevelSolve {
   double residual;
 };
 
-LevelSolve make_level(const MatrixXd& A, const VectorXd& Bn, const MatrixXd& Q, double r,
-                      double rho, double u_s_bar) {
+LevelSolve make_level(const MatrixXd& A, const VectorXd& Bn, const MatrixXd& Q, double r, double rho, double u_s_bar) {
   const double k1 = closed_form::sector_mid(rho);
   const double k0 = closed_form::sector_ratio(rho);
   const double one_minus_k0_sq = 4.0 * (1.0 + rho) / ((2.0 + rho) * (2.0 + rho));
@@ -209,9 +206,7 @@ LevelSolve make_level(const MatrixXd& A, const VectorXd& Bn, const MatrixXd& Q, 
 }
 
 /// x0ᵀ P x0 / μ² − 1: positive outside X, negative strictly inside.
-double relative_guard(const Level& L, const VectorXd& x0) {
-  return x0.dot(L.P * x0) / (L.mu * L.mu) - 1.0;
-}
+double relative_guard(const Level& L, const VectorXd& x0) { return x0.dot(L.P * x0) / (L.mu * L.mu) - 1.0; }
 
 /// Smallest generalised eigenvalue λ of M v = λ N v (N ≻ 0), computed on the
 /// diagonally scaled pair D M D, D N D with D = diag(N_ii^-1/2) (same eigenvalues).
@@ -219,9 +214,8 @@ double min_generalised_eigenvalue(const MatrixXd& M, const MatrixXd& N) {
   const VectorXd d = N.diagonal().cwiseSqrt().cwiseInverse();
   const MatrixXd Ms = d.asDiagonal() * M * d.asDiagonal();
   const MatrixXd Ns = d.asDiagonal() * N * d.asDiagonal();
-  Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> ges(
-      0.5 * (Ms + Ms.transpose()), 0.5 * (Ns + Ns.transpose()),
-      Eigen::EigenvaluesOnly | Eigen::Ax_lBx);
+  Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> ges(0.5 * (Ms + Ms.transpose()), 0.5 * (Ns + Ns.transpose()),
+                                                         Eigen::EigenvaluesOnly | Eigen::Ax_lBx);
   if (ges.info() != Eigen::Success) return kNaN;
   return ges.eigenvalues().minCoeff();
 }
@@ -234,8 +228,7 @@ double min_scaled_eigenvalue(const MatrixXd& P) {
   }
   const VectorXd d = P.diagonal().cwiseSqrt().cwiseInverse();
   const MatrixXd S = d.asDiagonal() * P * d.asDiagonal();
-  Eigen::SelfAdjointEigenSolver<MatrixXd> es(0.5 * (S + S.transpose()),
-                                             Eigen::EigenvaluesOnly);
+  Eigen::SelfAdjointEigenSolver<MatrixXd> es(0.5 * (S + S.transpose()), Eigen::EigenvaluesOnly);
   return es.eigenvalues().minCoeff();
 }
 
@@ -252,20 +245,17 @@ DesignModel companion_model(double a1, double a2, double b_tilde) {
   return m;
 }
 
-double level_guard(const Level& level, const VectorXd& x_e) {
-  return x_e.dot(level.P * x_e) - level.mu * level.mu;
-}
+double level_guard(const Level& level, const VectorXd& x_e) { return x_e.dot(level.P * x_e) - level.mu * level.mu; }
 
-double find_root_bracketed(const std::function<double(double)>& f, double lo, double hi,
-                           double rel_tol, double abs_tol) {
+double find_root_bracketed(const std::function<double(double)>& f, double lo, double hi, double rel_tol,
+                           double abs_tol) {
   double a = lo, b = hi;
   double fa = f(a), fb = f(b);
   if (fa == 0.0) return a;
   if (fb == 0.0) return b;
   if (!(fa * fb < 0.0)) {
-    throw std::invalid_argument("find_root_bracketed: f(" + num(lo) + ") = " + num(fa) +
-                                " and f(" + num(hi) + ") = " + num(fb) +
-                                " do not bracket a sign change");
+    throw std::invalid_argument("find_root_bracketed: f(" + num(lo) + ") = " + num(fa) + " and f(" + num(hi) +
+                                ") = " + num(fb) + " do not bracket a sign change");
   }
   // True function values at the two ends (fa, fb are modified by the Illinois rule).
   double ta = fa, tb = fb;
@@ -320,8 +310,8 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   const VectorXd& Bt = model.B;
 
   if (!std::isfinite(u_bar) || !(u_bar > 0.0)) {
-    throw DesignError(violation_message("", "u_bar", value_text(u_bar, "m"),
-                                        "u_bar > 0 (finite; the input saturation level)"));
+    throw DesignError(
+        violation_message("", "u_bar", value_text(u_bar, "m"), "u_bar > 0 (finite; the input saturation level)"));
   }
   if (!std::isfinite(y_r)) throw DesignError("step y_r = " + num(y_r) + " is not finite");
   if (!std::isfinite(spec.r) || !(spec.r > 0.0)) {
@@ -345,11 +335,10 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   d.u_bar = u_bar;
   d.u_s_bar = u_bar - std::abs(d.H * y_r);
   if (!(d.u_s_bar > 0.0)) {
-    throw DesignError("u_s_bar = u_bar - |H y_r| = " + num(d.u_s_bar) +
-                          " <= 0 (5): u_bar = " + num(u_bar) + " m, H = " + num(d.H) +
-                          ", y_r = " + num(y_r) + " m, |H y_r| = " + num(std::abs(d.H * y_r)) +
-                          " m; the step is beyond the actuator range (|y_r| < " +
-                          num(u_bar / std::abs(d.H)) + " m is reachable)",
+    throw DesignError("u_s_bar = u_bar - |H y_r| = " + num(d.u_s_bar) + " <= 0 (5): u_bar = " + num(u_bar) +
+                          " m, H = " + num(d.H) + ", y_r = " + num(y_r) + " m, |H y_r| = " + num(std::abs(d.H * y_r)) +
+                          " m; the step is beyond the actuator range (|y_r| < " + num(u_bar / std::abs(d.H)) +
+                          " m is reachable)",
                       "step");
   }
   d.r = spec.r;
@@ -370,10 +359,12 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
       throw DesignError("Q from (36)-(38) needs both omega and zeta", spec.omega ? "zeta" : "omega");
     }
     if (!comp) {
-      throw DesignError("omega/zeta (Q from (36)-(38)) apply to the 2nd-order companion "
-                        "model [[0,1],[a1,a2]], B=[0;b], C=[1,0] only; give Q explicitly "
-                        "for this " + std::to_string(n) + "-state model",
-                        "omega");
+      throw DesignError(
+          "omega/zeta (Q from (36)-(38)) apply to the 2nd-order companion "
+          "model [[0,1],[a1,a2]], B=[0;b], C=[1,0] only; give Q explicitly "
+          "for this " +
+              std::to_string(n) + "-state model",
+          "omega");
     }
     omega = *spec.omega;
     zeta = *spec.zeta;
@@ -410,10 +401,9 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   if (spec.increase_omega) {
     while (!(g0 > 0.0)) {
       if (omega_iterations >= spec.omega_max_iterations) {
-        throw DesignError("(49) x0' P0 x0 > mu0^2 still fails after " +
-                          std::to_string(omega_iterations) + " increases of omega (from " +
-                          num(omega_initial) + " to " + num(omega) + " rad/s, factor " +
-                          num(spec.omega_growth) + "); y_r = " + num(y_r) + " m",
+        throw DesignError("(49) x0' P0 x0 > mu0^2 still fails after " + std::to_string(omega_iterations) +
+                              " increases of omega (from " + num(omega_initial) + " to " + num(omega) +
+                              " rad/s, factor " + num(spec.omega_growth) + "); y_r = " + num(y_r) + " m",
                           "increase_omega");
       }
       omega *= spec.omega_growth;
@@ -464,11 +454,13 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
         lo = hi;
         hi *= 2.0;
         if (hi > 1e12) {
-          throw DesignError("x(0) = -x_r lies outside every invariant set X_rho up to rho = 1e12 (x0' P_rho x0 > "
-                            "mu_rho^2): the step y_r = " + num(y_r) +
-                                " m cannot be reached with the saturated input (for an unstable design model the "
-                                "sets X_rho stay bounded)",
-                            "step");
+          throw DesignError(
+              "x(0) = -x_r lies outside every invariant set X_rho up to rho = 1e12 (x0' P_rho x0 > "
+              "mu_rho^2): the step y_r = " +
+                  num(y_r) +
+                  " m cannot be reached with the saturated input (for an unstable design model the "
+                  "sets X_rho stay bounded)",
+              "step");
         }
         fhi = f(hi);
       }
@@ -486,17 +478,16 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
     // Interim levels.
     std::vector<double> interim = spec.interim_rho;
     for (int k = 1; k <= spec.interim_count; ++k) {
-      interim.push_back(rho_N * static_cast<double>(k) /
-                        static_cast<double>(spec.interim_count + 1));
+      interim.push_back(rho_N * static_cast<double>(k) / static_cast<double>(spec.interim_count + 1));
     }
     std::sort(interim.begin(), interim.end());
     const char* interim_key = spec.interim_count > 0 ? "interim_count" : "interim_rho";
     for (std::size_t k = 0; k < interim.size(); ++k) {
       const double rho = interim[k];
       if (!(rho > 0.0 && rho < rho_N)) {
-        throw DesignError("interim rho = " + num_full(rho) +
-                          " is not strictly inside (0, rho_N) = (0, " + num_full(rho_N) +
-                          ") for y_r = " + num(y_r) + " m", interim_key);
+        throw DesignError("interim rho = " + num_full(rho) + " is not strictly inside (0, rho_N) = (0, " +
+                              num_full(rho_N) + ") for y_r = " + num(y_r) + " m",
+                          interim_key);
       }
       if (k > 0 && !(rho > interim[k - 1])) {
         throw DesignError("interim rho = " + num_full(rho) + " is given twice", interim_key);
@@ -510,8 +501,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
     d.levels.push_back(levelN.level);
     residuals.push_back(levelN.residual);
   }
-  if (!eq49 && !spec.levels_only_zero && !spec.rho_n &&
-      (!spec.interim_rho.empty() || spec.interim_count > 0)) {
+  if (!eq49 && !spec.levels_only_zero && !spec.rho_n && (!spec.interim_rho.empty() || spec.interim_count > 0)) {
     levels_note += " (interim levels ignored)";
   }
 
@@ -537,27 +527,26 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
         "omega = " + num(omega) + (ok39 ? " > " : " <= ") + "sqrt|a1| = " + num(sq) + (ok39 ? "" : warned),
         ok39 ? Check::Severity::required : Check::Severity::warning);
     add("eq40_zeta", ok40,
-        "zeta^2 = " + num(zeta * zeta) + (ok40 ? " > " : " <= ") + "(2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
-            num(bound) + ", zeta <= 1; q2 = " + num(d.Q(1, 1)) + (ok40 ? "" : warned),
+        "zeta^2 = " + num(zeta * zeta) + (ok40 ? " > " : " <= ") + "(2 a1 + a2^2)/(4 omega^2) + 0.5 = " + num(bound) +
+            ", zeta <= 1; q2 = " + num(d.Q(1, 1)) + (ok40 ? "" : warned),
         ok40 ? Check::Severity::required : Check::Severity::warning);
   } else {
     add("eq39_omega", true, "not applicable: explicit Q");
     add("eq40_zeta", true, "not applicable: explicit Q");
   }
   {
-    std::string det = "x0' P0 x0 = " + num(V0) + (eq49 ? " > " : " <= ") + "mu0^2 = " +
-                      num(mu0sq);
+    std::string det = "x0' P0 x0 = " + num(V0) + (eq49 ? " > " : " <= ") + "mu0^2 = " + num(mu0sq);
     if (spec.increase_omega) {
-      det += "; omega increased " + std::to_string(omega_iterations) + " times from " +
-             num(omega_initial) + " to " + num(omega) + " rad/s";
+      det += "; omega increased " + std::to_string(omega_iterations) + " times from " + num(omega_initial) + " to " +
+             num(omega) + " rad/s";
     }
     add("eq49_x0_outside_X0", eq49, det + levels_note, Check::Severity::info);
   }
   {
     const double worst = *std::max_element(residuals.begin(), residuals.end());
     add("riccati_residual", worst <= kCareResidualTolerance,
-        "max relative residual " + num(worst) + " over " + std::to_string(residuals.size()) +
-            " levels (tolerance " + num(kCareResidualTolerance) + ")");
+        "max relative residual " + num(worst) + " over " + std::to_string(residuals.size()) + " levels (tolerance " +
+            num(kCareResidualTolerance) + ")");
   }
   {
     bool ok = true;
@@ -568,8 +557,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
       ok = ok && llt.info() == Eigen::Success && e > 0.0;
       worst = std::min(worst, e);
     }
-    add("P_positive_definite", ok,
-        "min eigenvalue of the unit-diagonal scaled P over levels " + num(worst));
+    add("P_positive_definite", ok, "min eigenvalue of the unit-diagonal scaled P over levels " + num(worst));
   }
   if (d.levels.size() < 2) {
     add("eq30_P_increasing", true, "not applicable: single level");
@@ -588,8 +576,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
     add("eq30_P_increasing", worst30 > -kMatrixOrderTolerance,
         "min generalised eigenvalue of (P_{i+1} - P_i, P_i) = " + num(worst30));
     add("lemma1_nested", worst_nest >= -kMatrixOrderTolerance,
-        "min generalised eigenvalue of (P_i/mu_i^2 - P_{i+1}/mu_{i+1}^2, P_i/mu_i^2) = " +
-            num(worst_nest));
+        "min generalised eigenvalue of (P_i/mu_i^2 - P_{i+1}/mu_{i+1}^2, P_i/mu_i^2) = " + num(worst_nest));
   }
   if (comp && d.Q(0, 1) == 0.0 && d.Q(1, 0) == 0.0) {
     const closed_form::Companion cm{comp->a1, comp->a2, comp->b_tilde * d.u_s_bar};
@@ -598,8 +585,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
       const Eigen::Matrix2d Pc = closed_form::P(cm, d.Q(0, 0), d.Q(1, 1), L.rho, spec.r);
       for (int i = 0; i < 2; ++i) {
         for (int j = 0; j < 2; ++j) {
-          worst = std::max(worst, std::abs(L.P(i, j) - Pc(i, j)) /
-                                      std::sqrt(Pc(i, i) * Pc(j, j)));
+          worst = std::max(worst, std::abs(L.P(i, j) - Pc(i, j)) / std::sqrt(Pc(i, i) * Pc(j, j)));
         }
       }
       const Eigen::RowVector2d Kc = closed_form::K(cm, Pc, L.rho, spec.r);
@@ -610,8 +596,8 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
       worst = std::max(worst, std::abs(L.mu - muc) / muc);
     }
     add("closed_form_41_48", worst <= kClosedFormTolerance,
-        "max relative difference CARE vs (41)-(48) over P, K, mu: " + num(worst) +
-            " (tolerance " + num(kClosedFormTolerance) + ")");
+        "max relative difference CARE vs (41)-(48) over P, K, mu: " + num(worst) + " (tolerance " +
+            num(kClosedFormTolerance) + ")");
   } else {
     add("closed_form_41_48", true,
         comp ? "not applicable: Q not diagonal" : "not applicable: not a 2nd-order companion model");
@@ -619,8 +605,7 @@ Design design(const DesignModel& model, double u_bar, double y_r, const DesignSp
   {
     const Level& LN = d.levels.back();
     const double g = relative_guard(LN, d.x0);
-    std::string det = "x0' P_N x0 / mu_N^2 - 1 = " + num(g) + " at rho_N = " +
-                      num_full(LN.rho);
+    std::string det = "x0' P_N x0 / mu_N^2 - 1 = " + num(g) + " at rho_N = " + num_full(LN.rho);
     if (spec.levels_only_zero) det += " (lq baseline: reports whether x0 is inside X_0)";
     add("x0_inside_XN", level_guard(LN, d.x0) < 0.0, det,
         spec.levels_only_zero ? Check::Severity::info : Check::Severity::required);

@@ -6,9 +6,9 @@
 /// Sign convention. The design model is in POSITIVE-gain form
 ///   ẋ_p = A x_p + B̃ σ_p(ũ),   y = C x_p,
 /// with (A, B̃) stabilisable; A need not be Hurwitz (integrating models, such as the
-/// double integrator of a fast positioning stage, are designed as any other). The paper's (35) enters the input with −b̃ (DC gain −1.027).
-/// Flipping the sign of B̃ flips H of (4) and every gain K_ρ and leaves P̄_ρ, μ_ρ,
-/// the sets X_ρ and the closed loop unchanged; use companion_model(a1, a2, +b̃).
+/// double integrator of a fast positioning stage, are designed as any other). The paper's (35) enters the input with −b̃
+/// (DC gain −1.027). Flipping the sign of B̃ flips H of (4) and every gain K_ρ and leaves P̄_ρ, μ_ρ, the sets X_ρ and the
+/// closed loop unchanged; use companion_model(a1, a2, +b̃).
 ///
 /// Notation. The paper reuses ρ₀, ρ₁, ρ₂ both for the sector constants of (14),
 /// (22) and for the over-saturation levels. Here ρ alone is ALWAYS the
@@ -85,9 +85,9 @@ inline constexpr double kClosedFormTolerance = 1e-8;
 inline constexpr double kRhoAbsoluteFloor = 1e-12;
 
 struct DesignModel {
-  Eigen::MatrixXd A;      ///< n×n, (A, B) stabilisable
-  Eigen::VectorXd B;      ///< B̃, n
-  Eigen::RowVectorXd C;   ///< 1×n
+  Eigen::MatrixXd A;     ///< n×n, (A, B) stabilisable
+  Eigen::VectorXd B;     ///< B̃, n
+  Eigen::RowVectorXd C;  ///< 1×n
 };
 
 /// 2nd-order companion model [[0,1],[a1,a2]], B=[0;b_tilde], C=[1,0];
@@ -95,17 +95,17 @@ struct DesignModel {
 DesignModel companion_model(double a1, double a2, double b_tilde);
 
 struct DesignSpec {
-  std::optional<double> omega;            ///< rad/s — Q̄ from (36)–(38), 2nd-order companion models only
-  std::optional<double> zeta;             ///< dimensionless
-  std::optional<Eigen::MatrixXd> Q;       ///< explicit Q̄ (n×n, symmetric positive definite, SI units) instead of omega/zeta
+  std::optional<double> omega;       ///< rad/s — Q̄ from (36)–(38), 2nd-order companion models only
+  std::optional<double> zeta;        ///< dimensionless
+  std::optional<Eigen::MatrixXd> Q;  ///< explicit Q̄ (n×n, symmetric positive definite, SI units) instead of omega/zeta
   double r = 1.0;
-  std::vector<double> interim_rho;        ///< explicit interim levels, each strictly inside (0, rho_N)
-  int interim_count = 0;                  ///< or: this many interim levels, evenly spaced in ρ on (0, rho_N)
-  bool levels_only_zero = false;          ///< true for the `lq` baseline: only level 0, no bracketing
-  bool increase_omega = false;            ///< the paper's "increase ω until (49) holds" loop
-  double omega_growth = 1.01;             ///< factor per iteration of that loop
+  std::vector<double> interim_rho;  ///< explicit interim levels, each strictly inside (0, rho_N)
+  int interim_count = 0;            ///< or: this many interim levels, evenly spaced in ρ on (0, rho_N)
+  bool levels_only_zero = false;    ///< true for the `lq` baseline: only level 0, no bracketing
+  bool increase_omega = false;      ///< the paper's "increase ω until (49) holds" loop
+  double omega_growth = 1.01;       ///< factor per iteration of that loop
   int omega_max_iterations = 1000;
-  double rho_margin = 1e-8;               ///< ρ_N = rho_star*(1+rho_margin) + kRhoAbsoluteFloor, so x(0) is strictly inside X_N
+  double rho_margin = 1e-8;  ///< ρ_N = rho_star*(1+rho_margin) + kRhoAbsoluteFloor, so x(0) is strictly inside X_N
   /// ρ_N given instead of the least root (step 5 of Section 3.4 allows a larger one,
   /// as the paper's ρ₁ = 13); x(0) must lie strictly inside X_N.
   std::optional<double> rho_n;
@@ -115,11 +115,11 @@ struct DesignSpec {
 };
 
 struct Level {
-  double rho;                     ///< over-saturation level ρ^(i), ρ^(0) = 0
-  Eigen::MatrixXd P;              ///< P̄_ρ of (21), SI
-  Eigen::RowVectorXd K;           ///< K_ρ of (23), normalised input (u = K x, |u| ≤ 1 is the linear range)
-  Eigen::RowVectorXd K_physical;  ///< ū_s · K, in plant-input units per state unit
-  double mu;                      ///< μ_ρ of (24), dimensionless
+  double rho;                       ///< over-saturation level ρ^(i), ρ^(0) = 0
+  Eigen::MatrixXd P;                ///< P̄_ρ of (21), SI
+  Eigen::RowVectorXd K;             ///< K_ρ of (23), normalised input (u = K x, |u| ≤ 1 is the linear range)
+  Eigen::RowVectorXd K_physical;    ///< ū_s · K, in plant-input units per state unit
+  double mu;                        ///< μ_ρ of (24), dimensionless
   double sector_mid, sector_ratio;  ///< κ₁, κ₀
 };
 
@@ -140,9 +140,12 @@ struct Check {
 inline const char* check_label(const Check& c) {
   if (c.passed) return "pass";
   switch (c.severity) {
-    case Check::Severity::required: return "FAIL";
-    case Check::Severity::warning: return "warn";
-    case Check::Severity::info: return "info";
+    case Check::Severity::required:
+      return "FAIL";
+    case Check::Severity::warning:
+      return "warn";
+    case Check::Severity::info:
+      return "info";
   }
   return "FAIL";
 }
@@ -155,12 +158,12 @@ struct Design {
   double omega, zeta;  ///< NaN when Q̄ was given explicitly; omega is the value actually used (after the increase loop)
   Eigen::MatrixXd Q;
   double r;
-  Eigen::MatrixXd B;   ///< normalised B = B̃ ū_s of (7), n×1
-  Eigen::VectorXd x_r; ///< −A⁻¹ B̃ H y_r
-  Eigen::VectorXd x0;  ///< (34): x(0) = x_p0 − x_r with x_p0 = 0
+  Eigen::MatrixXd B;          ///< normalised B = B̃ ū_s of (7), n×1
+  Eigen::VectorXd x_r;        ///< −A⁻¹ B̃ H y_r
+  Eigen::VectorXd x0;         ///< (34): x(0) = x_p0 − x_r with x_p0 = 0
   std::vector<Level> levels;  ///< innermost first: levels[0].rho == 0, strictly increasing ρ
-  int initial_level;          ///< index of the innermost level whose set contains x0 (guard ≤ 0); the outermost if none does
-  double rho_star;            ///< unrounded least root of x0ᵀP̄_ρx0 = μ_ρ² (NaN for a single-level design)
+  int initial_level;  ///< index of the innermost level whose set contains x0 (guard ≤ 0); the outermost if none does
+  double rho_star;    ///< unrounded least root of x0ᵀP̄_ρx0 = μ_ρ² (NaN for a single-level design)
   std::vector<Check> checks;  ///< see the file comment
 };
 
@@ -179,7 +182,7 @@ double level_guard(const Level& level, const Eigen::VectorXd& x_e);
 /// the bracket has not halved in three steps. Stops when the bracket is narrower
 /// than rel_tol·max(|lo|,|hi|) + abs_tol or f is exactly zero. Throws
 /// std::invalid_argument if [lo, hi] does not bracket a sign change.
-double find_root_bracketed(const std::function<double(double)>& f, double lo, double hi,
-                           double rel_tol = 1e-13, double abs_tol = 0.0);
+double find_root_bracketed(const std::function<double(double)>& f, double lo, double hi, double rel_tol = 1e-13,
+                           double abs_tol = 0.0);
 
 }  // namespace pztsim::nsc

@@ -17,10 +17,14 @@ std::string num(double v) { return format_value(v); }
 
 const char* aw_name(AntiWindup a) {
   switch (a) {
-    case AntiWindup::None: return "none";
-    case AntiWindup::BackCalculation: return "back_calculation";
-    case AntiWindup::Conditional: return "conditional";
-    case AntiWindup::Clamping: return "clamping";
+    case AntiWindup::None:
+      return "none";
+    case AntiWindup::BackCalculation:
+      return "back_calculation";
+    case AntiWindup::Conditional:
+      return "conditional";
+    case AntiWindup::Clamping:
+      return "clamping";
   }
   return "?";
 }
@@ -71,7 +75,8 @@ Pid::Pid(std::string name, PidConfig config) : Block(std::move(name)), cfg_(conf
     declare_state({"integral", "m*s", i_typ, 0.0});
     if (has_filter()) declare_state({"filter", "m", e_typ, 0.0});
     switch (cfg_.anti_windup) {
-      case AntiWindup::None: break;
+      case AntiWindup::None:
+        break;
       case AntiWindup::BackCalculation:
       case AntiWindup::Conditional:
         d_sat_ = declare_discrete({"sat_mode", "", 0.0});
@@ -105,8 +110,8 @@ Pid::Pid(std::string name, PidConfig config) : Block(std::move(name)), cfg_(conf
   declare_parameter({"tf", cfg_.tf, "s", "derivative filter time constant"});
   if (!continuous()) declare_parameter({"ts", cfg_.ts, "s", "sample period"});
   if (aw) {
-    declare_parameter({"u_bar", cfg_.u_bar, "m", std::string("actuator limit of the ") + aw_name(cfg_.anti_windup) +
-                                                      " anti-windup law"});
+    declare_parameter({"u_bar", cfg_.u_bar, "m",
+                       std::string("actuator limit of the ") + aw_name(cfg_.anti_windup) + " anti-windup law"});
     if (cfg_.anti_windup == AntiWindup::BackCalculation)
       declare_parameter({"tracking_time", cfg_.tracking_time, "s", "back-calculation tracking time constant T_t"});
   }
@@ -143,14 +148,18 @@ void Pid::outputs(double, ConstVec x, ConstVec d, const Inputs& u, MutVec y) con
 void Pid::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec dx) const {
   const double e = error(u);
   switch (cfg_.anti_windup) {
-    case AntiWindup::None: dx[0] = e; break;
+    case AntiWindup::None:
+      dx[0] = e;
+      break;
     case AntiWindup::BackCalculation: {
       const double uc = command(x, d, u);
       const int m = static_cast<int>(d[d_sat_]);
       dx[0] = e + (Saturation::through_mode(uc, cfg_.u_bar, m) - uc) / (cfg_.ki * cfg_.tracking_time);
       break;
     }
-    case AntiWindup::Conditional: dx[0] = d[d_hold_] != 0.0 ? 0.0 : e; break;
+    case AntiWindup::Conditional:
+      dx[0] = d[d_hold_] != 0.0 ? 0.0 : e;
+      break;
     case AntiWindup::Clamping:
       dx[0] = d[d_clamp_] != 0.0 ? cfg_.kp / cfg_.ki * u.scalar(2) : e;
       break;
@@ -161,7 +170,8 @@ void Pid::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec dx
 void Pid::guard_values(double, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const {
   const double e = error(u);
   switch (cfg_.anti_windup) {
-    case AntiWindup::None: break;
+    case AntiWindup::None:
+      break;
     case AntiWindup::BackCalculation:
     case AntiWindup::Conditional: {
       const double uc = command(x, d, u);
@@ -275,7 +285,8 @@ EventEffect Pid::on_tick(std::int64_t, double, MutVec, MutVec d, const Inputs& u
   const double uc = cfg_.kp * e + cfg_.ki * I + derivative_term(e, w);
   double next = I + ts * e;
   switch (cfg_.anti_windup) {
-    case AntiWindup::None: break;
+    case AntiWindup::None:
+      break;
     case AntiWindup::BackCalculation: {
       const double us = std::clamp(uc, -ub, ub);
       next = I + ts * (e + (us - uc) / (cfg_.ki * cfg_.tracking_time));
@@ -284,7 +295,9 @@ EventEffect Pid::on_tick(std::int64_t, double, MutVec, MutVec d, const Inputs& u
     case AntiWindup::Conditional:
       if ((uc > ub && e > 0.0) || (uc < -ub && e < 0.0)) next = I;
       break;
-    case AntiWindup::Clamping: next = std::clamp(next, lower_bound(e), upper_bound(e)); break;
+    case AntiWindup::Clamping:
+      next = std::clamp(next, lower_bound(e), upper_bound(e));
+      break;
   }
   d[d_int_] = next;
   if (has_filter()) d[d_filt_] = a_ * w + (1.0 - a_) * e;

@@ -49,14 +49,14 @@ StateSpaceModel precompensator_model(const PrecompensatorParams& p) {
   m.B = Eigen::MatrixXd::Zero(n, 1);
   m.C = Eigen::MatrixXd::Zero(1, n);
   m.D = Eigen::MatrixXd::Zero(1, 1);
-  m.B(0, 0) = 1.0;                       // İ = e
-  m.A(1, 0) = 1.0 / p.tau_a;             // τ_a ẇ = I − w
+  m.B(0, 0) = 1.0;            // İ = e
+  m.A(1, 0) = 1.0 / p.tau_a;  // τ_a ẇ = I − w
   m.A(1, 1) = -1.0 / p.tau_a;
   m.C(0, 1) = K;
   if (p.notch) {
     const NotchWeights c = notch_weights(p);
-    m.A(2, 3) = wp;                      // q̇1 = ω_p q2
-    m.A(3, 1) = wp;                      // q̇2 = ω_p (w − q1) − 2ζ_p ω_p q2
+    m.A(2, 3) = wp;  // q̇1 = ω_p q2
+    m.A(3, 1) = wp;  // q̇2 = ω_p (w − q1) − 2ζ_p ω_p q2
     m.A(3, 2) = -wp;
     m.A(3, 3) = -2.0 * p.zeta_p * wp;
     m.C(0, 1) = K * c.w;
@@ -76,8 +76,7 @@ std::complex<double> precompensator_response(const PrecompensatorParams& p, doub
   return c;
 }
 
-Precompensator::Precompensator(std::string name, PrecompensatorParams p)
-    : Block(std::move(name)), p_(p), k_(0.0) {
+Precompensator::Precompensator(std::string name, PrecompensatorParams p) : Block(std::move(name)), p_(p), k_(0.0) {
   std::string who = "precompensator block '";
   who.append(this->name()).append("'");
   validate(p_, who);

@@ -88,16 +88,16 @@
 namespace pztsim {
 
 struct PrecompensatorParams {
-  double k_i = 625.0;                          ///< 1/s, > 0
-  double tau_a = 0.4e-3;                       ///< s, > 0
-  double k_p_hat = 10.0 * 0.28e-6 * (1.0 - 0.32);  ///< m/V at the amplifier input, > 0
+  double k_i = 625.0;                                ///< 1/s, > 0
+  double tau_a = 0.4e-3;                             ///< s, > 0
+  double k_p_hat = 10.0 * 0.28e-6 * (1.0 - 0.32);    ///< m/V at the amplifier input, > 0
   double omega_n = 2.0 * std::numbers::pi * 2500.0;  ///< ω_z, rad/s, > 0 (notch zeros)
-  double zeta_z = 0.02;                        ///< 1, ≥ 0
-  double omega_p = 62665.70686577502;          ///< rad/s, > 0 (notch poles; = omega_n: classic notch)
-  double zeta_p = 1.2519902351032959;          ///< 1, > 0
-  bool notch = true;                           ///< false: N(s) = 1, no notch states
-  bool limit_dir_input = false;                ///< true: direction from input "limit_dir"
-  double error_typical = 1e-6;                 ///< m, > 0; sets the states' tolerances
+  double zeta_z = 0.02;                              ///< 1, ≥ 0
+  double omega_p = 62665.70686577502;                ///< rad/s, > 0 (notch poles; = omega_n: classic notch)
+  double zeta_p = 1.2519902351032959;                ///< 1, > 0
+  bool notch = true;                                 ///< false: N(s) = 1, no notch states
+  bool limit_dir_input = false;                      ///< true: direction from input "limit_dir"
+  double error_typical = 1e-6;                       ///< m, > 0; sets the states' tolerances
 };
 
 /// Throws SimulationError naming `who`, the parameter, its value and the rule.
@@ -130,8 +130,7 @@ class Precompensator : public Block {
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
-  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                       const Inputs& u) const override;
+  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const override;
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   const PrecompensatorParams& params() const { return p_; }

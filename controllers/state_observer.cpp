@@ -24,9 +24,7 @@ using cplx = std::complex<double>;
 
 std::string num(double v) { return format_value(v); }
 
-std::string shape(const MatrixXd& m) {
-  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
-}
+std::string shape(const MatrixXd& m) { return std::to_string(m.rows()) + "x" + std::to_string(m.cols()); }
 
 std::string row_text(const MatrixXd& m) {
   std::string s = "[";
@@ -62,9 +60,9 @@ void require_observable(const MatrixXd& Ad, const MatrixXd& C, double ts, const 
   const double ratio = observability_ratio(Ad, C);
   if (ratio > kObservabilityTolerance) return;
   throw_violation(who, "C", row_text(C),
-                 "(Ad, C) observable, Ad = e^{A Ts} with Ts = " + num(ts) +
-                     " s: the balanced observability matrix [C Ad; ...; C Ad^n] has sigma_min/sigma_max = " +
-                     num(ratio) + " <= " + num(kObservabilityTolerance));
+                  "(Ad, C) observable, Ad = e^{A Ts} with Ts = " + num(ts) +
+                      " s: the balanced observability matrix [C Ad; ...; C Ad^n] has sigma_min/sigma_max = " +
+                      num(ratio) + " <= " + num(kObservabilityTolerance));
 }
 
 }  // namespace
@@ -96,12 +94,12 @@ std::vector<cplx> observer_discrete_poles(int n, double ts, const StateObserverO
   if (!opt.poles.empty()) {
     if (static_cast<int>(opt.poles.size()) != n)
       throw_violation(who, "poles", std::to_string(opt.poles.size()) + " poles",
-                     "one pole per state (n = " + std::to_string(n) + ")");
+                      "one pole per state (n = " + std::to_string(n) + ")");
     for (std::size_t i = 0; i < opt.poles.size(); ++i) {
       const cplx p = opt.poles[i];
       if (!(std::isfinite(p.real()) && std::isfinite(p.imag()) && p.real() < 0.0))
         throw_violation(who, "poles[" + std::to_string(i) + "]", num(p.real()) + " + " + num(p.imag()) + "i rad/s",
-                       "Re < 0 (finite)");
+                        "Re < 0 (finite)");
     }
     // Closed under conjugation: match every pole with a distinct conjugate partner.
     std::vector<bool> used(opt.poles.size(), false);
@@ -118,7 +116,7 @@ std::vector<cplx> observer_discrete_poles(int n, double ts, const StateObserverO
         if (!used[j] && std::abs(opt.poles[j] - std::conj(p)) <= tol) used[j] = found = true;
       if (!found)
         throw_violation(who, "poles[" + std::to_string(i) + "]", num(p.real()) + " + " + num(p.imag()) + "i rad/s",
-                       "the pole set closed under complex conjugation");
+                        "the pole set closed under complex conjugation");
       used[i] = true;
     }
     s = opt.poles;
@@ -138,8 +136,8 @@ std::vector<cplx> observer_discrete_poles(int n, double ts, const StateObserverO
       }
     } else {
       throw_violation(who, "poles", "(none)",
-                     "explicit poles for a model of order n = " + std::to_string(n) +
-                         " (omega_o, zeta_o define the poles for n <= 2 only)");
+                      "explicit poles for a model of order n = " + std::to_string(n) +
+                          " (omega_o, zeta_o define the poles for n <= 2 only)");
     }
   }
   std::vector<cplx> zs;
@@ -157,8 +155,9 @@ MatrixXd current_estimator_gain(const MatrixXd& Ad, const MatrixXd& C, const std
   const double ratio = observability_ratio(Ad, C);
   if (!(ratio > kObservabilityTolerance))
     throw_violation(who, "C", row_text(C),
-                   "(Ad, C) observable: the balanced observability matrix [C Ad; ...; C Ad^n] has "
-                   "sigma_min/sigma_max = " + num(ratio) + " <= " + num(kObservabilityTolerance));
+                    "(Ad, C) observable: the balanced observability matrix [C Ad; ...; C Ad^n] has "
+                    "sigma_min/sigma_max = " +
+                        num(ratio) + " <= " + num(kObservabilityTolerance));
 
   // φ(z) = Π (z − z_i) = zⁿ + c_1 zⁿ⁻¹ + … + c_n, real for a conjugate-closed set.
   std::vector<cplx> coef{cplx(1.0, 0.0)};
@@ -215,8 +214,7 @@ StateObserverDesign design_state_observer(const StateSpaceModel& model, double t
   d.ts = ts;
   d.options = opt;
   const ZohDiscretisation zoh = zoh_discretise(model.A, model.B, ts);
-  if (!zoh.Ad.allFinite() || !zoh.Bd.allFinite())
-    throw_violation(who, "ts", num(ts) + " s", "e^{A Ts} finite");
+  if (!zoh.Ad.allFinite() || !zoh.Bd.allFinite()) throw_violation(who, "ts", num(ts) + " s", "e^{A Ts} finite");
   d.Ad = zoh.Ad;
   d.Bd = zoh.Bd;
   d.C = model.C;
@@ -276,8 +274,8 @@ StateObserver::StateObserver(std::string name, StateObserverDesign design)
     throw_violation(who, "C", shape(des_.C), "C is 1 x n (n = " + std::to_string(n) + ")");
   if (des_.M.rows() != n || des_.M.cols() != 1)
     throw_violation(who, "M", shape(des_.M), "M is n x 1 (n = " + std::to_string(n) + ")");
-  for (const auto& [key, m] : {std::pair<const char*, const MatrixXd*>{"Ad", &des_.Ad}, {"Bd", &des_.Bd},
-                               {"C", &des_.C}, {"M", &des_.M}})
+  for (const auto& [key, m] :
+       {std::pair<const char*, const MatrixXd*>{"Ad", &des_.Ad}, {"Bd", &des_.Bd}, {"C", &des_.C}, {"M", &des_.M}})
     if (!m->allFinite()) throw_violation(who, key, "(non-finite entries)", "all entries finite");
   const double ts = des_.ts;
   const StateObserverOptions& opt = des_.options;
@@ -301,8 +299,8 @@ StateObserver::StateObserver(std::string name, StateObserverDesign design)
     declare_parameter({"zeta_o", opt.zeta_o, "", "observer damping"});
   }
   for (int i = 0; i < n_; ++i)
-    declare_parameter({"M_" + std::to_string(i + 1), des_.M(i, 0), "", "current-estimator gain, entry " +
-                                                                            std::to_string(i + 1)});
+    declare_parameter(
+        {"M_" + std::to_string(i + 1), des_.M(i, 0), "", "current-estimator gain, entry " + std::to_string(i + 1)});
 }
 
 void StateObserver::outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const {

@@ -124,11 +124,11 @@ enum class ObserverDesign { Kalman, Luenberger };
 struct StateObserverOptions {
   ObserverDesign design = ObserverDesign::Kalman;
   // Kalman
-  double q = 1e-16;       ///< m², variance of the held input disturbance w_k (≥ 0); default (10 nm)²
+  double q = 1e-16;            ///< m², variance of the held input disturbance w_k (≥ 0); default (10 nm)²
   double r = 4.7e-9 * 4.7e-9;  ///< m², measurement noise variance σ² (> 0); default the sensor's (4.7 nm)²
   // Luenberger
   double omega_o = 2.0 * std::numbers::pi * 1000.0;  ///< rad/s, natural frequency (> 0)
-  double zeta_o = 0.7;                                      ///< damping (> 0)
+  double zeta_o = 0.7;                               ///< damping (> 0)
   /// Explicit continuous observer poles (rad/s); when non-empty they replace
   /// (ω_o, ζ_o) and must be n poles with Re < 0, closed under conjugation.
   std::vector<std::complex<double>> poles;
@@ -168,22 +168,21 @@ Eigen::MatrixXd current_estimator_gain(const Eigen::MatrixXd& Ad, const Eigen::M
 /// Everything the observer runs on, for the block, tests and documentation: the
 /// result of design_state_observer, taken by the block as it is.
 struct StateObserverDesign {
-  double ts = 0.0;                ///< s, the sample period designed for
-  StateObserverOptions options;   ///< the options designed with (input_timing is the block's)
-  Eigen::MatrixXd Ad, Bd, C;  ///< discrete model (n×n, n×1, 1×n)
-  Eigen::MatrixXd M;          ///< n×1 current-estimator gain
-  Eigen::MatrixXd Qd;         ///< q Bd Bdᵀ (Kalman), empty (Luenberger)
-  Eigen::MatrixXd P;          ///< a-priori covariance (Kalman), empty (Luenberger)
-  Eigen::MatrixXd P_post;     ///< a-posteriori (I − M C) P (Kalman), empty (Luenberger)
-  Eigen::MatrixXd Phi;        ///< error dynamics (I − M C) Ad
-  double dare_residual = 0.0; ///< relative DARE residual (Kalman), 0 (Luenberger)
+  double ts = 0.0;               ///< s, the sample period designed for
+  StateObserverOptions options;  ///< the options designed with (input_timing is the block's)
+  Eigen::MatrixXd Ad, Bd, C;     ///< discrete model (n×n, n×1, 1×n)
+  Eigen::MatrixXd M;             ///< n×1 current-estimator gain
+  Eigen::MatrixXd Qd;            ///< q Bd Bdᵀ (Kalman), empty (Luenberger)
+  Eigen::MatrixXd P;             ///< a-priori covariance (Kalman), empty (Luenberger)
+  Eigen::MatrixXd P_post;        ///< a-posteriori (I − M C) P (Kalman), empty (Luenberger)
+  Eigen::MatrixXd Phi;           ///< error dynamics (I − M C) Ad
+  double dare_residual = 0.0;    ///< relative DARE residual (Kalman), 0 (Luenberger)
 };
 
 /// Validates the model and the options and designs the observer (the gain from the
 /// model, the noise or pole options and the sample time). `who` starts every error
 /// message (the block's model constructor uses "state observer block 'NAME'").
-StateObserverDesign design_state_observer(const StateSpaceModel& model, double ts,
-                                          const StateObserverOptions& opt,
+StateObserverDesign design_state_observer(const StateSpaceModel& model, double ts, const StateObserverOptions& opt,
                                           const std::string& who = "design_state_observer");
 
 /// Block kind "state_observer"; see the file comment.

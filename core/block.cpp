@@ -35,8 +35,7 @@ int Block::output_index(const std::string& port) const {
 
 int Block::declare_state(StateDecl s) {
   if (!(s.typical > 0.0))
-    throw SimulationError("block '" + name_ + "': state '" + s.name +
-                          "' needs a positive typical magnitude");
+    throw SimulationError("block '" + name_ + "': state '" + s.name + "' needs a positive typical magnitude");
   states_.push_back(std::move(s));
   return static_cast<int>(states_.size()) - 1;
 }
@@ -58,8 +57,7 @@ int Block::declare_guard(GuardDecl g) {
   return static_cast<int>(guards_.size()) - 1;
 }
 void Block::declare_sample_period(double ts) {
-  if (!(ts > 0.0))
-    throw SimulationError("block '" + name_ + "': sample period must be > 0 s");
+  if (!(ts > 0.0)) throw SimulationError("block '" + name_ + "': sample period must be > 0 s");
   sample_period_ = ts;
 }
 

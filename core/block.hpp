@@ -67,9 +67,7 @@ class Inputs {
  public:
   Inputs(const double* signals, const int* offsets, const int* widths, int count)
       : signals_(signals), offsets_(offsets), widths_(widths), count_(count) {}
-  ConstVec operator[](int port) const {
-    return {signals_ + offsets_[port], static_cast<std::size_t>(widths_[port])};
-  }
+  ConstVec operator[](int port) const { return {signals_ + offsets_[port], static_cast<std::size_t>(widths_[port])}; }
   double scalar(int port) const { return signals_[offsets_[port]]; }
   int size() const { return count_; }
 
@@ -133,14 +131,12 @@ class Block {
     (void)t, (void)x, (void)d, (void)u, (void)g;
   }
   /// Applies the located crossing of guard `guard` (direction +1 rising, -1 falling).
-  virtual EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                               const Inputs& u) const {
+  virtual EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const {
     (void)guard, (void)direction, (void)t, (void)x, (void)d, (void)u;
     return {};
   }
   /// Clock tick k at t = k·Ts (sampled blocks only).
-  virtual EventEffect on_tick(std::int64_t k, double t, MutVec x, MutVec d,
-                              const Inputs& u) const {
+  virtual EventEffect on_tick(std::int64_t k, double t, MutVec x, MutVec d, const Inputs& u) const {
     (void)k, (void)t, (void)x, (void)d, (void)u;
     return {};
   }

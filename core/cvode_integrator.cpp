@@ -19,8 +19,8 @@ namespace {
 
 void check(int flag, const char* call) {
   if (flag < 0)
-    throw SimulationError(std::string(call) + " failed: " + CVodeGetReturnFlagName(flag) +
-                          " (" + std::to_string(flag) + ")");
+    throw SimulationError(std::string(call) + " failed: " + CVodeGetReturnFlagName(flag) + " (" + std::to_string(flag) +
+                          ")");
 }
 
 template <class T>
@@ -53,8 +53,7 @@ struct MatrixHandle {
 };
 struct LinSolHandle {
   SUNLinearSolver ls = nullptr;
-  LinSolHandle(N_Vector y, SUNMatrix a, SUNContext c)
-      : ls(check_ptr(SUNLinSol_Dense(y, a, c), "SUNLinSol_Dense")) {}
+  LinSolHandle(N_Vector y, SUNMatrix a, SUNContext c) : ls(check_ptr(SUNLinSol_Dense(y, a, c), "SUNLinSol_Dense")) {}
   ~LinSolHandle() { SUNLinSolFree(ls); }
   LinSolHandle(const LinSolHandle&) = delete;
   LinSolHandle& operator=(const LinSolHandle&) = delete;
@@ -118,8 +117,8 @@ class CvodeIntegrator final : public Integrator {
       std::rethrow_exception(e);
     }
     if (flag < 0)
-      throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) + " s: " +
-                                CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_) +
+      throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) +
+                                " s: " + CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_) +
                                 limiting_state(flag),
                             flag == CV_TOO_MUCH_WORK ? FailureReason::too_many_steps : FailureReason::solver_error);
     t_ = tret;
@@ -190,7 +189,8 @@ class CvodeIntegrator final : public Integrator {
     const int i = largest_weighted(e, w, nx);
     if (i < 0) return "";
     if (accuracy)
-      return "; the tolerance is below the rounding of " + limiting_state_text(sys_.diagram(), i, y_.data()[i], atol_.data()[i]) +
+      return "; the tolerance is below the rounding of " +
+             limiting_state_text(sys_.diagram(), i, y_.data()[i], atol_.data()[i]) +
              " (rtol = " + format_value(rtol_, 6) + ")";
     return step_limit_note(sys_.diagram(), e, w, nx, i, y_.data()[i], atol_.data()[i]);
   }

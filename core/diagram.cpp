@@ -11,8 +11,7 @@ namespace pztsim {
 int Diagram::add(std::shared_ptr<const Block> block) {
   if (finalized_) throw SimulationError("diagram: cannot add blocks after finalize()");
   for (const auto& b : blocks_)
-    if (b->name() == block->name())
-      throw SimulationError("diagram: two blocks are named '" + block->name() + "'");
+    if (b->name() == block->name()) throw SimulationError("diagram: two blocks are named '" + block->name() + "'");
   blocks_.push_back(std::move(block));
   return static_cast<int>(blocks_.size()) - 1;
 }
@@ -25,8 +24,8 @@ int Diagram::block_index(const std::string& name) const {
   throw SimulationError("diagram: no block named '" + name + "' (blocks: " + known + ")");
 }
 
-void Diagram::connect(const std::string& from_block, const std::string& output,
-                      const std::string& to_block, const std::string& input) {
+void Diagram::connect(const std::string& from_block, const std::string& output, const std::string& to_block,
+                      const std::string& input) {
   if (finalized_) throw SimulationError("diagram: cannot connect after finalize()");
   const int f = block_index(from_block);
   const int t = block_index(to_block);
@@ -37,9 +36,8 @@ void Diagram::connect(const std::string& from_block, const std::string& output,
       throw SimulationError("diagram: input '" + to_block + "." + input + "' is connected twice");
   const int wo = blocks_[f]->outputs()[o].width, wi = blocks_[t]->inputs()[i].width;
   if (wo != wi)
-    throw SimulationError("diagram: width mismatch connecting '" + from_block + "." + output +
-                          "' (" + std::to_string(wo) + ") to '" + to_block + "." + input + "' (" +
-                          std::to_string(wi) + ")");
+    throw SimulationError("diagram: width mismatch connecting '" + from_block + "." + output + "' (" +
+                          std::to_string(wo) + ") to '" + to_block + "." + input + "' (" + std::to_string(wi) + ")");
   connections_.push_back({f, o, t, i});
 }
 
@@ -80,10 +78,8 @@ void Diagram::finalize() {
   for (int b = 0; b < nb; ++b)
     for (std::size_t i = 0; i < in_off_[b].size(); ++i)
       if (in_off_[b][i] < 0)
-        unconnected += (unconnected.empty() ? "" : ", ") + blocks_[b]->name() + "." +
-                       blocks_[b]->inputs()[i].name;
-  if (!unconnected.empty())
-    throw SimulationError("diagram: unconnected input port(s): " + unconnected);
+        unconnected += (unconnected.empty() ? "" : ", ") + blocks_[b]->name() + "." + blocks_[b]->inputs()[i].name;
+  if (!unconnected.empty()) throw SimulationError("diagram: unconnected input port(s): " + unconnected);
 
   // Topological order over direct-feedthrough edges (Kahn; ties by insertion order).
   std::vector<std::vector<int>> succ(nb);
@@ -178,7 +174,8 @@ void Diagram::evaluate(double t, const double* x, const double* d, double* signa
   for (int b : order_) {
     const Block& blk = *blocks_[b];
     const int ny = (b + 1 < num_blocks() ? y_off_[b + 1] : n_sig_) - y_off_[b];
-    blk.outputs(t, x_of(b, x), d_of(b, d), inputs_of(b, signals), MutVec(signals + y_off_[b], static_cast<std::size_t>(ny)));
+    blk.outputs(t, x_of(b, x), d_of(b, d), inputs_of(b, signals),
+                MutVec(signals + y_off_[b], static_cast<std::size_t>(ny)));
   }
   // One branch-free pass over all signals; only when it finds a NaN, name the first
   // block in evaluation order that left one (a downstream block fed a NaN comes later).
@@ -190,8 +187,8 @@ void Diagram::evaluate(double t, const double* x, const double* d, double* signa
     const int ny = (b + 1 < num_blocks() ? y_off_[b + 1] : n_sig_) - y_off_[b];
     for (int k = 0; k < ny; ++k)
       if (std::isnan(signals[y_off_[b] + k]))
-        throw SimulationError("block '" + blk.name() + "' (" + blk.kind() + ") left output value " +
-                              std::to_string(k) + " NaN at t = " + std::to_string(t) + " s",
+        throw SimulationError("block '" + blk.name() + "' (" + blk.kind() + ") left output value " + std::to_string(k) +
+                                  " NaN at t = " + std::to_string(t) + " s",
                               FailureReason::non_finite);
   }
 }

@@ -36,8 +36,8 @@ class Diagram {
  public:
   /// Adds a block; names must be unique. Returns its index.
   int add(std::shared_ptr<const Block> block);
-  void connect(const std::string& from_block, const std::string& output,
-               const std::string& to_block, const std::string& input);
+  void connect(const std::string& from_block, const std::string& output, const std::string& to_block,
+               const std::string& input);
   /// Validates and lays out the diagram. Throws SimulationError.
   void finalize();
 
@@ -69,12 +69,8 @@ class Diagram {
     const auto& in = in_off_[b];
     return Inputs(signals, in.data(), in_w_[b].data(), static_cast<int>(in.size()));
   }
-  ConstVec x_of(int b, const double* x) const {
-    return {x + x_off_[b], blocks_[b]->states().size()};
-  }
-  ConstVec d_of(int b, const double* d) const {
-    return {d + d_off_[b], blocks_[b]->discrete_states().size()};
-  }
+  ConstVec x_of(int b, const double* x) const { return {x + x_off_[b], blocks_[b]->states().size()}; }
+  ConstVec d_of(int b, const double* d) const { return {d + d_off_[b], blocks_[b]->discrete_states().size()}; }
 
   /// Evaluates every output in order. Outputs are first filled with NaN, so a block
   /// that forgets one is caught by the NaN check that follows.

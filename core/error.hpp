@@ -19,18 +19,20 @@ namespace pztsim {
 /// `FILE: error: MESSAGE` (or `OPTION: error: MESSAGE` for a --set option).
 class ScenarioError : public std::runtime_error {
  public:
-  ScenarioError(std::string where, std::optional<int> line, std::optional<int> col,
-                const std::string& message)
+  ScenarioError(std::string where, std::optional<int> line, std::optional<int> col, const std::string& message)
       : std::runtime_error(format(where, line, col, message)),
-        where_(std::move(where)), line_(line), col_(col), message_(message) {}
+        where_(std::move(where)),
+        line_(line),
+        col_(col),
+        message_(message) {}
 
   const std::string& where() const { return where_; }
   std::optional<int> line() const { return line_; }
   std::optional<int> col() const { return col_; }
   const std::string& message() const { return message_; }
 
-  static std::string format(const std::string& where, std::optional<int> line,
-                            std::optional<int> col, const std::string& message) {
+  static std::string format(const std::string& where, std::optional<int> line, std::optional<int> col,
+                            const std::string& message) {
     std::string s = where;
     if (line) {
       s += ":" + std::to_string(*line);
@@ -76,11 +78,16 @@ enum class FailureReason { solver_error, too_many_steps, chattering, non_finite,
 
 inline const char* failure_reason_name(FailureReason r) {
   switch (r) {
-    case FailureReason::solver_error: return "solver_error";
-    case FailureReason::too_many_steps: return "too_many_steps";
-    case FailureReason::chattering: return "chattering";
-    case FailureReason::non_finite: return "non_finite";
-    case FailureReason::internal: return "internal";
+    case FailureReason::solver_error:
+      return "solver_error";
+    case FailureReason::too_many_steps:
+      return "too_many_steps";
+    case FailureReason::chattering:
+      return "chattering";
+    case FailureReason::non_finite:
+      return "non_finite";
+    case FailureReason::internal:
+      return "internal";
   }
   return "internal";
 }

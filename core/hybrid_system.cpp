@@ -38,8 +38,7 @@ void HybridSystem::rhs(double t, const double* x, double* xdot) {
     const Block& blk = diagram_.block(b);
     const auto nx = blk.states().size();
     if (nx == 0) continue;
-    blk.derivatives(t, diagram_.x_of(b, x), diagram_.d_of(b, d_.data()),
-                    diagram_.inputs_of(b, signals_.data()),
+    blk.derivatives(t, diagram_.x_of(b, x), diagram_.d_of(b, d_.data()), diagram_.inputs_of(b, signals_.data()),
                     MutVec(xdot + diagram_.state_offset(b), nx));
   }
 }
@@ -51,8 +50,8 @@ void HybridSystem::guards(double t, const double* x, double* g) {
     const auto ng = blk.guards().size();
     if (ng == 0) continue;
     const int off = diagram_.guard_offset(b);
-    blk.guard_values(t, diagram_.x_of(b, x), diagram_.d_of(b, d_.data()),
-                     diagram_.inputs_of(b, signals_.data()), MutVec(g + off, ng));
+    blk.guard_values(t, diagram_.x_of(b, x), diagram_.d_of(b, d_.data()), diagram_.inputs_of(b, signals_.data()),
+                     MutVec(g + off, ng));
     for (std::size_t k = 0; k < ng; ++k)
       if (mask_[off + k]) g[off + k] = 1.0;
   }
@@ -62,8 +61,7 @@ std::vector<int> HybridSystem::directions() const {
   std::vector<int> dir(diagram_.num_guards(), 0);
   for (int b = 0; b < diagram_.num_blocks(); ++b) {
     const auto& gs = diagram_.block(b).guards();
-    for (std::size_t k = 0; k < gs.size(); ++k)
-      dir[diagram_.guard_offset(b) + k] = static_cast<int>(gs[k].direction);
+    for (std::size_t k = 0; k < gs.size(); ++k) dir[diagram_.guard_offset(b) + k] = static_cast<int>(gs[k].direction);
   }
   return dir;
 }
@@ -72,8 +70,7 @@ std::vector<double> HybridSystem::abs_tolerances(double atol_scale) const {
   std::vector<double> atol(n_, atol_scale);
   for (int b = 0; b < diagram_.num_blocks(); ++b) {
     const auto& st = diagram_.block(b).states();
-    for (std::size_t i = 0; i < st.size(); ++i)
-      atol[diagram_.state_offset(b) + i] = atol_scale * st[i].typical;
+    for (std::size_t i = 0; i < st.size(); ++i) atol[diagram_.state_offset(b) + i] = atol_scale * st[i].typical;
   }
   return atol;
 }

@@ -35,8 +35,8 @@ std::string state_label(const Diagram& dg, int i) {
     const auto& st = dg.block(b).states();
     const int off = dg.state_offset(b);
     if (i >= off && i < off + static_cast<int>(st.size()))
-      return "'" + dg.block(b).name() + "." + st[static_cast<std::size_t>(i - off)].name + "' (x[" +
-             std::to_string(i) + "])";
+      return "'" + dg.block(b).name() + "." + st[static_cast<std::size_t>(i - off)].name + "' (x[" + std::to_string(i) +
+             "])";
   }
   return "x[" + std::to_string(i) + "]";
 }

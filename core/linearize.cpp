@@ -37,8 +37,7 @@ class Evaluator {
     for (int b : dg_.order()) {
       const Block& blk = dg_.block(b);
       MutVec ys(signals_.data() + dg_.output_offset(b), width_of(b));
-      blk.outputs(ctx_.t, dg_.x_of(b, x.data()), dg_.d_of(b, ctx_.d.data()),
-                  dg_.inputs_of(b, signals_.data()), ys);
+      blk.outputs(ctx_.t, dg_.x_of(b, x.data()), dg_.d_of(b, ctx_.d.data()), dg_.inputs_of(b, signals_.data()), ys);
       if (b == owner_) signals_[in_.offset] = u;
     }
     xdot.assign(x.size(), 0.0);
@@ -46,8 +45,7 @@ class Evaluator {
       const Block& blk = dg_.block(b);
       const auto nx = blk.states().size();
       if (nx == 0) continue;
-      blk.derivatives(ctx_.t, dg_.x_of(b, x.data()), dg_.d_of(b, ctx_.d.data()),
-                      dg_.inputs_of(b, signals_.data()),
+      blk.derivatives(ctx_.t, dg_.x_of(b, x.data()), dg_.d_of(b, ctx_.d.data()), dg_.inputs_of(b, signals_.data()),
                       MutVec(xdot.data() + dg_.state_offset(b), nx));
     }
     y = signals_[out_.offset];
@@ -58,8 +56,8 @@ class Evaluator {
     for (int b : dg_.order()) {
       const Block& blk = dg_.block(b);
       MutVec ys(signals_.data() + dg_.output_offset(b), width_of(b));
-      blk.outputs(ctx_.t, dg_.x_of(b, ctx_.x.data()), dg_.d_of(b, ctx_.d.data()),
-                  dg_.inputs_of(b, signals_.data()), ys);
+      blk.outputs(ctx_.t, dg_.x_of(b, ctx_.x.data()), dg_.d_of(b, ctx_.d.data()), dg_.inputs_of(b, signals_.data()),
+                  ys);
     }
     return signals_[in_.offset];
   }
@@ -79,8 +77,8 @@ class Evaluator {
 
 }  // namespace
 
-LinearModel linearize(const Diagram& dg, const Context& ctx, const SignalRef& input,
-                      const SignalRef& output, const LinearizeOptions& opt) {
+LinearModel linearize(const Diagram& dg, const Context& ctx, const SignalRef& input, const SignalRef& output,
+                      const LinearizeOptions& opt) {
   if (!dg.finalized()) throw SimulationError("linearize: the diagram is not finalized");
   if (input.width != 1 || output.width != 1)
     throw SimulationError("linearize: input and output must be signals of width 1");

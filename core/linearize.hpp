@@ -37,7 +37,7 @@ struct LinearizeOptions {
 
 /// Linearises from `input` to `output` about the operating point `ctx` (t, x and d;
 /// signals are recomputed). Both signals must have width 1. Throws SimulationError.
-LinearModel linearize(const Diagram& diagram, const Context& ctx, const SignalRef& input,
-                      const SignalRef& output, const LinearizeOptions& options = {});
+LinearModel linearize(const Diagram& diagram, const Context& ctx, const SignalRef& input, const SignalRef& output,
+                      const LinearizeOptions& options = {});
 
 }  // namespace pztsim

@@ -87,9 +87,9 @@ class OdeintIntegrator final : public Integrator {
         dense_->do_step(sysfn);
       } catch (const odeint::step_adjustment_error& e) {
         // The controller found no step that meets the tolerances (500 tries).
-        throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s: " + e.what() +
-                                  limiting_state(),
-                              FailureReason::solver_error);
+        throw SimulationError(
+            "odeint: step failed at t = " + std::to_string(t_cur) + " s: " + e.what() + limiting_state(),
+            FailureReason::solver_error);
       }
       ++steps_;
       last_dt_ = dense_->current_time() - dense_->previous_time();

@@ -71,18 +71,14 @@ struct Clock {
 
 class Driver {
  public:
-  Driver(const Diagram& dg, Context ctx, double t_end, double grid_dt, const SolverOptions& opt,
-         Observer* obs)
-      : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs),
-        sys_(dg_, ctx_.d) {
+  Driver(const Diagram& dg, Context ctx, double t_end, double grid_dt, const SolverOptions& opt, Observer* obs)
+      : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs), sys_(dg_, ctx_.d) {
     if (std::string why; !opt.validate(&why)) throw SimulationError("simulate: " + why);
     if (!dg_.finalized()) throw SimulationError("simulate: the diagram is not finalized");
-    if (!(t_end > 0.0) || !std::isfinite(t_end))
-      throw SimulationError("simulate: t_end must be a finite time > 0 s");
+    if (!(t_end > 0.0) || !std::isfinite(t_end)) throw SimulationError("simulate: t_end must be a finite time > 0 s");
     if (!(grid_dt > 0.0) || !std::isfinite(grid_dt))
       throw SimulationError("simulate: the output grid step must be > 0 s");
-    if (static_cast<int>(ctx_.x.size()) != dg_.num_states() ||
-        static_cast<int>(ctx_.d.size()) != dg_.num_discrete() ||
+    if (static_cast<int>(ctx_.x.size()) != dg_.num_states() || static_cast<int>(ctx_.d.size()) != dg_.num_discrete() ||
         static_cast<int>(ctx_.signals.size()) != dg_.num_signals())
       throw SimulationError("simulate: the context does not match the diagram");
     for (int b = 0; b < dg_.num_blocks(); ++b) {
@@ -95,8 +91,12 @@ class Driver {
     roots_.assign(std::max(1, dg_.num_guards()), 0);
     directions_ = sys_.directions();
     switch (opt.method) {
-      case SolverMethod::cvode: integ_ = make_cvode_integrator(sys_, opt); break;
-      case SolverMethod::odeint: integ_ = make_odeint_integrator(sys_, opt); break;
+      case SolverMethod::cvode:
+        integ_ = make_cvode_integrator(sys_, opt);
+        break;
+      case SolverMethod::odeint:
+        integ_ = make_odeint_integrator(sys_, opt);
+        break;
     }
   }
 
@@ -192,8 +192,7 @@ class Driver {
     sys_.guards(ctx_.t, ctx_.x.data(), guard_buf_.data());
     std::vector<int> zero;
     for (int i = 0; i < ng; ++i)
-      if (guard_buf_[i] == 0.0 && !sys_.masked(i) &&
-          std::find(probed.begin(), probed.end(), i) == probed.end())
+      if (guard_buf_[i] == 0.0 && !sys_.masked(i) && std::find(probed.begin(), probed.end(), i) == probed.end())
         zero.push_back(i);
     if (zero.empty()) return false;
     const double delta = 1e-6 * dt_;
@@ -218,12 +217,8 @@ class Driver {
     if (obs_) obs_->sample(dg_, ctx_, kind);
   }
 
-  MutVec x_of(int b) {
-    return {ctx_.x.data() + dg_.state_offset(b), dg_.block(b).states().size()};
-  }
-  MutVec d_of(int b) {
-    return {ctx_.d.data() + dg_.discrete_offset(b), dg_.block(b).discrete_states().size()};
-  }
+  MutVec x_of(int b) { return {ctx_.x.data() + dg_.state_offset(b), dg_.block(b).states().size()}; }
+  MutVec d_of(int b) { return {ctx_.d.data() + dg_.discrete_offset(b), dg_.block(b).discrete_states().size()}; }
 
   EventEffect apply_guards() {
     EventEffect effect;
@@ -235,8 +230,8 @@ class Driver {
         if (dir == 0 || sys_.masked(off + static_cast<int>(k))) continue;
         if (obs_) obs_->guard_event(dg_, ctx_, b, static_cast<int>(k), dir);
         ++stats_.guard_events;
-        effect |= blk.on_guard(static_cast<int>(k), dir, ctx_.t, x_of(b), d_of(b),
-                               dg_.inputs_of(b, ctx_.signals.data()));
+        effect |=
+            blk.on_guard(static_cast<int>(k), dir, ctx_.t, x_of(b), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
         dg_.evaluate(ctx_);
         check_chatter(b, static_cast<int>(k));
       }
@@ -268,8 +263,7 @@ class Driver {
     EventEffect effect;
     for (int b : dg_.order()) {
       const Block& blk = dg_.block(b);
-      effect |= blk.refresh_modes(ctx_.t, dg_.x_of(b, ctx_.x.data()), d_of(b),
-                                  dg_.inputs_of(b, ctx_.signals.data()));
+      effect |= blk.refresh_modes(ctx_.t, dg_.x_of(b, ctx_.x.data()), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
       dg_.evaluate(ctx_);
     }
     return effect;
@@ -282,9 +276,9 @@ class Driver {
     const Block& blk = dg_.block(b);
     std::ostringstream msg;
     msg.precision(12);
-    msg << "chattering: " << recent_.size() << " guard events within " << opt_.chatter_window
-        << " s (limit " << opt_.chatter_max_events << "), last by guard '" << blk.name() << "."
-        << blk.guards()[k].name << "' at t = " << ctx_.t << " s; state x = [";
+    msg << "chattering: " << recent_.size() << " guard events within " << opt_.chatter_window << " s (limit "
+        << opt_.chatter_max_events << "), last by guard '" << blk.name() << "." << blk.guards()[k].name
+        << "' at t = " << ctx_.t << " s; state x = [";
     for (std::size_t i = 0; i < ctx_.x.size(); ++i) msg << (i ? ", " : "") << ctx_.x[i];
     msg << "]";
     if (opt_.chatter_policy == ChatterPolicy::Error) throw SimulationError(msg.str(), FailureReason::chattering);

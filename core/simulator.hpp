@@ -85,8 +85,8 @@ struct SolverOptions {
 };
 
 struct SimulationStats {
-  long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0,
-       root_evals = 0, restarts = 0, guard_events = 0, clock_ticks = 0;
+  long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0, root_evals = 0, restarts = 0,
+       guard_events = 0, clock_ticks = 0;
 };
 
 enum class SampleKind { Grid, EventBefore, EventAfter };
@@ -97,8 +97,7 @@ class Observer {
   virtual ~Observer() = default;
   virtual void sample(const Diagram& diagram, const Context& ctx, SampleKind kind) = 0;
   /// Called for each located guard crossing, before its handler runs.
-  virtual void guard_event(const Diagram& diagram, const Context& ctx, int block, int guard,
-                           int direction) {
+  virtual void guard_event(const Diagram& diagram, const Context& ctx, int block, int guard, int direction) {
     (void)diagram, (void)ctx, (void)block, (void)guard, (void)direction;
   }
 };

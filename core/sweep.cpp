@@ -27,7 +27,9 @@ constexpr double kMaxGridPoints = 1e9;
 class GridRecorder : public Observer {
  public:
   GridRecorder(SignalRef signal, double dt, std::int64_t j_first, std::int64_t n)
-      : offset_(signal.offset), dt_(dt), j_first_(j_first),
+      : offset_(signal.offset),
+        dt_(dt),
+        j_first_(j_first),
         values_(static_cast<std::size_t>(n), std::numeric_limits<double>::quiet_NaN()),
         seen_(static_cast<std::size_t>(n), 0) {}
 
@@ -108,8 +110,7 @@ Fundamental extract_fundamental(std::span<const double> samples, int samples_per
 }
 
 void validate_sweep_options(const SweepOptions& o) {
-  if (o.frequencies_hz.empty())
-    reject("frequencies_hz", "[] (empty)", "'at least one frequency'");
+  if (o.frequencies_hz.empty()) reject("frequencies_hz", "[] (empty)", "'at least one frequency'");
   for (std::size_t i = 0; i < o.frequencies_hz.size(); ++i) {
     const double f = o.frequencies_hz[i];
     if (!(std::isfinite(f) && f > 0.0))
@@ -126,9 +127,8 @@ void validate_sweep_options(const SweepOptions& o) {
     reject("samples_per_period", std::to_string(o.samples_per_period), "samples_per_period >= 8");
 }
 
-std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& output,
-                                   const SweepOptions& options, const SolverOptions& solver,
-                                   const SweepProgress& progress) {
+std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& output, const SweepOptions& options,
+                                   const SolverOptions& solver, const SweepProgress& progress) {
   validate_sweep_options(options);
   if (!build) throw SimulationError("sine_sweep: no diagram builder given");
   if (output.width != 1)
@@ -169,15 +169,15 @@ std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& o
       dg.finalize();
       if (output.offset < 0 || output.offset >= dg.num_signals())
         throw SimulationError("the output signal (offset " + std::to_string(output.offset) +
-                              ") is not a signal of the built diagram (" +
-                              std::to_string(dg.num_signals()) + " signals)");
+                              ") is not a signal of the built diagram (" + std::to_string(dg.num_signals()) +
+                              " signals)");
       simulate(dg, dg.make_context(), t_end, dt, opt, &recorder);
     } catch (const SimulationError& e) {
       throw SimulationError(where + e.what());
     }
     if (const auto missing = recorder.first_missing(); missing >= 0)
-      throw SimulationError(where + "no sample was recorded at t = " +
-                            format_value(static_cast<double>(j_first + missing) * dt) + " s");
+      throw SimulationError(
+          where + "no sample was recorded at t = " + format_value(static_cast<double>(j_first + missing) * dt) + " s");
 
     const Fundamental fund = extract_fundamental(recorder.values(), options.samples_per_period);
     SweepPoint pt;

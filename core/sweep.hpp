@@ -46,7 +46,8 @@
 /// the rms of whatever is not mean or fundamental (harmonics, a transient not yet
 /// decayed, a drift), relative to the rms of the fundamental. A linear system in steady
 /// state gives solver error and the remnant of its start-up transient only (below 1e-7
-/// in this project's tests at rtol = 1e-10); a clipped sine gives its harmonic content. 0/0 is 0; a nonzero remainder without fundamental is +∞.
+/// in this project's tests at rtol = 1e-10); a clipped sine gives its harmonic content. 0/0 is 0; a nonzero remainder
+/// without fundamental is +∞.
 ///
 /// Solver. The caller's SolverOptions are used, except that max_step is capped at one
 /// output-grid step T/P (or the caller's smaller value), so that a guard crossed and
@@ -83,9 +84,9 @@ struct SweepOptions {
 
 /// The mean, fundamental and remainder of N = M·P uniform samples over M whole periods.
 struct Fundamental {
-  double mean = 0.0;                ///< ȳ
-  std::complex<double> phasor;      ///< Y = a + j b: fundamental a sin θ + b cos θ
-  double residual_rms = 0.0;        ///< rms of y_k − ȳ − Im(Y e^{jθ_k})
+  double mean = 0.0;            ///< ȳ
+  std::complex<double> phasor;  ///< Y = a + j b: fundamental a sin θ + b cos θ
+  double residual_rms = 0.0;    ///< rms of y_k − ȳ − Im(Y e^{jθ_k})
 };
 
 /// Correlation with sin θ_k and cos θ_k, θ_k = 2π k / P (see the file comment).
@@ -118,9 +119,8 @@ void validate_sweep_options(const SweepOptions& options);
 
 /// The sweep described in the file comment, one SweepPoint per frequency in list order.
 /// `output` must be a width-1 signal of the built diagram.
-std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& output,
-                                   const SweepOptions& options, const SolverOptions& solver,
-                                   const SweepProgress& progress = {});
+std::vector<SweepPoint> sine_sweep(const SweepBuilder& build, const SignalRef& output, const SweepOptions& options,
+                                   const SolverOptions& solver, const SweepProgress& progress = {});
 
 /// `count` frequencies from f_min to f_max (both included), evenly spaced in log f.
 /// count = 1 gives {f_min}. Throws SimulationError unless 0 < f_min ≤ f_max (finite)

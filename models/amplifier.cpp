@@ -36,16 +36,15 @@ Amplifier::Amplifier(std::string name, AmplifierParams p) : Block(std::move(name
   require(p.v_min < p.v_max, who_of(n), "v_min", p.v_min, "V",
           "v_min < v_max (v_max = " + value_text(p.v_max, "V") + ")");
   require(p.v0 >= p.v_min && p.v0 <= p.v_max, who_of(n), "v0", p.v0, "V",
-          "v_min <= v0 <= v_max (v_min = " + value_text(p.v_min, "V") + ", v_max = " + value_text(p.v_max, "V") +
-              ")");
+          "v_min <= v0 <= v_max (v_min = " + value_text(p.v_min, "V") + ", v_max = " + value_text(p.v_max, "V") + ")");
   tau_ = 1.0 / (2.0 * std::numbers::pi * p.f_bw);
   slew_ = p.i_max / p.c_p;
-  if (!(std::isfinite(tau_) && tau_ > 0.0 && std::isfinite(slew_) && slew_ > 0.0 &&
-        std::isfinite(tau_ * slew_) && tau_ * slew_ > 0.0))
-    throw_violation(who_of(n), "f_bw",
-                    value_text(p.f_bw, "Hz") + " (tau = " + value_text(tau_, "s") + ", slew = " +
-                        value_text(slew_, "V/s") + ")",
-                    "finite positive tau = 1/(2 pi f_bw) and slew = i_max/c_p");
+  if (!(std::isfinite(tau_) && tau_ > 0.0 && std::isfinite(slew_) && slew_ > 0.0 && std::isfinite(tau_ * slew_) &&
+        tau_ * slew_ > 0.0))
+    throw_violation(
+        who_of(n), "f_bw",
+        value_text(p.f_bw, "Hz") + " (tau = " + value_text(tau_, "s") + ", slew = " + value_text(slew_, "V/s") + ")",
+        "finite positive tau = 1/(2 pi f_bw) and slew = i_max/c_p");
 
   declare_state({"v", "V", 10.0, p.v0});
   declare_discrete({"mode", "", 0.0});

@@ -81,13 +81,13 @@ namespace pztsim {
 
 /// Parameters of the amplifier (defaults and their sources: docs/models.md, "amplifier").
 struct AmplifierParams {
-  double gain = 10.0;       ///< G, V/V, > 0
-  double f_bw = 4.97e3;     ///< small-signal bandwidth, Hz, > 0 (τ = 1/(2π f_bw))
-  double i_max = 0.3;       ///< output current limit, A, > 0
-  double c_p = 3e-6;        ///< PZT capacitance, F, > 0 (S = i_max / c_p)
-  double v_min = -20.0;     ///< lower output limit, V, < v_max
-  double v_max = 120.0;     ///< upper output limit, V
-  double v0 = 0.0;          ///< initial output, V, in [v_min, v_max]
+  double gain = 10.0;    ///< G, V/V, > 0
+  double f_bw = 4.97e3;  ///< small-signal bandwidth, Hz, > 0 (τ = 1/(2π f_bw))
+  double i_max = 0.3;    ///< output current limit, A, > 0
+  double c_p = 3e-6;     ///< PZT capacitance, F, > 0 (S = i_max / c_p)
+  double v_min = -20.0;  ///< lower output limit, V, < v_max
+  double v_max = 120.0;  ///< upper output limit, V
+  double v0 = 0.0;       ///< initial output, V, in [v_min, v_max]
 };
 
 /// Block kind "amplifier".
@@ -117,13 +117,12 @@ class Amplifier : public Block {
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
-  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                       const Inputs& u) const override;
+  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const override;
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   const AmplifierParams& params() const { return p_; }
-  double tau() const { return tau_; }                   ///< s
-  double slew_rate() const { return slew_; }            ///< S, V/s
+  double tau() const { return tau_; }                     ///< s
+  double slew_rate() const { return slew_; }              ///< S, V/s
   double slew_threshold() const { return tau_ * slew_; }  ///< s = τ S, V (on the drive)
 
   /// The sticky mode selection above for output v, drive e = G u − v and current mode.

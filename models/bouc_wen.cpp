@@ -13,8 +13,8 @@ void validate_bouc_wen(const BoucWenParams& p, const std::string& who, const std
     const char* name;
     double value;
     const char* unit;
-  } all[] = {{"d", p.d, "m/V"}, {"alpha", p.alpha, ""}, {"beta", p.beta, "1/V"}, {"gamma", p.gamma, "1/V"},
-             {"n", p.n, ""}};
+  } all[] = {
+      {"d", p.d, "m/V"}, {"alpha", p.alpha, ""}, {"beta", p.beta, "1/V"}, {"gamma", p.gamma, "1/V"}, {"n", p.n, ""}};
   for (const auto& e : all)
     require(std::isfinite(e.value), who, key(e.name), e.value, e.unit, std::string(e.name) + " finite");
   require(p.d > 0.0, who, key("d"), p.d, "m/V", "d > 0");
@@ -42,9 +42,7 @@ BoucWenPzt::BoucWenPzt(std::string name, BoucWenParams p) : Block(std::move(name
   declare_parameter({"n", p_.n, "1", "Bouc-Wen smoothness exponent (>= 1)"});
 }
 
-double BoucWenPzt::h_bound(const BoucWenParams& p) {
-  return std::pow(p.alpha * p.d / (p.beta + p.gamma), 1.0 / p.n);
-}
+double BoucWenPzt::h_bound(const BoucWenParams& p) { return std::pow(p.alpha * p.d / (p.beta + p.gamma), 1.0 / p.n); }
 
 double BoucWenPzt::h_rate(const BoucWenParams& p, double h, double vdot, int s) {
   const double a = std::abs(h);

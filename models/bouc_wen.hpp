@@ -53,11 +53,11 @@ namespace pztsim {
 
 /// Parameters of the Bouc-Wen PZT; defaults and their sources in docs/models.md.
 struct BoucWenParams {
-  double d = 0.28e-6;   ///< m/V, piezoelectric gain (linear stroke per volt)
-  double alpha = 0.32;  ///< 1, hysteresis gain α (> 0)
-  double beta = 0.010;  ///< 1/(V·m^(n−1)), loop shape β (β ≥ |γ|)
-  double gamma = 0.005; ///< 1/(V·m^(n−1)), loop shape γ (β + γ > 0)
-  double n = 1.0;       ///< 1, smoothness exponent (n ≥ 1)
+  double d = 0.28e-6;    ///< m/V, piezoelectric gain (linear stroke per volt)
+  double alpha = 0.32;   ///< 1, hysteresis gain α (> 0)
+  double beta = 0.010;   ///< 1/(V·m^(n−1)), loop shape β (β ≥ |γ|)
+  double gamma = 0.005;  ///< 1/(V·m^(n−1)), loop shape γ (β + γ > 0)
+  double n = 1.0;        ///< 1, smoothness exponent (n ≥ 1)
 };
 
 /// Checks the parameters: all finite, d > 0, α > 0, n ≥ 1, β + γ > 0 and β ≥ |γ|.
@@ -86,8 +86,7 @@ class BoucWenPzt : public Block {
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
-  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                       const Inputs& u) const override;
+  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const override;
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   const BoucWenParams& params() const { return p_; }

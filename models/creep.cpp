@@ -11,8 +11,7 @@
 
 namespace pztsim {
 
-std::vector<CreepElement> log_law_elements(double gamma_per_decade, double t_min, double t_max,
-                                           int per_decade) {
+std::vector<CreepElement> log_law_elements(double gamma_per_decade, double t_min, double t_max, int per_decade) {
   const std::string who = "log_law_elements";
   const double g = gamma_per_decade;
   require_finite(g >= 0.0, who, "gamma_per_decade", g, "", "gamma_per_decade >= 0 (finite)");

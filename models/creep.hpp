@@ -44,8 +44,7 @@ struct CreepElement {
 /// Elements for y/x ≈ 1 + γ log10(t/t_min) on [t_min, t_max] (derivation above).
 /// Requires γ ≥ 0 finite, 0 < t_min < t_max finite, per_decade ≥ 1; throws
 /// SimulationError naming the argument otherwise. Time constants ascending.
-std::vector<CreepElement> log_law_elements(double gamma_per_decade, double t_min, double t_max,
-                                           int per_decade);
+std::vector<CreepElement> log_law_elements(double gamma_per_decade, double t_min, double t_max, int per_decade);
 
 struct CreepParams {
   /// Default: 1.5 % per decade from 0.1 s to 100 s, two elements per decade.

@@ -15,8 +15,8 @@ void reject(const std::string& what, const std::string& block, const std::string
   throw_violation(what + " block '" + block + "'", param, value, unit, rule);
 }
 
-void require_positive(const std::string& what, const std::string& block, const std::string& param,
-                      double value, const std::string& unit) {
+void require_positive(const std::string& what, const std::string& block, const std::string& param, double value,
+                      const std::string& unit) {
   if (!(std::isfinite(value) && value > 0.0)) {
     std::string rule = param;
     rule.append(" > 0 (finite)");
@@ -24,8 +24,8 @@ void require_positive(const std::string& what, const std::string& block, const s
   }
 }
 
-void require_finite(const std::string& what, const std::string& block, const std::string& param,
-                    double value, const std::string& unit) {
+void require_finite(const std::string& what, const std::string& block, const std::string& param, double value,
+                    const std::string& unit) {
   if (!std::isfinite(value)) {
     std::string rule = param;
     rule.append(" finite");
@@ -33,8 +33,8 @@ void require_finite(const std::string& what, const std::string& block, const std
   }
 }
 
-void require_int_range(const std::string& what, const std::string& block, const std::string& param,
-                       int value, int lo, int hi) {
+void require_int_range(const std::string& what, const std::string& block, const std::string& param, int value, int lo,
+                       int hi) {
   if (value < lo || value > hi) {
     std::string rule = std::to_string(lo);
     rule.append(" <= ").append(param).append(" <= ").append(std::to_string(hi));
@@ -42,8 +42,8 @@ void require_int_range(const std::string& what, const std::string& block, const 
   }
 }
 
-void require_range_order(const std::string& what, const std::string& block, const std::string& lo_name,
-                         double lo, const std::string& hi_name, double hi, const std::string& unit) {
+void require_range_order(const std::string& what, const std::string& block, const std::string& lo_name, double lo,
+                         const std::string& hi_name, double hi, const std::string& unit) {
   require_finite(what, block, lo_name, lo, unit);
   require_finite(what, block, hi_name, hi, unit);
   if (!(lo < hi)) {
@@ -81,12 +81,10 @@ DspDac::DspDac(std::string name, DspParams p) : Block(std::move(name)), p_(std::
   const std::string& n = this->name();
   const std::string what = "dsp_dac";
   require_positive(what, n, "f_sample", p_.f_sample, "Hz");
-  if (!(std::isfinite(1.0 / p_.f_sample)))
-    reject(what, n, "f_sample", p_.f_sample, "Hz", "1/f_sample finite");
+  if (!(std::isfinite(1.0 / p_.f_sample))) reject(what, n, "f_sample", p_.f_sample, "Hz", "1/f_sample finite");
   require_int_range(what, n, "bits", p_.bits, 1, 32);
   require_range_order(what, n, "u_min", p_.u_min, "u_max", p_.u_max, p_.unit);
-  if (!std::isfinite(p_.u_max - p_.u_min))
-    reject(what, n, "u_max", p_.u_max, p_.unit, "u_max - u_min finite");
+  if (!std::isfinite(p_.u_max - p_.u_min)) reject(what, n, "u_max", p_.u_max, p_.unit, "u_max - u_min finite");
   require_int_range(what, n, "delay_samples", p_.delay_samples, 0, 64);
   q_ = Quantizer{p_.u_min, p_.u_max, p_.bits};
   delay_ = DelayLine{p_.delay_samples};
@@ -111,8 +109,8 @@ DspDac::DspDac(std::string name, DspParams p) : Block(std::move(name)), p_(std::
   declare_parameter({"bits", static_cast<double>(p_.bits), "", "DAC resolution, 2^bits codes"});
   declare_parameter({"u_min", p_.u_min, p_.unit, "lowest output level (code 0)"});
   declare_parameter({"u_max", p_.u_max, p_.unit, "top of the range; top code = u_max - (u_max - u_min)/2^bits"});
-  declare_parameter({"delay_samples", static_cast<double>(p_.delay_samples), "samples",
-                     "computation delay in whole samples"});
+  declare_parameter(
+      {"delay_samples", static_cast<double>(p_.delay_samples), "samples", "computation delay in whole samples"});
 }
 
 void DspDac::outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const {

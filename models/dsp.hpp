@@ -113,16 +113,16 @@ class DspDac : public Block {
 namespace converter_detail {
 /// Shared validation: throws SimulationError "<what> block '<name>': parameter <param> =
 /// <value> <unit> violates <rule>" (core/checks.hpp).
-[[noreturn]] void reject(const std::string& what, const std::string& block, const std::string& param,
-                         double value, const std::string& unit, const std::string& rule);
-void require_positive(const std::string& what, const std::string& block, const std::string& param,
-                      double value, const std::string& unit);
-void require_finite(const std::string& what, const std::string& block, const std::string& param,
-                    double value, const std::string& unit);
-void require_int_range(const std::string& what, const std::string& block, const std::string& param,
-                       int value, int lo, int hi);
-void require_range_order(const std::string& what, const std::string& block, const std::string& lo_name,
-                         double lo, const std::string& hi_name, double hi, const std::string& unit);
+[[noreturn]] void reject(const std::string& what, const std::string& block, const std::string& param, double value,
+                         const std::string& unit, const std::string& rule);
+void require_positive(const std::string& what, const std::string& block, const std::string& param, double value,
+                      const std::string& unit);
+void require_finite(const std::string& what, const std::string& block, const std::string& param, double value,
+                    const std::string& unit);
+void require_int_range(const std::string& what, const std::string& block, const std::string& param, int value, int lo,
+                       int hi);
+void require_range_order(const std::string& what, const std::string& block, const std::string& lo_name, double lo,
+                         const std::string& hi_name, double hi, const std::string& unit);
 }  // namespace converter_detail
 
 }  // namespace pztsim

@@ -19,8 +19,7 @@ Reference::Reference(std::string name, std::vector<ReferenceStep> steps, std::st
        << " s, value = " << steps_[k].value << " " << unit << ") " << why;
     throw SimulationError(os.str());
   };
-  if (steps_.empty())
-    throw SimulationError("step_reference block '" + this->name() + "': needs at least one step");
+  if (steps_.empty()) throw SimulationError("step_reference block '" + this->name() + "': needs at least one step");
   for (std::size_t k = 0; k < steps_.size(); ++k) {
     if (!std::isfinite(steps_[k].time) || steps_[k].time < 0.0) fail(k, "must have a finite time >= 0 s");
     if (!std::isfinite(steps_[k].value)) fail(k, "must have a finite value");

@@ -51,8 +51,7 @@ class Reference : public Block {
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
-  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                       const Inputs& u) const override;
+  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const override;
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   const std::vector<ReferenceStep>& steps() const { return steps_; }

@@ -54,8 +54,7 @@ class Saturation : public Block {
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
-  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d,
-                       const Inputs& u) const override;
+  EventEffect on_guard(int guard, int direction, double t, MutVec x, MutVec d, const Inputs& u) const override;
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   double u_bar() const { return u_bar_; }

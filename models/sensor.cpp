@@ -23,8 +23,7 @@ Sensor::Sensor(std::string name, SensorParams p) : Block(std::move(name)), p_(p)
     reject(what, n, "range_max", p_.range_max, "m", "range_max - range_min finite");
   require_int_range(what, n, "delay_samples", p_.delay_samples, 0, 64);
   tau_ = 1.0 / (2.0 * std::numbers::pi * p_.f_s);
-  if (!(std::isfinite(tau_) && tau_ > 0.0))
-    reject(what, n, "f_s", p_.f_s, "Hz", "tau = 1/(2 pi f_s) finite and > 0");
+  if (!(std::isfinite(tau_) && tau_ > 0.0)) reject(what, n, "f_s", p_.f_s, "Hz", "tau = 1/(2 pi f_s) finite and > 0");
   q_ = Quantizer{p_.range_min, p_.range_max, p_.bits};
   delay_ = DelayLine{p_.delay_samples};
 
@@ -44,10 +43,10 @@ Sensor::Sensor(std::string name, SensorParams p) : Block(std::move(name)), p_(p)
   declare_parameter({"sigma", p_.sigma, "m", "white noise standard deviation per sample"});
   declare_parameter({"bits", static_cast<double>(p_.bits), "", "ADC resolution, 2^bits codes"});
   declare_parameter({"range_min", p_.range_min, "m", "ADC range, lowest level (code 0)"});
-  declare_parameter({"range_max", p_.range_max, "m",
-                     "ADC range top; top code = range_max - (range_max - range_min)/2^bits"});
-  declare_parameter({"delay_samples", static_cast<double>(p_.delay_samples), "samples",
-                     "transport delay in whole samples"});
+  declare_parameter(
+      {"range_max", p_.range_max, "m", "ADC range top; top code = range_max - (range_max - range_min)/2^bits"});
+  declare_parameter(
+      {"delay_samples", static_cast<double>(p_.delay_samples), "samples", "transport delay in whole samples"});
   declare_parameter({"seed", static_cast<double>(p_.seed), "", "noise key: seed"});
   declare_parameter({"sample", static_cast<double>(p_.sample), "", "noise key: Monte Carlo sample"});
   declare_parameter({"stream", static_cast<double>(p_.stream), "", "noise key: stream"});

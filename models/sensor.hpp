@@ -44,16 +44,16 @@ namespace pztsim {
 
 /// Parameters of the sensor (defaults and their sources: docs/models.md).
 struct SensorParams {
-  double f_s = 4.97e3;         ///< sensor bandwidth, Hz, > 0 (τ = 1/(2π f_s))
-  double f_adc = 20e3;         ///< ADC sample rate, Hz, > 0 (Ts = 1/f_adc)
-  double sigma = 4.7e-9;       ///< white measurement noise, standard deviation per sample, m, ≥ 0
-  int bits = 16;               ///< ADC resolution, 1 … 32
-  double range_min = -15e-6;   ///< ADC range, m, range_min < range_max
-  double range_max = 15e-6;    ///< m
-  int delay_samples = 0;       ///< transport delay D in whole samples, 0 … 64
-  std::uint64_t seed = 0;      ///< noise key: RandomStream(seed, sample, stream)
-  std::uint64_t sample = 0;    ///< Monte Carlo sample index
-  std::uint64_t stream = 0;    ///< stream index within a sample
+  double f_s = 4.97e3;        ///< sensor bandwidth, Hz, > 0 (τ = 1/(2π f_s))
+  double f_adc = 20e3;        ///< ADC sample rate, Hz, > 0 (Ts = 1/f_adc)
+  double sigma = 4.7e-9;      ///< white measurement noise, standard deviation per sample, m, ≥ 0
+  int bits = 16;              ///< ADC resolution, 1 … 32
+  double range_min = -15e-6;  ///< ADC range, m, range_min < range_max
+  double range_max = 15e-6;   ///< m
+  int delay_samples = 0;      ///< transport delay D in whole samples, 0 … 64
+  std::uint64_t seed = 0;     ///< noise key: RandomStream(seed, sample, stream)
+  std::uint64_t sample = 0;   ///< Monte Carlo sample index
+  std::uint64_t stream = 0;   ///< stream index within a sample
 };
 
 /// Block kind "sensor"; see the file comment. The constructor throws SimulationError
@@ -72,8 +72,8 @@ class Sensor : public Block {
 
   const SensorParams& params() const { return p_; }
   const Quantizer& quantizer() const { return q_; }
-  double tau() const { return tau_; }               ///< s
-  double ts() const { return 1.0 / p_.f_adc; }      ///< s
+  double tau() const { return tau_; }           ///< s
+  double ts() const { return 1.0 / p_.f_adc; }  ///< s
   /// σ·n_k, the noise added at tick k (m).
   double noise(std::int64_t k) const;
 

@@ -8,9 +8,7 @@ namespace pztsim {
 
 namespace {
 
-std::string shape(const Eigen::MatrixXd& m) {
-  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
-}
+std::string shape(const Eigen::MatrixXd& m) { return std::to_string(m.rows()) + "x" + std::to_string(m.cols()); }
 
 std::string shapes(const StateSpaceModel& m) {
   return "A " + shape(m.A) + ", B " + shape(m.B) + ", C " + shape(m.C) + ", D " + shape(m.D);
@@ -60,8 +58,7 @@ std::vector<StateDecl> numbered_states(int n, const std::string& unit, double ty
 StateSpace::StateSpace(std::string name, StateSpaceModel model, StateSpaceOptions options)
     : Block(std::move(name)), m_(std::move(model)) {
   const std::string who = "state_space block '" + this->name() + "'";
-  if (m_.D.size() == 0 && m_.B.cols() > 0 && m_.C.rows() > 0)
-    m_.D = Eigen::MatrixXd::Zero(m_.C.rows(), m_.B.cols());
+  if (m_.D.size() == 0 && m_.B.cols() > 0 && m_.C.rows() > 0) m_.D = Eigen::MatrixXd::Zero(m_.C.rows(), m_.B.cols());
   m_.validate(who);
   const int n = m_.num_states();
   if (options.states.empty()) options.states = numbered_states(n);
@@ -87,8 +84,8 @@ StateSpace::StateSpace(std::string name, StateSpaceModel model, StateSpaceOption
       declare_parameter({"D(" + std::to_string(i + 1) + "," + std::to_string(j + 1) + ")", m_.D(i, j), "", ""});
 }
 
-StateSpace::StateSpace(std::string name, Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C,
-                       Eigen::MatrixXd D, StateSpaceOptions options)
+StateSpace::StateSpace(std::string name, Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D,
+                       StateSpaceOptions options)
     : StateSpace(std::move(name), StateSpaceModel{std::move(A), std::move(B), std::move(C), std::move(D)},
                  std::move(options)) {}
 

@@ -62,8 +62,8 @@ struct StateSpaceOptions {
 class StateSpace : public Block {
  public:
   StateSpace(std::string name, StateSpaceModel model, StateSpaceOptions options = {});
-  StateSpace(std::string name, Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C,
-             Eigen::MatrixXd D, StateSpaceOptions options = {});
+  StateSpace(std::string name, Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D,
+             StateSpaceOptions options = {});
 
   std::string kind() const override { return "state_space"; }
   bool direct_feedthrough(int port) const override;

@@ -72,8 +72,8 @@ std::vector<double> poly_from_roots(const std::vector<cd>& roots, const char* wh
     if (match == roots.size()) {
       std::ostringstream os;
       os.precision(12);
-      os << "transfer function: complex " << what << " " << r << " has no complex-conjugate partner "
-         << std::conj(r) << " in the list, so the coefficients would not be real";
+      os << "transfer function: complex " << what << " " << r << " has no complex-conjugate partner " << std::conj(r)
+         << " in the list, so the coefficients would not be real";
       throw SimulationError(os.str());
     }
     used[match] = true;
@@ -133,8 +133,7 @@ TransferFunction TransferFunction::from_coefficients(std::vector<double> num, st
   for (double v : num)
     if (!std::isfinite(v)) throw SimulationError("transfer function: numerator " + list(num) + " is not finite");
   for (double v : den)
-    if (!std::isfinite(v))
-      throw SimulationError("transfer function: denominator " + list(den) + " is not finite");
+    if (!std::isfinite(v)) throw SimulationError("transfer function: denominator " + list(den) + " is not finite");
   if (den.front() == 0.0)
     throw SimulationError("transfer function: the leading denominator coefficient is 0 in " + list(den) +
                           " (write the denominator without leading zeros)");
@@ -228,8 +227,7 @@ StateSpaceModel TransferFunction::realise(CanonicalForm form) const {
   }
   // At most 8 of the usable sweep points, spread over the sweep.
   const std::size_t take = std::min<std::size_t>(8, sweep.size());
-  for (std::size_t i = 0; i < take; ++i)
-    points.push_back(sweep[take > 1 ? i * (sweep.size() - 1) / (take - 1) : 0]);
+  for (std::size_t i = 0; i < take; ++i) points.push_back(sweep[take > 1 ? i * (sweep.size() - 1) / (take - 1) : 0]);
   if (points.size() < 3)
     throw SimulationError("transfer function: cannot check the realisation of num " + list(num_) + " / den " +
                           list(den_) + ": fewer than 3 well-conditioned test frequencies");

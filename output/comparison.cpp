@@ -102,15 +102,14 @@ std::string run_report(const RunRecord& r) {
   return out;
 }
 
-ComparisonTable make_comparison(const std::vector<RunRecord>& runs,
-                                const std::vector<std::string>& controller_order,
+ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
                                 const std::vector<std::string>& case_order, const std::string& baseline) {
   std::map<std::pair<std::string, std::string>, const RunRecord*> by_key;  // (case, controller)
   for (const auto& run : runs) {
     const auto key = std::make_pair(run.case_name, run.controller);
     if (!by_key.emplace(key, &run).second)
-      throw OutputError("make_comparison: two runs of controller '" + run.controller + "' on case '" +
-                        run.case_name + "' ('" + by_key[key]->id + "' and '" + run.id + "')");
+      throw OutputError("make_comparison: two runs of controller '" + run.controller + "' on case '" + run.case_name +
+                        "' ('" + by_key[key]->id + "' and '" + run.id + "')");
   }
 
   const auto cell_of = [](const RunRecord* run) {
@@ -210,9 +209,12 @@ std::string fit(const std::string& s, std::size_t width) {
   for (std::size_t i = 0; i < s.size();) {
     std::size_t len = 1;
     const auto c = static_cast<unsigned char>(s[i]);
-    if (c >= 0xF0) len = 4;
-    else if (c >= 0xE0) len = 3;
-    else if (c >= 0xC0) len = 2;
+    if (c >= 0xF0)
+      len = 4;
+    else if (c >= 0xE0)
+      len = 3;
+    else if (c >= 0xC0)
+      len = 2;
     if (w + 1 >= width) break;
     out += s.substr(i, len);
     ++w;
@@ -275,7 +277,7 @@ std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae, con
           sw.cells.push_back(std::to_string(c.switches));
           break;
       }
-      imp.cells.push_back(c.improvement_pct          ? fmt("%.1f", *c.improvement_pct)
+      imp.cells.push_back(c.improvement_pct        ? fmt("%.1f", *c.improvement_pct)
                           : c.baseline_not_settled ? kBaselineNotSettled
                                                    : kDash);
     }
@@ -400,7 +402,8 @@ std::string format_table(const ComparisonTable& table, std::size_t max_width) {
   }
 
   const std::size_t width = std::max<std::size_t>(std::min(max_width, std::max<std::size_t>(rule.size(), 60)), 40);
-  std::string legend = "ts: settling time [ms], \u2014 = not settled by the end of the run; OS: overshoot [% of the step];";
+  std::string legend =
+      "ts: settling time [ms], \u2014 = not settled by the end of the run; OS: overshoot [% of the step];";
   if (with_iae) legend += " IAE: \u222B|y \u2212 r| dt [nm\u00B7ms];";
   legend += " sw: level switches;";
   if (!table.baseline.empty()) {
@@ -413,8 +416,9 @@ std::string format_table(const ComparisonTable& table, std::size_t max_width) {
   legend += " failed: the run failed; n/a: no run.";
   if (!notes.empty())
     // No-break spaces (U+00A0) keep the markers on one line of the legend.
-    legend += " \u00B9\u00A0\u00B2\u00A0\u2026: see the note of that number below (failures, limits the run ends on, "
-              "warnings).";
+    legend +=
+        " \u00B9\u00A0\u00B2\u00A0\u2026: see the note of that number below (failures, limits the run ends on, "
+        "warnings).";
   if (!with_iae) legend += " IAE is left out to fit " + std::to_string(max_width) + " columns (see the CSV).";
   wrap(out, legend, width, "  ");
   if (!notes.empty()) {
@@ -448,8 +452,8 @@ std::string csv_number(double v) { return std::isfinite(v) ? fmt("%.10g", v) : "
 
 const std::vector<std::string> kCsvColumns = {
     // The columns of earlier versions, in their order.
-    "case", "step_nm", "controller", "status", "settled", "settling_time_ms", "overshoot_pct", "iae_nm_ms",
-    "switches", "improvement_pct", "message",
+    "case", "step_nm", "controller", "status", "settled", "settling_time_ms", "overshoot_pct", "iae_nm_ms", "switches",
+    "improvement_pct", "message",
     // Appended.
     "baseline_settled", "peak_abs_u_nm", "saturated_time_ms", "saturated_command_ms", "saturated_dac_ms",
     "saturated_amp_range_ms", "saturated_amp_slew_ms", "end_limit", "failure", "warnings", "scenario", "seed"};
@@ -469,7 +473,9 @@ void write_csv(const ComparisonTable& table, const std::filesystem::path& file) 
           row.case_name,
           csv_number(row.step_m * 1e9),
           table.controllers[k],
-          ok ? "ok" : c.status == ComparisonCell::Status::failed ? "failed" : "missing",
+          ok                                           ? "ok"
+          : c.status == ComparisonCell::Status::failed ? "failed"
+                                                       : "missing",
           ok ? (c.settled ? "1" : "0") : "",
           ok && c.settled ? csv_number(c.settling_time_s * 1e3) : "",
           metric(c.overshoot, 100),

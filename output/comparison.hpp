@@ -29,18 +29,18 @@ struct ComparisonCell {
   int switches = 0;
   /// Time on the limits, s (RunRecord::metrics): their union, then each limit
   /// (NaN where the loop has no such limit).
-  double saturated_time_s = NaN, saturated_command_s = NaN, saturated_dac_s = NaN,
-         saturated_amp_range_s = NaN, saturated_amp_slew_s = NaN;
+  double saturated_time_s = NaN, saturated_command_s = NaN, saturated_dac_s = NaN, saturated_amp_range_s = NaN,
+         saturated_amp_slew_s = NaN;
   /// Δ in %; empty for the baseline itself and where the baseline or this
   /// controller failed, is missing or has not settled (or t_base = 0).
   std::optional<double> improvement_pct;
   /// This controller settled and the baseline ran (ok) but did not settle: Δ is
   /// undefined, and the table says so instead of a bare "—".
   bool baseline_not_settled = false;
-  std::string message;            ///< the run's message when it failed
-  std::string failure;            ///< failed runs: the reason code (kFailureReasons), else empty
+  std::string message;                ///< the run's message when it failed
+  std::string failure;                ///< failed runs: the reason code (kFailureReasons), else empty
   std::vector<std::string> warnings;  ///< the run's plausibility warnings, one sentence each
-  std::string end_limit;          ///< the limit the run ends on (RunRecord::end_limit), or empty
+  std::string end_limit;              ///< the limit the run ends on (RunRecord::end_limit), or empty
 
   /// The time on the limit named by end_limit, s (NaN when end_limit is empty
   /// or unknown, or the loop does not record that limit).
@@ -69,8 +69,7 @@ struct ComparisonTable {
 /// A run whose status is not "ok" counts as failed. scenario and seed are left
 /// for the caller to fill.
 /// \throws OutputError if two runs share a controller and a case.
-ComparisonTable make_comparison(const std::vector<RunRecord>& runs,
-                                const std::vector<std::string>& controller_order,
+ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
                                 const std::vector<std::string>& case_order, const std::string& baseline);
 
 /// Aligned text with units in the header: columns case, step[nm], then per

@@ -55,13 +55,20 @@ std::string describe_type(hid_t type) {
   switch (H5Tget_class(type)) {
     case H5T_INTEGER:
       return std::string(H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") + std::to_string(bits);
-    case H5T_FLOAT: return "float" + std::to_string(bits);
-    case H5T_STRING: return "a string";
-    case H5T_COMPOUND: return "a compound";
-    case H5T_ENUM: return "an enum";
-    case H5T_ARRAY: return "an array type";
-    case H5T_VLEN: return "a variable-length sequence";
-    default: return "a type that is not a number";
+    case H5T_FLOAT:
+      return "float" + std::to_string(bits);
+    case H5T_STRING:
+      return "a string";
+    case H5T_COMPOUND:
+      return "a compound";
+    case H5T_ENUM:
+      return "an enum";
+    case H5T_ARRAY:
+      return "an array type";
+    case H5T_VLEN:
+      return "a variable-length sequence";
+    default:
+      return "a type that is not a number";
   }
 }
 
@@ -79,16 +86,18 @@ bool type_fits(hid_t type, NumberKind want) {
 
 const char* kind_name(NumberKind k) {
   switch (k) {
-    case NumberKind::kDouble: return "float64";
-    case NumberKind::kInt: return "int32";
-    case NumberKind::kLong: return "int64";
+    case NumberKind::kDouble:
+      return "float64";
+    case NumberKind::kInt:
+      return "int32";
+    case NumberKind::kLong:
+      return "int64";
   }
   return "";
 }
 
 void check_type(hid_t type, NumberKind want, const std::string& what) {
-  if (!type_fits(type, want))
-    throw OutputError(what + " is " + describe_type(type) + ", expected " + kind_name(want));
+  if (!type_fits(type, want)) throw OutputError(what + " is " + describe_type(type) + ", expected " + kind_name(want));
 }
 
 }  // namespace
@@ -166,8 +175,7 @@ std::vector<std::string> Loc::read_strings(const std::string& name) const {
 
 std::string Loc::read_string(const std::string& name) const {
   auto v = read_strings(name);
-  if (v.size() != 1)
-    throw OutputError(what_attr(name) + " holds " + std::to_string(v.size()) + " strings, expected 1");
+  if (v.size() != 1) throw OutputError(what_attr(name) + " holds " + std::to_string(v.size()) + " strings, expected 1");
   return v.front();
 }
 
@@ -243,8 +251,8 @@ void Loc::write_string(const std::string& name, const std::string& value) const 
   const std::string w = what_here() + " attribute " + name;
   Id type = string_type(value.size() + 1, w);
   Id space = make(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate", w);
-  Id a = make(H5Acreate2(id_, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-              "H5Acreate2", w);
+  Id a =
+      make(H5Acreate2(id_, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "H5Acreate2", w);
   std::vector<char> buf(value.size() + 1, '\0');
   std::copy(value.begin(), value.end(), buf.begin());
   check(H5Awrite(a.get(), type.get(), buf.data()), "H5Awrite", w);
@@ -257,8 +265,8 @@ void Loc::write_strings(const std::string& name, const std::vector<std::string>&
   Id type = string_type(len, w);
   const hsize_t dims[1] = {values.size()};
   Id space = make(H5Screate_simple(1, dims, nullptr), H5Sclose, "H5Screate_simple", w);
-  Id a = make(H5Acreate2(id_, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-              "H5Acreate2", w);
+  Id a =
+      make(H5Acreate2(id_, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "H5Acreate2", w);
   std::vector<char> buf(std::max<std::size_t>(values.size(), 1) * len, '\0');
   for (std::size_t i = 0; i < values.size(); ++i)
     std::copy(values[i].begin(), values[i].end(), buf.begin() + static_cast<std::ptrdiff_t>(i * len));
@@ -268,8 +276,8 @@ void Loc::write_strings(const std::string& name, const std::vector<std::string>&
 void Loc::write_scalar(const std::string& name, hid_t file_type, hid_t mem_type, const void* value) const {
   const std::string w = what_here() + " attribute " + name;
   Id space = make(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate", w);
-  Id a = make(H5Acreate2(id_, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-              "H5Acreate2", w);
+  Id a =
+      make(H5Acreate2(id_, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "H5Acreate2", w);
   check(H5Awrite(a.get(), mem_type, value), "H5Awrite", w);
 }
 
@@ -277,9 +285,7 @@ void Loc::write_double(const std::string& name, double v) const {
   write_scalar(name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &v);
 }
 void Loc::write_int(const std::string& name, int v) const { write_scalar(name, H5T_STD_I32LE, H5T_NATIVE_INT, &v); }
-void Loc::write_long(const std::string& name, long v) const {
-  write_scalar(name, H5T_STD_I64LE, H5T_NATIVE_LONG, &v);
-}
+void Loc::write_long(const std::string& name, long v) const { write_scalar(name, H5T_STD_I64LE, H5T_NATIVE_LONG, &v); }
 
 Id Loc::create_group(const std::string& name, hid_t gcpl) const {
   return make(H5Gcreate2(id_, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), H5Gclose, "H5Gcreate2", what(name));
@@ -288,10 +294,10 @@ Id Loc::create_group(const std::string& name, hid_t gcpl) const {
 Id Loc::write_dataset(const std::string& name, hid_t file_type, hid_t mem_type, std::vector<hsize_t> dims,
                       const void* data) const {
   const std::string w = what(name);
-  Id space = make(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
-                  "H5Screate_simple", w);
-  Id d = make(H5Dcreate2(id_, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-              H5Dclose, "H5Dcreate2", w);
+  Id space =
+      make(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, "H5Screate_simple", w);
+  Id d = make(H5Dcreate2(id_, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
+              "H5Dcreate2", w);
   hsize_t total = 1;
   for (const hsize_t n : dims) total *= n;
   if (total > 0) check(H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "H5Dwrite", w);

@@ -127,9 +127,7 @@ class Loc {
   std::string child(const std::string& name) const { return (path_ == "/" ? "/" : path_ + "/") + name; }
   std::string what(const std::string& name) const { return child(name) + " in '" + *file_ + "'"; }
   std::string what_here() const { return path_ + " in '" + *file_ + "'"; }
-  std::string what_attr(const std::string& name) const {
-    return path_ + " attribute " + name + " in '" + *file_ + "'";
-  }
+  std::string what_attr(const std::string& name) const { return path_ + " attribute " + name + " in '" + *file_ + "'"; }
   /// The location of the object `id`, the child `name` of this one.
   Loc at(const Id& id, const std::string& name) const { return Loc(id.get(), child(name), *file_); }
 

@@ -145,8 +145,8 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     if (rec.status == "ok")
       one_of(r, "failure", rec.failure, {""});
     else
-      one_of(r, "failure", rec.failure, {"", kFailureReasons[0], kFailureReasons[1], kFailureReasons[2],
-                                         kFailureReasons[3], kFailureReasons[4]});
+      one_of(r, "failure", rec.failure,
+             {"", kFailureReasons[0], kFailureReasons[1], kFailureReasons[2], kFailureReasons[3], kFailureReasons[4]});
   }
   if (r.has_attr("end_limit"))
     rec.end_limit = one_of(r, "end_limit", r.read_string("end_limit"),
@@ -175,12 +175,16 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
   if (r.has_link("v_amp")) tr.v_amp = r.read_doubles1("v_amp");
   const std::size_t n = tr.t.size();
   if (r.has_link("v_amp") && tr.v_amp.size() != n) length_mismatch(r, "v_amp", tr.v_amp.size(), r, "t", n);
-  for (const auto& [col, v] : {std::pair<const char*, std::size_t>{"y", tr.y.size()}, {"y_meas", tr.y_meas.size()},
-                               {"r", tr.r.size()}, {"u", tr.u.size()}, {"mode", tr.mode.size()}})
+  for (const auto& [col, v] : {std::pair<const char*, std::size_t>{"y", tr.y.size()},
+                               {"y_meas", tr.y_meas.size()},
+                               {"r", tr.r.size()},
+                               {"u", tr.u.size()},
+                               {"mode", tr.mode.size()}})
     if (v != n) length_mismatch(r, col, v, r, "t", n);
   if (tr.command_unit == "V" && n > 0 && tr.v_amp.empty())
-    throw OutputError(r.what("v_amp") + " is missing: r is in V (an amplifier drive), which only stage_chain runs "
-                                        "have, and they record v_amp");
+    throw OutputError(r.what("v_amp") +
+                      " is missing: r is in V (an amplifier drive), which only stage_chain runs "
+                      "have, and they record v_amp");
   check_values(r, "t", tr.t, at_least(0));
   for (std::size_t k = 1; k < n; ++k)
     if (!(tr.t[k] >= tr.t[k - 1]))
@@ -218,8 +222,8 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     if (mu.size() != levels)
       throw OutputError(d.what("mu") + " has shape (" + std::to_string(mu.size()) + ")" + want_l);
     if (pd[0] != levels || pd[2] != dim)
-      throw OutputError(d.what("P") + " has shape " + shape(pd) + ", expected (L, n, n) with L = " +
-                        std::to_string(levels) + " from " + d.child("rho"));
+      throw OutputError(d.what("P") + " has shape " + shape(pd) +
+                        ", expected (L, n, n) with L = " + std::to_string(levels) + " from " + d.child("rho"));
     if (kd[0] != levels || kd[1] != dim) throw OutputError(d.what("K") + " has shape " + shape(kd) + want_ln);
     if (kpd[0] != levels || kpd[1] != dim)
       throw OutputError(d.what("K_physical") + " has shape " + shape(kpd) + want_ln);
@@ -253,16 +257,16 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
       throw OutputError(r.what("xe") + " is missing: the run has " + r.child("design") +
                         ", whose gains act on the state xe");
     if (tr.nxe != dim)
-      throw OutputError(r.what("xe") + " has " + std::to_string(tr.nxe) + " columns, " + r.child("design/P") +
-                        " is " + std::to_string(dim) + "x" + std::to_string(dim) + " (xe is the design state)");
+      throw OutputError(r.what("xe") + " has " + std::to_string(tr.nxe) + " columns, " + r.child("design/P") + " is " +
+                        std::to_string(dim) + "x" + std::to_string(dim) + " (xe is the design state)");
   }
   // The active level: 0 … L−1 of the design's L levels (−1 where none is active
   // yet); without a design, 0 (lq) or −1.
   const int top_level = rec.design.empty() ? 0 : static_cast<int>(rec.design.size()) - 1;
-  const std::string levels_are =
-      rec.design.empty() ? "-1 or 0 (the run has no " + r.child("design") + ")"
-                         : "a level in [-1, " + std::to_string(top_level) + "] (" + r.child("design") + " has " +
-                               std::to_string(rec.design.size()) + " levels)";
+  const std::string levels_are = rec.design.empty()
+                                     ? "-1 or 0 (the run has no " + r.child("design") + ")"
+                                     : "a level in [-1, " + std::to_string(top_level) + "] (" + r.child("design") +
+                                           " has " + std::to_string(rec.design.size()) + " levels)";
   check_ints(r, "mode", tr.mode, -1, top_level, levels_are);
 
   if (r.has_link("events")) {
@@ -299,8 +303,7 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     if (settled != 0 && settled != 1)
       throw OutputError(m.what_attr("settled") + " is " + std::to_string(settled) + ", expected 0 or 1");
     mt.settled = settled == 1;
-    if (mt.settled && n == 0)
-      throw OutputError(m.what_attr("settled") + " is 1, but the run has no samples");
+    if (mt.settled && n == 0) throw OutputError(m.what_attr("settled") + " is 1, but the run has no samples");
     const Range ts = mt.settled ? between(tr.t.front(), tr.t.back(), slack) : Range{0, 0, true, false};
     mt.settling_time_s = m.read_double("settling_time_s");
     if (!mt.settled && !std::isnan(mt.settling_time_s))
@@ -333,8 +336,8 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     }
     mt.switches = m.read_int("switches");
     if (mt.switches != static_cast<int>(rec.events.size()))
-      throw OutputError(m.what_attr("switches") + " is " + std::to_string(mt.switches) + ", but " +
-                        r.child("events") + " holds " + std::to_string(rec.events.size()) + " level switches");
+      throw OutputError(m.what_attr("switches") + " is " + std::to_string(mt.switches) + ", but " + r.child("events") +
+                        " holds " + std::to_string(rec.events.size()) + " level switches");
     if (m.has_attr("band_m"))
       mt.band_m = checked(m, "band_m", m.read_double("band_m"), or_nan(Range{0, kMaxMagnitude, false, true}));
   }
@@ -357,8 +360,7 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     for (const auto& [field, dst] : fields) {
       if (!s.has_attr(field)) continue;
       *dst = s.read_long(field);
-      if (*dst < 0)
-        throw OutputError(s.what_attr(field) + " is " + std::to_string(*dst) + ", expected a count >= 0");
+      if (*dst < 0) throw OutputError(s.what_attr(field) + " is " + std::to_string(*dst) + ", expected a count >= 0");
     }
   }
   return rec;
@@ -376,8 +378,8 @@ FrequencyCurve read_curve(const Loc& bode, const std::string& name, bool with_re
   out.phase_deg = c.read_doubles1("phase_deg");
   if (with_residual) out.residual = c.read_doubles1("residual");
   const std::size_t k = out.f_hz.size();
-  for (const auto& [col, v] : {std::pair<const char*, std::size_t>{"mag_db", out.mag_db.size()},
-                               {"phase_deg", out.phase_deg.size()}})
+  for (const auto& [col, v] :
+       {std::pair<const char*, std::size_t>{"mag_db", out.mag_db.size()}, {"phase_deg", out.phase_deg.size()}})
     if (v != k) length_mismatch(c, col, v, c, "f", k, "entries");
   if (with_residual && out.residual.size() != k)
     length_mismatch(c, "residual", out.residual.size(), c, "f", k, "entries");
@@ -385,8 +387,8 @@ FrequencyCurve read_curve(const Loc& bode, const std::string& name, bool with_re
   check_values(c, "f", out.f_hz, Range{0, kMaxMagnitude, false, true});
   for (std::size_t i = 1; i < k; ++i)
     if (!(out.f_hz[i] > out.f_hz[i - 1]))
-      throw OutputError(c.what("f") + " holds " + num(out.f_hz[i - 1]) + " then " + num(out.f_hz[i]) +
-                        " at index " + std::to_string(i) + ", expected increasing frequencies");
+      throw OutputError(c.what("f") + " holds " + num(out.f_hz[i - 1]) + " then " + num(out.f_hz[i]) + " at index " +
+                        std::to_string(i) + ", expected increasing frequencies");
   // 20 log10 |G| of a double |G|: from the smallest subnormal to the largest double.
   static const double kMinDb = 20 * std::log10(std::numeric_limits<double>::denorm_min());
   static const double kMaxDb = 20 * std::log10(std::numeric_limits<double>::max());
@@ -468,8 +470,9 @@ BodeRecord read_bode_hdf5(const std::filesystem::path& file) {
       throw OutputError(b.what("model1/f") + " differs from " + b.child("linearized/f") +
                         " (model (1) is evaluated on the frequencies of the linearised plant)");
   } else if (b.has_link("model1")) {
-    throw OutputError(b.what("model1") + " exists, but attribute reference is 'none' (model1 is written only "
-                                         "with reference 'plant1')");
+    throw OutputError(b.what("model1") +
+                      " exists, but attribute reference is 'none' (model1 is written only "
+                      "with reference 'plant1')");
   }
   // The numbers of docs/hdf5-format.md: (name, range, present when).
   struct Number {

@@ -53,8 +53,9 @@ void validate(std::size_t index, const RunRecord& run, const std::set<std::strin
   const std::size_t n = tr.t.size();
   const auto col = [&](const char* name, std::size_t size) {
     if (size != n)
-      bad_run(index, run, "trace column " + std::string(name) + " has " + std::to_string(size) +
-                              " rows but t has " + std::to_string(n));
+      bad_run(index, run,
+              "trace column " + std::string(name) + " has " + std::to_string(size) + " rows but t has " +
+                  std::to_string(n));
   };
   col("y", tr.y.size());
   col("y_meas", tr.y_meas.size());
@@ -65,19 +66,19 @@ void validate(std::size_t index, const RunRecord& run, const std::set<std::strin
     if (!(tr.t[k] >= tr.t[k - 1])) {
       std::ostringstream s;
       s.precision(17);
-      s << "trace time is not nondecreasing at row " << k << " (t = " << tr.t[k - 1] << " then " << tr.t[k]
-        << ")";
+      s << "trace time is not nondecreasing at row " << k << " (t = " << tr.t[k - 1] << " then " << tr.t[k] << ")";
       bad_run(index, run, s.str());
     }
   }
-  const auto state = [&](const char* name, std::size_t dim, std::size_t values, std::size_t names,
-                         std::size_t units) {
+  const auto state = [&](const char* name, std::size_t dim, std::size_t values, std::size_t names, std::size_t units) {
     if (values != n * dim)
-      bad_run(index, run, std::string(name) + " has " + std::to_string(values) + " values, expected N*" +
-                              name + "_dim = " + std::to_string(n) + "*" + std::to_string(dim));
+      bad_run(index, run,
+              std::string(name) + " has " + std::to_string(values) + " values, expected N*" + name +
+                  "_dim = " + std::to_string(n) + "*" + std::to_string(dim));
     if (names != dim || units != dim)
-      bad_run(index, run, std::string(name) + " has " + std::to_string(names) + " names and " +
-                              std::to_string(units) + " units for " + std::to_string(dim) + " columns");
+      bad_run(index, run,
+              std::string(name) + " has " + std::to_string(names) + " names and " + std::to_string(units) +
+                  " units for " + std::to_string(dim) + " columns");
   };
   state("x", tr.nx, tr.x.size(), tr.x_names.size(), tr.x_units.size());
   state("xe", tr.nxe, tr.xe.size(), tr.xe_names.size(), tr.xe_units.size());
@@ -292,8 +293,12 @@ void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
         size[f] = len;
         break;
       }
-      case SummaryField::kDouble: size[f] = sizeof(double); break;
-      case SummaryField::kInt: size[f] = sizeof(int); break;
+      case SummaryField::kDouble:
+        size[f] = sizeof(double);
+        break;
+      case SummaryField::kInt:
+        size[f] = sizeof(int);
+        break;
     }
     offset[f] = row_size;
     row_size += size[f];
@@ -323,9 +328,15 @@ void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
     for (std::size_t f = 0; f < kNumSummaryFields; ++f) {
       const SummaryValue& v = rows[k][f];
       switch (kSummaryFields[f].kind) {
-        case SummaryField::kString: std::memcpy(base + offset[f], v.s.data(), v.s.size()); break;
-        case SummaryField::kDouble: std::memcpy(base + offset[f], &v.d, sizeof v.d); break;
-        case SummaryField::kInt: std::memcpy(base + offset[f], &v.i, sizeof v.i); break;
+        case SummaryField::kString:
+          std::memcpy(base + offset[f], v.s.data(), v.s.size());
+          break;
+        case SummaryField::kDouble:
+          std::memcpy(base + offset[f], &v.d, sizeof v.d);
+          break;
+        case SummaryField::kInt:
+          std::memcpy(base + offset[f], &v.i, sizeof v.i);
+          break;
       }
     }
   }

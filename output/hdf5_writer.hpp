@@ -32,8 +32,7 @@ inline constexpr int kHdf5FormatVersion = 1;
 ///
 /// An empty info.created_utc is replaced by the current UTC time and an empty
 /// info.software_version by pztsim's version.
-void write_hdf5(const std::filesystem::path& file, const FileInfo& info,
-                const std::vector<RunRecord>& runs);
+void write_hdf5(const std::filesystem::path& file, const FileInfo& info, const std::vector<RunRecord>& runs);
 
 /// Writes a frequency response (pztsim bode) to `file`, atomically as write_hdf5:
 /// root attributes as there, and group /bode with attributes input, output,

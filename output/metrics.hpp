@@ -98,7 +98,7 @@ class OnlineMetrics {
   Limits lim_prev_;
   bool inside_prev_ = false;
 
-  double entry_t_ = 0;   ///< time of the last entry into the band (valid when inside_prev_)
+  double entry_t_ = 0;  ///< time of the last entry into the band (valid when inside_prev_)
   double max_dev_ = -std::numeric_limits<double>::infinity();  ///< max (y − s)·sgn(s)
   double iae_ = 0;
   double peak_u_ = NaN;

@@ -50,13 +50,13 @@ struct Trace {
   /// Level index i of the NSC; 0 for lq; -1 for controllers without levels.
   std::vector<int> mode;
 
-  std::size_t nx = 0;                            ///< plant state dimension
-  std::vector<std::string> x_names, x_units;     ///< one per state column
-  std::vector<double> x;                         ///< row-major N×nx plant state
+  std::size_t nx = 0;                         ///< plant state dimension
+  std::vector<std::string> x_names, x_units;  ///< one per state column
+  std::vector<double> x;                      ///< row-major N×nx plant state
 
-  std::size_t nxe = 0;                           ///< NSC extended state dimension (else 0)
-  std::vector<std::string> xe_names, xe_units;   ///< one per column
-  std::vector<double> xe;                        ///< row-major N×nxe
+  std::size_t nxe = 0;                          ///< NSC extended state dimension (else 0)
+  std::vector<std::string> xe_names, xe_units;  ///< one per column
+  std::vector<double> xe;                       ///< row-major N×nxe
 
   std::size_t size() const { return t.size(); }
 };
@@ -70,20 +70,20 @@ struct SwitchEvent {
 
 /// One level of the nested switching controller.
 struct LevelDesign {
-  double rho;                ///< over-saturation level ρ_i (dimensionless)
-  Eigen::MatrixXd P;         ///< Lyapunov matrix (n×n) of the level, x'Px ≤ μ² on X_i
-  Eigen::RowVectorXd K;      ///< gain for the normalised input u/ū_s (1/unit of each state)
+  double rho;                     ///< over-saturation level ρ_i (dimensionless)
+  Eigen::MatrixXd P;              ///< Lyapunov matrix (n×n) of the level, x'Px ≤ μ² on X_i
+  Eigen::RowVectorXd K;           ///< gain for the normalised input u/ū_s (1/unit of each state)
   Eigen::RowVectorXd K_physical;  ///< ū_s·K: gain in plant-input units (m per state unit)
-  double mu;                 ///< size μ_i of the level set (dimensionless)
+  double mu;                      ///< size μ_i of the level set (dimensionless)
 };
 
 /// Performance metrics of a step response (definitions in output/metrics.hpp).
 struct Metrics {
   double settling_time_s = NaN;  ///< s; NaN when not settled
   bool settled = false;
-  double overshoot = NaN;        ///< fraction of the step (0.1 = 10 %)
-  double iae = NaN;              ///< ∫|y − r| dt, m·s
-  double peak_abs_u = NaN;       ///< max |u|, m
+  double overshoot = NaN;   ///< fraction of the step (0.1 = 10 %)
+  double iae = NaN;         ///< ∫|y − r| dt, m·s
+  double peak_abs_u = NaN;  ///< max |u|, m
   /// Total time with any limit of the loop active, s (the union of the limits
   /// below: time on two limits at once counts once).
   double saturated_time_s = NaN;
@@ -93,8 +93,8 @@ struct Metrics {
   double saturated_dac_s = NaN;        ///< the DAC held at the end of its range (stage_chain)
   double saturated_amp_range_s = NaN;  ///< the amplifier at v_min or v_max (stage_chain)
   double saturated_amp_slew_s = NaN;   ///< the amplifier slew-rate (current) limit (stage_chain)
-  int switches = 0;              ///< number of level switches
-  double band_m = NaN;           ///< settling band δ used for settling_time_s, m
+  int switches = 0;                    ///< number of level switches
+  double band_m = NaN;                 ///< settling band δ used for settling_time_s, m
 };
 
 /// Why a run failed: the closed list of numerical and physical reasons a scenario
@@ -105,12 +105,12 @@ struct Metrics {
 ///   non_finite      a block produced NaN (or the state became non-finite)
 ///   internal        anything else: a pztsim bug, reported with its message
 inline constexpr const char* kFailureReasons[] = {"solver_error", "too_many_steps", "chattering", "non_finite",
-                                                   "internal"};
+                                                  "internal"};
 
 /// Counters reported by the ODE solver and the hybrid-event machinery.
 struct SolverStats {
-  long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0,
-       root_evals = 0, restarts = 0, guard_events = 0, clock_ticks = 0;
+  long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0, root_evals = 0, restarts = 0,
+       guard_events = 0, clock_ticks = 0;
 };
 
 /// Everything recorded about one run (one controller on one case).
@@ -131,13 +131,14 @@ struct RunRecord {
   std::string end_limit;
   Trace trace;
   std::vector<SwitchEvent> events;
-  std::vector<LevelDesign> design;     ///< empty for controllers other than nsc
+  std::vector<LevelDesign> design;  ///< empty for controllers other than nsc
   Metrics metrics;
   SolverStats stats;
   double wall_time_s = 0;
-  std::string solver;                  ///< "cvode" | "odeint"
+  std::string solver;  ///< "cvode" | "odeint"
   /// open_loop runs: the hysteresis loop of y against the drive over the last
-  /// period of the run (against v_amp for an amplifier drive, against r otherwise) (output/hysteresis.hpp), width / span; NaN otherwise.
+  /// period of the run (against v_amp for an amplifier drive, against r otherwise) (output/hysteresis.hpp), width /
+  /// span; NaN otherwise.
   double loop_width_ratio = NaN;
 };
 
@@ -151,7 +152,7 @@ struct FrequencyCurve {
 /// The frequency responses of `pztsim bode`.
 struct BodeRecord {
   std::string input, output, operating_point;
-  std::string reference = "none";  ///< bode.reference: none | plant1 (then model1 is filled)
+  std::string reference = "none";                       ///< bode.reference: none | plant1 (then model1 is filled)
   std::vector<std::pair<std::string, double>> numbers;  ///< scalar attributes (SI or dB/deg)
   FrequencyCurve linearized, sweep, model1;
 };

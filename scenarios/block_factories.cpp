@@ -275,8 +275,8 @@ void design_state_names(const Scenario& s, const ControllerSpec& c, const nsc::D
   const auto n = static_cast<std::size_t>(m.A.rows());
   names.clear();
   units.clear();
-  const bool companion = n == 2 && m.A(0, 0) == 0.0 && m.A(0, 1) == 1.0 && m.B(0) == 0.0 && m.C(0) == 1.0 &&
-                         m.C(1) == 0.0;
+  const bool companion =
+      n == 2 && m.A(0, 0) == 0.0 && m.A(0, 1) == 1.0 && m.B(0) == 0.0 && m.C(0) == 1.0 && m.C(1) == 0.0;
   if (companion) {
     names = {"position_error", "velocity_error"};
     units = {"m", "m/s"};
@@ -316,17 +316,20 @@ ObserverSetup observer_setup(const Scenario& s, const ControllerSpec& c) {
   const double noise = c.nsc.observer_noise_rms.value_or(chain ? s.plant.chain.sensor.sigma : 4.7e-9);
   if (oo.design == ObserverDesign::Kalman && !(noise > 0))
     throw ConfigIssue(cpath + ".observer.measurement_noise",
-                      cpath + ".observer.measurement_noise is not given and plant.sensor.noise = 0: the Kalman "
-                              "observer of controller '" + c.name + "' needs a measurement noise > 0; give "
-                              "observer.measurement_noise (e.g. \"1 nm\"), or use observer.design: luenberger");
+                      cpath +
+                          ".observer.measurement_noise is not given and plant.sensor.noise = 0: the Kalman "
+                          "observer of controller '" +
+                          c.name +
+                          "' needs a measurement noise > 0; give "
+                          "observer.measurement_noise (e.g. \"1 nm\"), or use observer.design: luenberger");
   oo.r = noise * noise;
   oo.omega_o = c.nsc.observer_omega;
   oo.zeta_o = c.nsc.observer_zeta;
   // The stage chain's DAC (added after the controller, one sample of delay) applies
   // the command read now over the coming interval; without a DAC the command read
   // now was applied over the interval that ends now.
-  oo.input_timing = chain ? StateObserverOptions::InputTiming::AppliedFromTick
-                          : StateObserverOptions::InputTiming::AppliedBeforeTick;
+  oo.input_timing =
+      chain ? StateObserverOptions::InputTiming::AppliedFromTick : StateObserverOptions::InputTiming::AppliedBeforeTick;
   return o;
 }
 
@@ -431,9 +434,10 @@ void build_state_feedback(ControllerLoop& loop) {
   if (c.nsc.state_source == "estimated") {
     if (n != 2)
       throw ConfigIssue(cpath + ".state_source",
-                        cpath + ".state_source = estimated needs a 2-state design model [position, velocity], "
-                                "but the design model of controller '" + c.name + "' has " + std::to_string(n) +
-                            " states; " + state_source_hint(n));
+                        cpath +
+                            ".state_source = estimated needs a 2-state design model [position, velocity], "
+                            "but the design model of controller '" +
+                            c.name + "' has " + std::to_string(n) + " states; " + state_source_hint(n));
     dg.add(std::make_shared<VelocityEstimator>("estimator", c.nsc.velocity_filter_hz, ts));
     state_from = "estimator.x";
   } else if (c.nsc.state_source == "observer") {
@@ -471,9 +475,11 @@ void build_state_feedback(ControllerLoop& loop) {
       else
         have += " has no state of the design model";
       throw ConfigIssue(cpath + ".state_source",
-                        cpath + ".state_source = exact needs the plant to hold the design model's state, but the "
-                                "design model of controller '" + c.name + "' has " + std::to_string(n) +
-                            " states and " + have + "; " + state_source_hint(n));
+                        cpath +
+                            ".state_source = exact needs the plant to hold the design model's state, but the "
+                            "design model of controller '" +
+                            c.name + "' has " + std::to_string(n) + " states and " + have + "; " +
+                            state_source_hint(n));
     }
   }
   const auto dot = state_from.find('.');
@@ -510,8 +516,10 @@ void build_pid_loop(ControllerLoop& loop, bool anti_windup) {
   if (wants_ydot) {
     if (!plant.has_ydot)
       throw ConfigIssue(cpath + ".anti_windup",
-                        cpath + ".anti_windup = clamping with timing: continuous needs the exact output "
-                                "derivative of the plant, which plant " + s.plant.type +
+                        cpath +
+                            ".anti_windup = clamping with timing: continuous needs the exact output "
+                            "derivative of the plant, which plant " +
+                            s.plant.type +
                             " does not give; use timing: sampled, or anti_windup: back_calculation or "
                             "conditional");
     dg.connect("plant", "ydot", "controller", "ydot");
@@ -533,8 +541,8 @@ void build_open_loop(ControllerLoop& loop) {
   Diagram& dg = loop.diagram();
   LoopLayout& lay = loop.layout();
   const bool amp = o.input == "amplifier";
-  dg.add(std::make_shared<Sine>("ref", SineParams{o.offset, o.amplitude, o.frequency, -std::numbers::pi / 2,
-                                                  amp ? "V" : "m"}));
+  dg.add(std::make_shared<Sine>(
+      "ref", SineParams{o.offset, o.amplitude, o.frequency, -std::numbers::pi / 2, amp ? "V" : "m"}));
   const PlantPorts& plant = loop.plant();
   dg.connect("ref", "y", plant.in_block, plant.in_port);
   loop.finish_open_loop();

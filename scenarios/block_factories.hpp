@@ -23,30 +23,30 @@ namespace pztsim::scenario {
 /// Where the signals a run records live in the context.
 struct LoopLayout {
   SignalRef y, y_meas, r, u, clipped, plant_x;
-  SignalRef v_amp{-1, 0};      ///< stage_chain: amplifier output (V)
+  SignalRef v_amp{-1, 0};          ///< stage_chain: amplifier output (V)
   std::string command_unit = "m";  ///< unit of r and u
-  double drive_period = 0;     ///< open_loop: period of the sine drive, s
+  double drive_period = 0;         ///< open_loop: period of the sine drive, s
   SignalRef level{-1, 0}, xe{-1, 0}, ctrl_clipped{-1, 0};
-  int mode_fixed = -1;  ///< mode written for controllers without levels
+  int mode_fixed = -1;                                               ///< mode written for controllers without levels
   int switch_count = -1, last_switch_t = -1, last_switch_from = -1;  ///< indices in Context::d
   std::vector<std::string> x_names, x_units, xe_names, xe_units;
   // The limits of the loop beyond the command clip (stage_chain only):
-  SignalRef dac_clipped{-1, 0};  ///< the DAC's "clipped" output (1 at the end of its range)
-  int amp_mode = -1;             ///< index in Context::d of the amplifier's mode (±1 slew, ±2 range)
+  SignalRef dac_clipped{-1, 0};         ///< the DAC's "clipped" output (1 at the end of its range)
+  int amp_mode = -1;                    ///< index in Context::d of the amplifier's mode (±1 slew, ±2 range)
   double amp_v_min = 0, amp_v_max = 0;  ///< V, the amplifier's range (for messages)
 };
 
 /// Where a plant, once added to a diagram, is fed and read ("block", "port"), and what
 /// it offers a controller.
 struct PlantPorts {
-  bool has_ydot = false;  ///< block "plant" has the exact output derivative "ydot"
-  int order = 0;          ///< states of the recorded state "x"
-  std::vector<std::string> names, units;                 ///< of the recorded state
-  std::string in_block = "plant", in_port = "u";         ///< the command u~ (m, or V at an amplifier input)
-  std::string y_block = "plant", y_port = "y";           ///< true position (m)
-  std::string meas_block = "plant", meas_port = "y";     ///< what a controller measures (m)
-  std::string x_block = "plant", x_port = "x";           ///< the recorded state
-  std::string amp_block;                                 ///< stage_chain: the amplifier
+  bool has_ydot = false;                              ///< block "plant" has the exact output derivative "ydot"
+  int order = 0;                                      ///< states of the recorded state "x"
+  std::vector<std::string> names, units;              ///< of the recorded state
+  std::string in_block = "plant", in_port = "u";      ///< the command u~ (m, or V at an amplifier input)
+  std::string y_block = "plant", y_port = "y";        ///< true position (m)
+  std::string meas_block = "plant", meas_port = "y";  ///< what a controller measures (m)
+  std::string x_block = "plant", x_port = "x";        ///< the recorded state
+  std::string amp_block;                              ///< stage_chain: the amplifier
 };
 
 /// Adds the blocks of the loop to `dg`, connects and finalizes it. For nsc/lq the

@@ -51,9 +51,7 @@ output::FrequencyCurve curve(const std::vector<double>& f, const std::vector<std
 }
 
 /// Model (1) as a continuous phase (a sum of arctangents, no wrapping), degrees.
-double model1_phase_deg(double w) {
-  return -to_deg(2 * std::atan(w * kPaperTau0) + 3 * std::atan(w * kPaperTau1));
-}
+double model1_phase_deg(double w) { return -to_deg(2 * std::atan(w * kPaperTau0) + 3 * std::atan(w * kPaperTau1)); }
 double model1_db(double w) {
   return -20 * std::log10((1 + std::pow(w * kPaperTau0, 2)) * std::pow(1 + std::pow(w * kPaperTau1, 2), 1.5));
 }
@@ -97,7 +95,7 @@ double dc_gain_db(const LinearModel& lin, double f_min, double peak_db, std::str
         prev = g;
       }
       if (!settled) {
-        note = ratio > 5   ? "no finite DC gain (a pole at s = 0)"
+        note = ratio > 5     ? "no finite DC gain (a pole at s = 0)"
                : ratio < 0.2 ? "DC gain 0 (a zero at s = 0)"
                              : "DC gain not resolved (|G| still changes below f_min * 1e-12)";
         return kNaN;
@@ -180,8 +178,8 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
   rec.output = ports.out_block + "." + ports.out_port + " (m)";
   rec.operating_point = "rest: all states 0 at t = 0, modes at their initial values";
   rec.reference = s.bode.reference;
-  rec.linearized = curve(f, g, "numerical linearisation (central differences) of the " + s.plant.type +
-                                   " plant at the operating point");
+  rec.linearized = curve(
+      f, g, "numerical linearisation (central differences) of the " + s.plant.type + " plant at the operating point");
   rec.linearized.description += ", " + std::to_string(lin.A.rows()) + " states";
 
   auto& sm = out.summary;
@@ -196,8 +194,7 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
       rec.model1.mag_db.push_back(model1_db(2 * kPi * fi));
       rec.model1.phase_deg.push_back(model1_phase_deg(2 * kPi * fi));
     }
-    rec.model1.description =
-        "the paper's plant (1): 1/((tau0 s + 1)^2 (tau1 s + 1)^3), tau0 = 0.8 ms, tau1 = 32 us";
+    rec.model1.description = "the paper's plant (1): 1/((tau0 s + 1)^2 (tau1 s + 1)^3), tau0 = 0.8 ms, tau1 = 32 us";
     // Continuous phase: shift the linearised curve by whole turns to start near (1).
     const double turns = std::round((rec.linearized.phase_deg.front() - rec.model1.phase_deg.front()) / 360.0);
     for (auto& p : rec.linearized.phase_deg) p -= 360.0 * turns;
@@ -205,8 +202,7 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
       const double ddb = std::abs(rec.linearized.mag_db[i] - rec.model1.mag_db[i]);
       const double ddeg = std::abs(rec.linearized.phase_deg[i] - rec.model1.phase_deg[i]);
       if (f[i] <= 2000.0 * (1 + 1e-12) && ddb > sm.max_db_vs_model1) sm.max_db_vs_model1 = ddb, sm.max_db_f = f[i];
-      if (f[i] <= 1000.0 * (1 + 1e-12) && ddeg > sm.max_deg_vs_model1)
-        sm.max_deg_vs_model1 = ddeg, sm.max_deg_f = f[i];
+      if (f[i] <= 1000.0 * (1 + 1e-12) && ddeg > sm.max_deg_vs_model1) sm.max_deg_vs_model1 = ddeg, sm.max_deg_f = f[i];
     }
   }
 
@@ -244,8 +240,8 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
     const double t2 =
         std::round((rec.sweep.phase_deg.front() - interp_log(f, rec.linearized.phase_deg, pts.front().f_hz)) / 360.0);
     for (auto& p : rec.sweep.phase_deg) p -= 360.0 * t2;
-    rec.sweep.description = "simulated sine sweep of the nonlinear plant, amplitude " +
-                            format_number(b.amplitude) + " m about 0, from rest";
+    rec.sweep.description = "simulated sine sweep of the nonlinear plant, amplitude " + format_number(b.amplitude) +
+                            " m about 0, from rest";
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const double fi = pts[i].f_hz;
       // Against the exact linearised response at the sweep frequency (not interpolated).

@@ -53,13 +53,13 @@ struct PlantFigures {
 
 /// Deviations summarised for the console and the file's attributes.
 struct BodeSummary {
-  std::string plant_type;                         ///< plant.type of the scenario
+  std::string plant_type;  ///< plant.type of the scenario
   PlantFigures plant;
-  bool reference_plant1 = false;                  ///< bode.reference: plant1; the model1 fields below only then
-  double max_db_vs_model1 = 0, max_db_f = 0;      ///< linearised vs (1), f_min … min(2 kHz, f_max)
-  double max_deg_vs_model1 = 0, max_deg_f = 0;    ///< linearised vs (1), f_min … min(1 kHz, f_max)
-  bool sweep = false;                             ///< bode.sweep; the sweep fields below only then
-  double max_db_sweep_vs_lin = 0, max_db_sweep_f = 0;    ///< sweep vs linearised, sweep points
+  bool reference_plant1 = false;                       ///< bode.reference: plant1; the model1 fields below only then
+  double max_db_vs_model1 = 0, max_db_f = 0;           ///< linearised vs (1), f_min … min(2 kHz, f_max)
+  double max_deg_vs_model1 = 0, max_deg_f = 0;         ///< linearised vs (1), f_min … min(1 kHz, f_max)
+  bool sweep = false;                                  ///< bode.sweep; the sweep fields below only then
+  double max_db_sweep_vs_lin = 0, max_db_sweep_f = 0;  ///< sweep vs linearised, sweep points
   double max_deg_sweep_vs_lin = 0, max_deg_sweep_f = 0;
   double max_sweep_residual = 0;
 };

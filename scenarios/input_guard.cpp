@@ -15,9 +15,9 @@ namespace pztsim::scenario::detail {
 void check_text(std::string_view text, const std::string& where) {
   const auto fail = [&](std::size_t offset, const std::string& what) {
     const auto [line, col] = line_col(text, offset);
-    throw ScenarioError(where, line, col,
-                        "not a text file: " + what + " at byte offset " + std::to_string(offset) +
-                            " (a scenario is UTF-8 YAML text)");
+    throw ScenarioError(
+        where, line, col,
+        "not a text file: " + what + " at byte offset " + std::to_string(offset) + " (a scenario is UTF-8 YAML text)");
   };
   const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
   for (std::size_t i = 0; i < text.size();) {
@@ -108,13 +108,17 @@ std::optional<std::size_t> prescan_depth(std::string_view text, int limit) {
       const char c = line[i];
       const bool next_blank = i + 1 >= line.size() || is_blank(line[i + 1]);
       if (quote == '"') {
-        if (c == '\\') ++i;
-        else if (c == '"') quote = 0;
+        if (c == '\\')
+          ++i;
+        else if (c == '"')
+          quote = 0;
         continue;
       }
       if (quote == '\'') {
-        if (c == '\'' && i + 1 < line.size() && line[i + 1] == '\'') ++i;
-        else if (c == '\'') quote = 0;
+        if (c == '\'' && i + 1 < line.size() && line[i + 1] == '\'')
+          ++i;
+        else if (c == '\'')
+          quote = 0;
         continue;
       }
       if (is_blank(c)) {
@@ -183,12 +187,13 @@ void TreeWalker::walk(const YAML::Node& n, const std::string& path, int depth) {
   if (depth > kMaxDepth) {
     std::string shown_path = path.empty() ? std::string("the top level") : path;
     if (shown_path.size() > 80) shown_path = shown_path.substr(0, 80) + "...";
-    rep_.fail(path, n.Mark(), "nesting deeper than " + std::to_string(kMaxDepth) + " levels at " + shown_path +
-                                  " (the limit is " + std::to_string(kMaxDepth) + ")");
+    rep_.fail(path, n.Mark(),
+              "nesting deeper than " + std::to_string(kMaxDepth) + " levels at " + shown_path + " (the limit is " +
+                  std::to_string(kMaxDepth) + ")");
   }
   if (++visits_ > kMaxNodeVisits)
-    rep_.fail(path, n.Mark(), "more than " + std::to_string(kMaxNodeVisits) +
-                                  " nodes counting aliases (a scenario is far smaller)");
+    rep_.fail(path, n.Mark(),
+              "more than " + std::to_string(kMaxNodeVisits) + " nodes counting aliases (a scenario is far smaller)");
   if (n.IsSequence()) {
     std::size_t i = 0;
     for (auto it = n.begin(); it != n.end(); ++it, ++i) walk(*it, path + "[" + std::to_string(i) + "]", depth + 1);
@@ -198,18 +203,20 @@ void TreeWalker::walk(const YAML::Node& n, const std::string& path, int depth) {
   for (auto it = n.begin(); it != n.end(); ++it) {
     const YAML::Node key = it->first;
     if (!key.IsScalar())
-      rep_.fail(path, key.Mark(), "a key in " + (path.empty() ? std::string("the top level") : path) +
-                                      " is " + node_kind(key) + "; keys must be plain strings");
+      rep_.fail(path, key.Mark(),
+                "a key in " + (path.empty() ? std::string("the top level") : path) + " is " + node_kind(key) +
+                    "; keys must be plain strings");
     const std::string& k = key.Scalar();
     const std::string child = path.empty() ? k : path + "." + k;
     if (k == "<<" && key.Tag() != "!")
-      rep_.fail(child, key.Mark(), "merge keys ('<<') are not supported (yaml-cpp would keep '<<' as a key): "
-                                   "write the keys out, or use --set");
+      rep_.fail(child, key.Mark(),
+                "merge keys ('<<') are not supported (yaml-cpp would keep '<<' as a key): "
+                "write the keys out, or use --set");
     const auto [slot, inserted] = first_line.emplace(k, key.Mark().line + 1);
     if (!inserted)
-      rep_.fail(child, key.Mark(), "duplicate key '" + k + "' " +
-                                       (path.empty() ? std::string("at the top level") : "in " + path) +
-                                       " (first at line " + std::to_string(slot->second) + ")");
+      rep_.fail(child, key.Mark(),
+                "duplicate key '" + k + "' " + (path.empty() ? std::string("at the top level") : "in " + path) +
+                    " (first at line " + std::to_string(slot->second) + ")");
     walk(it->second, child, depth + 1);
   }
 }
@@ -251,8 +258,8 @@ Parsed parse_yaml(const std::string& text, const std::string& where, bool option
       if (m.size() >= 2 && m[m.size() - 1].pos == m[m.size() - 2].pos) {
         const auto pos = static_cast<std::size_t>(m.back().pos);
         const char c = pos < text.size() ? text[pos] : '?';
-        throw malformed(m.back(), std::string("unexpected '") + c + "'" +
-                                      (c == ',' ? " (a ',' outside [ ] or { })" : ""));
+        throw malformed(m.back(),
+                        std::string("unexpected '") + c + "'" + (c == ',' ? " (a ',' outside [ ] or { })" : ""));
       }
     }
     Parsed p;
@@ -307,8 +314,9 @@ YAML::Node parse_document(const std::string& text, const std::string& where) {
                                      " YAML documents (separated by ---); a scenario is one document");
   YAML::Node root = parsed.root;
   if (root.IsNull())
-    throw at(root, "the document is null ('~' or empty): a scenario is a mapping with keys name, plant, "
-                   "controllers, cases");
+    throw at(root,
+             "the document is null ('~' or empty): a scenario is a mapping with keys name, plant, "
+             "controllers, cases");
   if (!root.IsMap())
     throw at(root, "the top level is " + node_kind(root) +
                        ": a scenario is a mapping with keys name, plant, controllers, cases");

@@ -146,8 +146,9 @@ std::string resolved_yaml(const Scenario& s) {
   Writer w;
   std::string source;
   for (char c : s.source_file) source += static_cast<unsigned char>(c) < 0x20 ? '?' : c;
-  w.out = "# Resolved scenario: every key that applies, with defaults. Numbers are SI\n"
-          "# (the unit is in the comment); it loads back to the same scenario.\n";
+  w.out =
+      "# Resolved scenario: every key that applies, with defaults. Numbers are SI\n"
+      "# (the unit is in the comment); it loads back to the same scenario.\n";
   if (!source.empty()) w.out += "# Source: " + source + "\n";
   visit(w, copy);
   return w.out;

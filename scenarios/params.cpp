@@ -54,8 +54,7 @@ std::string path_text(const std::vector<PathStep>& steps) {
   for (const auto& st : steps) {
     if (st.index)
       out += "[" + std::to_string(*st.index) + "]";
-    else
-      {
+    else {
       if (!out.empty()) out += '.';
       out += st.key;
     }
@@ -94,8 +93,7 @@ class Checker : public VisitorBase<Checker> {
     if (!x.empty() && !charset_allows(cs, x))
       fail(path_of(key) + " = \"" + x + "\" must match " + std::string(charset_rule(cs)));
   }
-  void choice(std::string_view key, std::string& x, Choices options,
-              std::string_view, Need = Need::optional) {
+  void choice(std::string_view key, std::string& x, Choices options, std::string_view, Need = Need::optional) {
     if (std::find(options.begin(), options.end(), x) == options.end()) {
       std::string valid;
       for (auto o : options) {
@@ -160,8 +158,7 @@ class Checker : public VisitorBase<Checker> {
 
 class PathAccess : public VisitorBase<PathAccess> {
  public:
-  PathAccess(std::string target, std::optional<double> new_value)
-      : target_(std::move(target)), new_value_(new_value) {}
+  PathAccess(std::string target, std::optional<double> new_value) : target_(std::move(target)), new_value_(new_value) {}
 
   bool found = false;
   double value = 0;
@@ -196,8 +193,7 @@ class PathAccess : public VisitorBase<PathAccess> {
   void text(std::string_view key, std::string&, Charset, std::string_view, Need = Need::optional) {
     other(key, "text");
   }
-  void choice(std::string_view key, std::string&, Choices, std::string_view,
-              Need = Need::optional) {
+  void choice(std::string_view key, std::string&, Choices, std::string_view, Need = Need::optional) {
     other(key, "a choice");
   }
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint& c, std::string_view) {
@@ -213,12 +209,12 @@ class PathAccess : public VisitorBase<PathAccess> {
         problem = "is text, not a number";
       }
   }
-  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
-              Need = Need::optional) {
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view, Need = Need::optional) {
     if (!x) return;
     other(key, "a matrix; give an entry such as " + element(path_of(key), 0, 0));
     for (Eigen::Index r = 0; r < x->rows(); ++r)
-      for (Eigen::Index c = 0; c < x->cols(); ++c) real(element(path_of(key), r, c), key, (*x)(r, c), Constraint::any());
+      for (Eigen::Index c = 0; c < x->cols(); ++c)
+        real(element(path_of(key), r, c), key, (*x)(r, c), Constraint::any());
   }
 
  private:
@@ -261,8 +257,7 @@ class Lister : public VisitorBase<Lister> {
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint&, std::string_view) {
     for (std::size_t i = 0; i < x.size(); ++i) reals.push_back(element(path_of(key), i));
   }
-  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
-              Need = Need::optional) {
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view, Need = Need::optional) {
     if (!x) return;
     for (Eigen::Index r = 0; r < x->rows(); ++r)
       for (Eigen::Index c = 0; c < x->cols(); ++c) reals.push_back(element(path_of(key), r, c));
@@ -287,10 +282,7 @@ class Flattener : public VisitorBase<Flattener> {
   void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional) {
     add(key, "\"" + x + "\"");
   }
-  void choice(std::string_view key, std::string& x, Choices, std::string_view,
-              Need = Need::optional) {
-    add(key, x);
-  }
+  void choice(std::string_view key, std::string& x, Choices, std::string_view, Need = Need::optional) { add(key, x); }
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint&, std::string_view) {
     std::string v = "[";
     for (double d : x) v += format_number(d) + ",";
@@ -301,8 +293,7 @@ class Flattener : public VisitorBase<Flattener> {
     for (const auto& t : x) v += std::to_string(t.size()) + ":" + t + ",";  // lengths keep it unambiguous
     add(key, v + "]");
   }
-  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
-              Need = Need::optional) {
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view, Need = Need::optional) {
     if (!x) {
       add(key, "~");
       return;
@@ -354,8 +345,8 @@ class Describer : public VisitorBase<Describer> {
 
   void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view doc,
               Need need = Need::optional) {
-    add(key, std::string(si_symbol(unit)), need == Need::required ? "(required)" : with_unit(x, unit),
-        c.describe(key), doc);
+    add(key, std::string(si_symbol(unit)), need == Need::required ? "(required)" : with_unit(x, unit), c.describe(key),
+        doc);
   }
   void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint& c,
                        std::string_view doc) {
@@ -369,11 +360,13 @@ class Describer : public VisitorBase<Describer> {
     add(key, "boolean", x ? "true" : "false", "", doc);
   }
   void text(std::string_view key, std::string& x, Charset cs, std::string_view doc, Need need = Need::optional) {
-    add(key, "text", need == Need::required ? "(required)" : x.empty() ? "\"\"" : "\"" + x + "\"",
+    add(key, "text",
+        need == Need::required ? "(required)"
+        : x.empty()            ? "\"\""
+                               : "\"" + x + "\"",
         cs == Charset::any ? "" : std::string(charset_rule(cs)), doc);
   }
-  void choice(std::string_view key, std::string& x, Choices options,
-              std::string_view doc, Need need = Need::optional) {
+  void choice(std::string_view key, std::string& x, Choices options, std::string_view doc, Need need = Need::optional) {
     const auto it = overrides_.find(path_of(key));
     if (it != overrides_.end()) x = it->second;
     std::string all;
@@ -438,9 +431,7 @@ std::vector<Row> explore(const std::map<std::string, std::string>& base, Keep ke
   std::deque<Overrides> queue{base};
   std::set<Overrides> done{base};
   const auto short_key = [](const std::string& path) { return path.substr(path.find_last_of('.') + 1); };
-  const auto explorable = [&](const std::string& path) {
-    return keep(path) && short_key(path) != "type";
-  };
+  const auto explorable = [&](const std::string& path) { return keep(path) && short_key(path) != "type"; };
   while (!queue.empty()) {
     const Overrides overrides = queue.front();
     queue.pop_front();
@@ -588,11 +579,12 @@ std::string describe_parameters() {
   };
   std::vector<Group> groups;
   const auto top = [](const std::string& p) { return !has_prefix(p, "plant.") && !has_prefix(p, "controllers[]."); };
-  groups.push_back({"Top level and sections", explore({{"plant.type", "model35"}, {"controllers[].type", "nsc"}}, top)});
+  groups.push_back(
+      {"Top level and sections", explore({{"plant.type", "model35"}, {"controllers[].type", "nsc"}}, top)});
   for (const std::string& t : plant_types())
-    groups.push_back({std::string("plant, type: ") + t,
-                      explore({{"plant.type", t}, {"controllers[].type", "nsc"}},
-                              [](const std::string& p) { return has_prefix(p, "plant."); })});
+    groups.push_back(
+        {std::string("plant, type: ") + t, explore({{"plant.type", t}, {"controllers[].type", "nsc"}},
+                                                   [](const std::string& p) { return has_prefix(p, "plant."); })});
   for (const std::string& t : controller_types())
     groups.push_back({std::string("controllers[], type: ") + t,
                       explore({{"plant.type", "model35"}, {"controllers[].type", t}},

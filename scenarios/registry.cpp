@@ -29,9 +29,8 @@ void open_loop_rules(KeyVisitor& v, const Scenario& s, const ControllerSpec& c, 
            " Hz): the hysteresis loop is measured over the last of at least two periods";
   });
   if (c.open_loop.input == "amplifier")
-    v.check(is_stage_chain(s.plant), "controllers[" + std::to_string(i) + "].input", [&] {
-      return "= amplifier needs plant.type stage_chain (plant.type is " + s.plant.type + ")";
-    });
+    v.check(is_stage_chain(s.plant), "controllers[" + std::to_string(i) + "].input",
+            [&] { return "= amplifier needs plant.type stage_chain (plant.type is " + s.plant.type + ")"; });
 }
 
 // ---------------------------------------------------------------------------------
@@ -126,8 +125,8 @@ class Registry {
   const std::vector<Row>& rows() const { return rows_; }
 
   const Row* find(std::string_view name) const {
-    const auto it = std::lower_bound(rows_.begin(), rows_.end(), name,
-                                     [](const Row& r, std::string_view n) { return r.name < n; });
+    const auto it =
+        std::lower_bound(rows_.begin(), rows_.end(), name, [](const Row& r, std::string_view n) { return r.name < n; });
     return it != rows_.end() && it->name == name ? &*it : nullptr;
   }
 

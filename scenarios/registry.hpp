@@ -131,8 +131,7 @@ bool is_stage_chain(const PlantSpec& p);
 /// command input itself and calls finish_open_loop().
 class ControllerLoop {
  public:
-  ControllerLoop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg,
-                 output::RunRecord& rec);
+  ControllerLoop(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, Diagram& dg, output::RunRecord& rec);
 
   const Scenario& scenario() const { return s_; }
   const ControllerSpec& controller() const { return c_; }

@@ -10,12 +10,12 @@
 #include "core/diagram.hpp"
 #include "core/error.hpp"
 #include "core/simulator.hpp"
+#include "core/text.hpp"
 #include "models/paper_plants.hpp"
 #include "models/reference.hpp"
 #include "models/saturation.hpp"
 #include "models/state_space.hpp"
 #include "models/transfer_function.hpp"
-#include "core/text.hpp"
 #include "output/hysteresis.hpp"
 #include "output/metrics.hpp"
 #include "scenarios/block_factories.hpp"
@@ -86,8 +86,7 @@ namespace {
 /// Records traces, switch events and online metrics at every sample.
 class RunObserver : public Observer {
  public:
-  RunObserver(const Diagram& dg, const LoopLayout& lay, output::RunRecord& rec, double step,
-              double band, bool keep)
+  RunObserver(const Diagram& dg, const LoopLayout& lay, output::RunRecord& rec, double step, double band, bool keep)
       : lay_(lay), rec_(rec), metrics_(step, band, present_limits(lay)), keep_(keep) {
     (void)dg;
   }
@@ -205,18 +204,21 @@ std::vector<std::string> plausibility_warnings(const Scenario& s, const Controll
     for (const auto& mode : ch.flexure.modes) g += mode.gain;
     const double travel = ch.pzt.d * std::max(std::abs(ch.amplifier.v_min), std::abs(ch.amplifier.v_max)) * std::abs(g);
     if (s.plant.u_bar > 10 * travel)
-      w.push_back("plant.u_bar = " + format_value(s.plant.u_bar) + " m is more than ten times the stage's reachable "
-                  "travel (at most d max|v| = " + um(travel) + "): the command clip never acts; is the unit right "
+      w.push_back("plant.u_bar = " + format_value(s.plant.u_bar) +
+                  " m is more than ten times the stage's reachable "
+                  "travel (at most d max|v| = " +
+                  um(travel) +
+                  "): the command clip never acts; is the unit right "
                   "(e.g. \"12.5 um\")?");
   } else if (s.plant.u_bar > 1e-2) {
-    w.push_back("plant.u_bar = " + format_value(s.plant.u_bar) + " m is more than 1 cm, far beyond the travel of a "
+    w.push_back("plant.u_bar = " + format_value(s.plant.u_bar) +
+                " m is more than 1 cm, far beyond the travel of a "
                 "nanopositioning stage: is the unit right (a bare number is in metres; e.g. \"12.5 um\")?");
   }
   return w;
 }
 
-output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const CaseSpec& k,
-                          const RunOptions& options) {
+output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, const RunOptions& options) {
   output::RunRecord rec;
   rec.id = run_id(c, k);
   rec.controller = c.name;
@@ -250,9 +252,9 @@ output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const Case
       rec.metrics.overshoot = output::NaN;
       if (lay.command_unit != "m") rec.metrics.iae = rec.metrics.peak_abs_u = output::NaN;
     }
-    rec.stats = {res.stats.steps,        res.stats.rhs_evals,   res.stats.jac_evals,
+    rec.stats = {res.stats.steps,           res.stats.rhs_evals,        res.stats.jac_evals,
                  res.stats.nonlinear_iters, res.stats.error_test_fails, res.stats.root_evals,
-                 res.stats.restarts,     res.stats.guard_events, res.stats.clock_ticks};
+                 res.stats.restarts,        res.stats.guard_events,     res.stats.clock_ticks};
     if (lay.drive_period > 0 && options.keep_traces) {
       if (s.duration < 2 * lay.drive_period)
         throw SimulationError("controller '" + c.name + "': the run lasts " + format_value(s.duration) +
@@ -260,7 +262,8 @@ output::RunRecord run_one(const Scenario& s, const ControllerSpec& c, const Case
                               " s): the loop is measured over the last period");
       std::vector<double> xs, ys;
       for (std::size_t i = 0; i < tr.t.size(); ++i)
-        if (tr.t[i] >= s.duration - lay.drive_period * (1 + 1e-12)) xs.push_back(lay.command_unit == "V" ? tr.v_amp[i] : tr.r[i]), ys.push_back(tr.y[i]);
+        if (tr.t[i] >= s.duration - lay.drive_period * (1 + 1e-12))
+          xs.push_back(lay.command_unit == "V" ? tr.v_amp[i] : tr.r[i]), ys.push_back(tr.y[i]);
       rec.loop_width_ratio = output::loop_width(xs, ys).ratio;
     }
     for (const auto& w : res.warnings) rec.warnings.push_back(w);

@@ -119,11 +119,16 @@ inline bool charset_allows(Charset c, std::string_view s) {
 
 inline std::string_view charset_rule(Charset c) {
   switch (c) {
-    case Charset::any: return "any text";
-    case Charset::nonempty: return "non-empty text";
-    case Charset::identifier: return "[A-Za-z0-9_]+";
-    case Charset::name: return "[A-Za-z0-9_-]+";
-    case Charset::label: return "[A-Za-z0-9_.+-]+";
+    case Charset::any:
+      return "any text";
+    case Charset::nonempty:
+      return "non-empty text";
+    case Charset::identifier:
+      return "[A-Za-z0-9_]+";
+    case Charset::name:
+      return "[A-Za-z0-9_-]+";
+    case Charset::label:
+      return "[A-Za-z0-9_.+-]+";
   }
   return "";
 }
@@ -308,9 +313,9 @@ inline constexpr EnumNames<ObserverDesign, 2> kObserverDesignNames{{ObserverDesi
 ///   ẋ = A x + [0; b̃] σ(ũ),  A = [0 1; a1 a2],  y = [1 0] x,  state [m, m/s],
 /// or a general n-th order model ẋ = A x + B σ(ũ), y = C x (A n×n, B n×1, C 1×n).
 struct DesignModelSpec {
-  double a1 = -1.1109e6;    ///< 1/s^2
-  double a2 = -1.9227e3;    ///< 1/s
-  double b_tilde = 1.1409e6;  ///< 1/s^2, > 0
+  double a1 = -1.1109e6;                   ///< 1/s^2
+  double a2 = -1.9227e3;                   ///< 1/s
+  double b_tilde = 1.1409e6;               ///< 1/s^2, > 0
   std::optional<Eigen::MatrixXd> A, B, C;  ///< all three or none
   /// fit: plant — a1, a2, b_tilde fitted to the scenario's plant, linearised at rest
   /// (controllers/model_fit.hpp: DC gain matched, relative error minimised over
@@ -326,17 +331,17 @@ struct DesignModelSpec {
 /// log_law_elements) of rate_per_decade over [t_min, t_max].
 struct CreepSpec {
   bool enabled = false;
-  double rate_per_decade = 0.015;  ///< 1, > 0 (0.015 = 1.5 % per decade)
+  double rate_per_decade = 0.015;     ///< 1, > 0 (0.015 = 1.5 % per decade)
   double t_min = 0.1, t_max = 100.0;  ///< s, 0 < t_min < t_max
-  int per_decade = 2;  ///< Kelvin–Voigt elements per decade, >= 1
+  int per_decade = 2;                 ///< Kelvin–Voigt elements per decade, >= 1
 };
 
 /// The DSP's DAC between the outer controller and the inner loop (models/dsp.hpp),
 /// in metres of position command; its rate is sampling.rate.
 struct DacSpec {
-  int bits = 16;  ///< 1 … 32
+  int bits = 16;                     ///< 1 … 32
   double min = -15e-6, max = 15e-6;  ///< m, min < max
-  int delay_samples = 1;  ///< computation delay, whole samples, 0 … 64
+  int delay_samples = 1;             ///< computation delay, whole samples, 0 … 64
 };
 
 /// The inner loop of the stage chain (controllers/precompensator.hpp).
@@ -349,8 +354,8 @@ struct DacSpec {
 struct InnerLoopSpec {
   std::string type = "integral_notch";  ///< integral_notch | integral_irc | none
   PrecompensatorParams pre;
-  std::optional<double> k_p_hat;  ///< m/V; default gain · d · (1 − alpha) (see visit)
-  double irc_d_f = 2.0;           ///< integral_irc: IRC feedthrough factor D_f, > 1
+  std::optional<double> k_p_hat;     ///< m/V; default gain · d · (1 − alpha) (see visit)
+  double irc_d_f = 2.0;              ///< integral_irc: IRC feedthrough factor D_f, > 1
   std::string feedforward = "none";  ///< none | inverse_bouc_wen
 };
 
@@ -376,15 +381,15 @@ struct StageChainSpec {
 struct PlantSpec {
   std::string type = "model35";
   DesignModelSpec model35;
-  double tau0 = 8.0e-4, tau1 = 3.2e-5;  ///< s, > 0
+  double tau0 = 8.0e-4, tau1 = 3.2e-5;        ///< s, > 0
   std::optional<Eigen::MatrixXd> A, B, C, D;  ///< D optional (default 0)
   /// state_space: the name and unit of each state, when declared (n entries each).
   std::vector<std::string> state_names, state_units;
   std::vector<double> num, den, zeros, poles;  ///< zeros/poles real, in rad/s
   std::optional<double> gain;
-  StageChainSpec chain;  ///< type stage_chain
+  StageChainSpec chain;    ///< type stage_chain
   double u_bar = 12.5e-6;  ///< m, > 0
-  TypeParams params;     ///< the parameters of a type added at run time (scenarios/registry.hpp)
+  TypeParams params;       ///< the parameters of a type added at run time (scenarios/registry.hpp)
 };
 
 /// Parameters of the `nsc` and `lq` controllers (the `lq` baseline is the level-0
@@ -406,25 +411,25 @@ struct NscSpec {
   double velocity_filter_hz = 2000;           ///< Hz (not angular), > 0; state_source estimated only
   /// state_source observer (controllers/state_observer.hpp), sampled timing only:
   ObserverDesign observer_design = ObserverDesign::Kalman;  ///< kalman | luenberger (kObserverDesignNames)
-  double observer_process_rms = 10e-9;        ///< m, >= 0: rms of the input disturbance (Kalman q = rms²)
-  std::optional<double> observer_noise_rms;   ///< m, > 0: measurement noise (Kalman r = rms²); default the sensor's
+  double observer_process_rms = 10e-9;       ///< m, >= 0: rms of the input disturbance (Kalman q = rms²)
+  std::optional<double> observer_noise_rms;  ///< m, > 0: measurement noise (Kalman r = rms²); default the sensor's
   double observer_omega = 2 * std::numbers::pi * 1000;  ///< rad/s, > 0 (Luenberger)
-  double observer_zeta = 0.7;                 ///< > 0 (Luenberger)
-  NscSwitching switching = NscSwitching::LatchInward;  ///< nsc only: latch_inward | hysteresis (kNscSwitchingNames)
-  double hysteresis = 0.01;                   ///< nsc only, switching hysteresis only, (0, 1)
+  double observer_zeta = 0.7;                           ///< > 0 (Luenberger)
+  NscSwitching switching = NscSwitching::LatchInward;   ///< nsc only: latch_inward | hysteresis (kNscSwitchingNames)
+  double hysteresis = 0.01;                             ///< nsc only, switching hysteresis only, (0, 1)
 };
 
 /// Parameters of the `pid` and `pid_aw` controllers:
 ///   u = (kp + ki/s + kd s/(tf s + 1)) e,  e = r − y_meas.
 struct PidSpec {
-  double kp = 0;   ///< 1 (m/m), >= 0
-  double ki = 0;   ///< 1/s, >= 0 (> 0 for pid_aw)
-  double kd = 0;   ///< s, >= 0
-  double tf = 0;   ///< s, >= 0, > 0 when kd > 0
+  double kp = 0;                             ///< 1 (m/m), >= 0
+  double ki = 0;                             ///< 1/s, >= 0 (> 0 for pid_aw)
+  double kd = 0;                             ///< s, >= 0
+  double tf = 0;                             ///< s, >= 0, > 0 when kd > 0
   PidTiming timing = PidTiming::Continuous;  ///< continuous | sampled (kPidTimingNames)
   /// pid_aw only: back_calculation | conditional | clamping (kAntiWindupNames)
   AntiWindup anti_windup = AntiWindup::BackCalculation;
-  double tt = 0;   ///< s, pid_aw back_calculation only, >= 0; 0 = automatic, see tracking_time()
+  double tt = 0;  ///< s, pid_aw back_calculation only, >= 0; 0 = automatic, see tracking_time()
 };
 
 /// The back-calculation tracking time constant T_t actually used: tt when tt > 0,
@@ -451,10 +456,10 @@ struct OpenLoopSpec {
 };
 
 struct ControllerSpec {
-  std::string name;  ///< unique, [A-Za-z0-9_]+
-  std::string type;  ///< a name of the controller registry: nsc | lq | pid | pid_aw | open_loop | added types
-  NscSpec nsc;       ///< used by nsc and lq
-  PidSpec pid;       ///< used by pid and pid_aw
+  std::string name;        ///< unique, [A-Za-z0-9_]+
+  std::string type;        ///< a name of the controller registry: nsc | lq | pid | pid_aw | open_loop | added types
+  NscSpec nsc;             ///< used by nsc and lq
+  PidSpec pid;             ///< used by pid and pid_aw
   OpenLoopSpec open_loop;  ///< used by open_loop
   TypeParams params;       ///< the parameters of a type added at run time (scenarios/registry.hpp)
 };
@@ -474,17 +479,17 @@ inline std::string default_case_name(double step) {
 
 /// What to do when a guard fires more than max_events times within `window`.
 struct ChatterSpec {
-  int max_events = 100;        ///< >= 1
-  double window = 1e-6;        ///< s, > 0
+  int max_events = 100;                         ///< >= 1
+  double window = 1e-6;                         ///< s, > 0
   ChatterPolicy policy = ChatterPolicy::Error;  ///< error | latch (kChatterPolicyNames)
 };
 
 struct SolverSpec {
   SolverMethod type = SolverMethod::cvode;  ///< cvode | odeint (kSolverMethodNames)
-  double rtol = 1e-9;          ///< [1e-14, 1e-2]
-  double atol_scale = 1e-9;    ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
-  double max_step = 0;         ///< s, >= 0 (0: no limit)
-  long max_steps = 1000000;    ///< >= 1
+  double rtol = 1e-9;                       ///< [1e-14, 1e-2]
+  double atol_scale = 1e-9;                 ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
+  double max_step = 0;                      ///< s, >= 0 (0: no limit)
+  long max_steps = 1000000;                 ///< >= 1
   ChatterSpec chatter;
 };
 
@@ -501,16 +506,16 @@ struct BodeSpec {
   double f_min = 1.0, f_max = 5000.0;  ///< Hz, 0 < f_min < f_max
   int points = 200;                    ///< >= 2
   bool sweep = true;
-  int sweep_points = 25;               ///< >= 1
-  double sweep_f_max = 2000.0;         ///< Hz, f_min <= sweep_f_max <= f_max
-  double amplitude = 100e-9;           ///< m, > 0: sine amplitude of the sweep
-  int settle_periods = 3;              ///< >= 1
-  double settle_time = 20e-3;          ///< s, >= 0: settle at least this long
-  int measure_periods = 3;             ///< >= 1
-  int samples_per_period = 64;         ///< >= 8
+  int sweep_points = 25;        ///< >= 1
+  double sweep_f_max = 2000.0;  ///< Hz, f_min <= sweep_f_max <= f_max
+  double amplitude = 100e-9;    ///< m, > 0: sine amplitude of the sweep
+  int settle_periods = 3;       ///< >= 1
+  double settle_time = 20e-3;   ///< s, >= 0: settle at least this long
+  int measure_periods = 3;      ///< >= 1
+  int samples_per_period = 64;  ///< >= 8
   /// A reference response drawn and compared beside the plant's: none, or the
   /// paper's plant (1) with tau0 = 0.8 ms, tau1 = 32 us (Fig. 2).
-  std::string reference = "none";      ///< none | plant1
+  std::string reference = "none";  ///< none | plant1
 };
 
 struct Scenario {
@@ -519,16 +524,16 @@ struct Scenario {
   PlantSpec plant;
   std::vector<ControllerSpec> controllers;  ///< >= 1
   std::vector<CaseSpec> cases;              ///< >= 1
-  double duration = 10e-3;     ///< s, > 0
-  double sample_rate = 20e3;   ///< key sampling.rate, Hz, > 0 (used by timing: sampled)
+  double duration = 10e-3;                  ///< s, > 0
+  double sample_rate = 20e3;                ///< key sampling.rate, Hz, > 0 (used by timing: sampled)
   SolverSpec solver;
   OutputSpec output;
   double settle_band = 30e-9;  ///< key metrics.settle_band, m, > 0
   std::string baseline;        ///< key comparison.baseline; default: the first controller
   std::uint64_t seed = 0;
-  BodeSpec bode;               ///< key bode: used by `pztsim bode` only
+  BodeSpec bode;  ///< key bode: used by `pztsim bode` only
   // filled by the loader:
-  std::string source_file;     ///< the path as given (not a YAML key)
+  std::string source_file;  ///< the path as given (not a YAML key)
 };
 
 // ---------------------------------------------------------------------------------
@@ -582,8 +587,7 @@ void check_state_space_shapes(V& v, const std::optional<Eigen::MatrixXd>& A, con
 /// design model): each list empty (not declared) or of n entries.
 template <class V>
 void visit_state_labels(V& v, std::vector<std::string>& names, std::vector<std::string>& units, Eigen::Index n) {
-  v.texts("state_names", names, Charset::identifier,
-          "name of each state, in order (n entries); default x1 ... xn");
+  v.texts("state_names", names, Charset::identifier, "name of each state, in order (n entries); default x1 ... xn");
   v.texts("state_units", units, Charset::nonempty,
           "unit of each state, in order (n entries), e.g. [m, m/s, A]; default unknown");
   for (const auto& [key, list] : {std::pair{"state_names", &names}, std::pair{"state_units", &units}})
@@ -625,13 +629,17 @@ void visit(V& v, DesignModelSpec& s) {
   if (s.fit == "plant") {
     v.number("fit_f_min", s.fit_f_min, Unit::Frequency, Constraint::positive(), "lowest fitted frequency (Hz)");
     v.number("fit_f_max", s.fit_f_max, Unit::Frequency, Constraint::positive(), "highest fitted frequency (Hz)");
-    v.check_pair(s.fit_f_min < s.fit_f_max, "fit_f_max", [&] {
-      return "= " + format_number(s.fit_f_max) + " Hz violates fit_f_max > fit_f_min = " +
-             format_number(s.fit_f_min) + " Hz";
-    }, "fit_f_min", [&] {
-      return "= " + format_number(s.fit_f_min) + " Hz violates fit_f_min < fit_f_max = " +
-             format_number(s.fit_f_max) + " Hz";
-    });
+    v.check_pair(
+        s.fit_f_min < s.fit_f_max, "fit_f_max",
+        [&] {
+          return "= " + format_number(s.fit_f_max) +
+                 " Hz violates fit_f_max > fit_f_min = " + format_number(s.fit_f_min) + " Hz";
+        },
+        "fit_f_min",
+        [&] {
+          return "= " + format_number(s.fit_f_min) +
+                 " Hz violates fit_f_min < fit_f_max = " + format_number(s.fit_f_max) + " Hz";
+        });
     for (const char* k : {"A", "B", "C", "a1", "a2", "b_tilde"})
       v.excluded(k, "fit: plant computes the design model from the plant");
     return;
@@ -666,121 +674,173 @@ void visit(V& v, FlexureMode& m) {
 
 template <class V>
 void visit(V& v, StageChainSpec& c) {
-  v.section("amplifier", [&] {
-    auto& a = c.amplifier;
-    v.number("gain", a.gain, Unit::Dimensionless, Constraint::positive(), "voltage gain (V/V)");
-    v.number("bandwidth", a.f_bw, Unit::Frequency, Constraint::positive(), "first-order small-signal bandwidth (Hz)");
-    v.number("current_limit", a.i_max, Unit::Current, Constraint::positive(), "output current limit I_max");
-    v.number("capacitance", a.c_p, Unit::Capacitance, Constraint::positive(),
-             "PZT capacitance C_p; slew limit I_max / C_p");
-    v.number("v_min", a.v_min, Unit::Voltage, Constraint::any(), "lower output limit");
-    v.number("v_max", a.v_max, Unit::Voltage, Constraint::any(), "upper output limit");
-    v.check_pair(a.v_min < a.v_max, "v_max", [&] {
-      return "= " + format_number(a.v_max) + " V violates v_max > v_min = " + format_number(a.v_min) + " V";
-    }, "v_min", [&] {
-      return "= " + format_number(a.v_min) + " V violates v_min < v_max = " + format_number(a.v_max) + " V";
-    });
-  }, "the PZT drive amplifier");
-  v.section("pzt", [&] {
-    auto& z = c.pzt;
-    v.number("d", z.d, Unit::LengthPerVoltage, Constraint::positive(), "piezoelectric gain (stroke per volt)");
-    v.number("alpha", z.alpha, Unit::Dimensionless, Constraint::positive(), "Bouc-Wen hysteresis gain alpha");
-    v.number("beta", z.beta, Unit::InverseVoltage, Constraint::any(), "Bouc-Wen loop shape beta (1/V for n = 1)");
-    v.number("gamma", z.gamma, Unit::InverseVoltage, Constraint::any(), "Bouc-Wen loop shape gamma (1/V for n = 1)");
-    v.number("n", z.n, Unit::Dimensionless, Constraint::at_least(1), "Bouc-Wen smoothness exponent");
-    v.check_pair(z.beta + z.gamma > 0, "beta", [&] {
-      return "= " + format_number(z.beta) + " 1/V violates beta + gamma > 0 (gamma = " + format_number(z.gamma) +
-             " 1/V)";
-    }, "gamma", [&] {
-      return "= " + format_number(z.gamma) + " 1/V violates beta + gamma > 0 (beta = " + format_number(z.beta) +
-             " 1/V)";
-    });
-    v.check_pair(z.beta >= std::abs(z.gamma), "beta", [&] {
-      return "= " + format_number(z.beta) + " 1/V violates beta >= |gamma| = " + format_number(std::abs(z.gamma)) +
-             " 1/V (a bounded, passive loop)";
-    }, "gamma", [&] {
-      return "= " + format_number(z.gamma) + " 1/V violates |gamma| <= beta = " + format_number(z.beta) +
-             " 1/V (a bounded, passive loop)";
-    });
-  }, "the PZT actuator: Bouc-Wen hysteresis x_p = d V - h");
-  v.section("creep", [&] {
-    auto& k = c.creep;
-    v.boolean("enabled", k.enabled, "add the creep operator between the PZT and the flexure");
-    v.number("rate_per_decade", k.rate_per_decade, Unit::Dimensionless, Constraint::positive(),
-             "creep per decade of time (0.015 = 1.5 %)");
-    v.number("t_min", k.t_min, Unit::Time, Constraint::positive(), "start of the fitted time span");
-    v.number("t_max", k.t_max, Unit::Time, Constraint::positive(), "end of the fitted time span");
-    v.integer("per_decade", k.per_decade, Constraint::at_least(1), "Kelvin-Voigt elements per decade");
-    v.check_pair(k.t_min < k.t_max, "t_max", [&] {
-      return "= " + format_number(k.t_max) + " s violates t_max > t_min = " + format_number(k.t_min) + " s";
-    }, "t_min", [&] {
-      return "= " + format_number(k.t_min) + " s violates t_min < t_max = " + format_number(k.t_max) + " s";
-    });
-  }, "optional linear creep (Kelvin-Voigt elements fitted to the log law)");
-  v.section("flexure", [&] {
-    v.list("modes", c.flexure.modes, ListRule{1, nullptr}, "resonance modes {frequency, damping, gain} (>= 1)");
-  }, "the flexure mechanics: a modal sum");
-  v.section("sensor", [&] {
-    auto& n = c.sensor;
-    v.number("bandwidth", n.f_s, Unit::Frequency, Constraint::positive(), "first-order sensor bandwidth (Hz)");
-    v.number("noise", n.sigma, Unit::Length, Constraint::non_negative(),
-             "white noise standard deviation per ADC sample");
-    v.integer("adc_bits", n.bits, Constraint::closed(1, 32), "ADC resolution");
-    v.number("adc_min", n.range_min, Unit::Length, Constraint::any(), "ADC range, lower end");
-    v.number("adc_max", n.range_max, Unit::Length, Constraint::any(), "ADC range, upper end");
-    v.check_pair(n.range_min < n.range_max, "adc_max", [&] {
-      return "= " + format_number(n.range_max) + " m violates adc_max > adc_min = " + format_number(n.range_min) + " m";
-    }, "adc_min", [&] {
-      return "= " + format_number(n.range_min) + " m violates adc_min < adc_max = " + format_number(n.range_max) + " m";
-    });
-    v.integer("delay_samples", n.delay_samples, Constraint::closed(0, 64), "transport delay in whole ADC samples");
-  }, "the capacitive sensor and its ADC (sampled at sampling.rate)");
-  v.section("dac", [&] {
-    auto& d = c.dac;
-    v.integer("bits", d.bits, Constraint::closed(1, 32), "DAC resolution");
-    v.number("min", d.min, Unit::Length, Constraint::any(), "DAC range (position command), lower end");
-    v.number("max", d.max, Unit::Length, Constraint::any(), "DAC range, upper end");
-    v.check_pair(d.min < d.max, "max", [&] {
-      return "= " + format_number(d.max) + " m violates max > min = " + format_number(d.min) + " m";
-    }, "min", [&] {
-      return "= " + format_number(d.min) + " m violates min < max = " + format_number(d.max) + " m";
-    });
-    v.integer("delay_samples", d.delay_samples, Constraint::closed(0, 64), "computation delay in whole samples");
-  }, "the DSP's DAC from the outer controller to the inner loop (at sampling.rate)");
-  v.section("inner_loop", [&] {
-    auto& l = c.inner_loop;
-    v.choice("type", l.type, {"integral_notch", "integral_irc", "none"},
-             "integral_notch (integral + lag + notch), integral_irc (integral + lag around IRC damping), "
-             "or none (u = r / k_p_hat, open loop)");
-    v.choice("feedforward", l.feedforward, {"none", "inverse_bouc_wen"},
-             "inverse_bouc_wen: a copy of the pzt's Bouc-Wen model cancels the hysteresis at the amplifier input");
-    v.optional_number("k_p_hat", l.k_p_hat, Unit::LengthPerVoltage, Constraint::positive(),
-                      "assumed stage gain per volt at the amplifier input; default gain * d * (1 - alpha), "
-                      "gain * d with feedforward inverse_bouc_wen, times D_f/(D_f - 1) with integral_irc");
-    if (l.type == "integral_irc") {
-      v.number("k_i", l.pre.k_i, Unit::InverseTime, Constraint::positive(), "integral gain");
-      v.number("tau_a", l.pre.tau_a, Unit::Time, Constraint::positive(), "lag time constant");
-      v.number("irc_d_f", l.irc_d_f, Unit::Dimensionless, Constraint::open(1, 1e6),
-               "IRC feedthrough factor D_f (> 1); the gain follows the maximum-damping rule for mode 1");
-      v.excluded("notch", "type integral_irc damps the flexure by IRC, not by a notch");
-    } else if (l.type == "integral_notch") {
-      v.number("k_i", l.pre.k_i, Unit::InverseTime, Constraint::positive(), "integral gain");
-      v.number("tau_a", l.pre.tau_a, Unit::Time, Constraint::positive(), "lag time constant");
-      v.section("notch", [&] {
-        v.boolean("enabled", l.pre.notch, "false: no notch, N(s) = 1");
-        v.number("omega_zero", l.pre.omega_n, Unit::AngularFrequency, Constraint::positive(),
-                 "frequency of the notch zeros (flexure mode 1)");
-        v.number("zeta_zero", l.pre.zeta_z, Unit::Dimensionless, Constraint::non_negative(), "damping of the zeros");
-        v.number("omega_pole", l.pre.omega_p, Unit::AngularFrequency, Constraint::positive(),
-                 "frequency of the notch poles (= omega_zero: classic notch)");
-        v.number("zeta_pole", l.pre.zeta_p, Unit::Dimensionless, Constraint::positive(), "damping of the poles");
-      }, "N(s) = (s^2/wz^2 + 2 zz s/wz + 1) / (s^2/wp^2 + 2 zp s/wp + 1)");
-    } else {
-      for (const char* k : {"k_i", "tau_a"}) v.excluded(k, "it applies only with type: integral_notch or integral_irc");
-      v.excluded("notch", "it applies only with type: integral_notch");
-    }
-    if (l.type != "integral_irc") v.excluded("irc_d_f", "it applies only with type: integral_irc");
-  }, "the analog inner loop around the chain");
+  v.section(
+      "amplifier",
+      [&] {
+        auto& a = c.amplifier;
+        v.number("gain", a.gain, Unit::Dimensionless, Constraint::positive(), "voltage gain (V/V)");
+        v.number("bandwidth", a.f_bw, Unit::Frequency, Constraint::positive(),
+                 "first-order small-signal bandwidth (Hz)");
+        v.number("current_limit", a.i_max, Unit::Current, Constraint::positive(), "output current limit I_max");
+        v.number("capacitance", a.c_p, Unit::Capacitance, Constraint::positive(),
+                 "PZT capacitance C_p; slew limit I_max / C_p");
+        v.number("v_min", a.v_min, Unit::Voltage, Constraint::any(), "lower output limit");
+        v.number("v_max", a.v_max, Unit::Voltage, Constraint::any(), "upper output limit");
+        v.check_pair(
+            a.v_min < a.v_max, "v_max",
+            [&] {
+              return "= " + format_number(a.v_max) + " V violates v_max > v_min = " + format_number(a.v_min) + " V";
+            },
+            "v_min",
+            [&] {
+              return "= " + format_number(a.v_min) + " V violates v_min < v_max = " + format_number(a.v_max) + " V";
+            });
+      },
+      "the PZT drive amplifier");
+  v.section(
+      "pzt",
+      [&] {
+        auto& z = c.pzt;
+        v.number("d", z.d, Unit::LengthPerVoltage, Constraint::positive(), "piezoelectric gain (stroke per volt)");
+        v.number("alpha", z.alpha, Unit::Dimensionless, Constraint::positive(), "Bouc-Wen hysteresis gain alpha");
+        v.number("beta", z.beta, Unit::InverseVoltage, Constraint::any(), "Bouc-Wen loop shape beta (1/V for n = 1)");
+        v.number("gamma", z.gamma, Unit::InverseVoltage, Constraint::any(),
+                 "Bouc-Wen loop shape gamma (1/V for n = 1)");
+        v.number("n", z.n, Unit::Dimensionless, Constraint::at_least(1), "Bouc-Wen smoothness exponent");
+        v.check_pair(
+            z.beta + z.gamma > 0, "beta",
+            [&] {
+              return "= " + format_number(z.beta) +
+                     " 1/V violates beta + gamma > 0 (gamma = " + format_number(z.gamma) + " 1/V)";
+            },
+            "gamma",
+            [&] {
+              return "= " + format_number(z.gamma) + " 1/V violates beta + gamma > 0 (beta = " + format_number(z.beta) +
+                     " 1/V)";
+            });
+        v.check_pair(
+            z.beta >= std::abs(z.gamma), "beta",
+            [&] {
+              return "= " + format_number(z.beta) +
+                     " 1/V violates beta >= |gamma| = " + format_number(std::abs(z.gamma)) +
+                     " 1/V (a bounded, passive loop)";
+            },
+            "gamma",
+            [&] {
+              return "= " + format_number(z.gamma) + " 1/V violates |gamma| <= beta = " + format_number(z.beta) +
+                     " 1/V (a bounded, passive loop)";
+            });
+      },
+      "the PZT actuator: Bouc-Wen hysteresis x_p = d V - h");
+  v.section(
+      "creep",
+      [&] {
+        auto& k = c.creep;
+        v.boolean("enabled", k.enabled, "add the creep operator between the PZT and the flexure");
+        v.number("rate_per_decade", k.rate_per_decade, Unit::Dimensionless, Constraint::positive(),
+                 "creep per decade of time (0.015 = 1.5 %)");
+        v.number("t_min", k.t_min, Unit::Time, Constraint::positive(), "start of the fitted time span");
+        v.number("t_max", k.t_max, Unit::Time, Constraint::positive(), "end of the fitted time span");
+        v.integer("per_decade", k.per_decade, Constraint::at_least(1), "Kelvin-Voigt elements per decade");
+        v.check_pair(
+            k.t_min < k.t_max, "t_max",
+            [&] {
+              return "= " + format_number(k.t_max) + " s violates t_max > t_min = " + format_number(k.t_min) + " s";
+            },
+            "t_min",
+            [&] {
+              return "= " + format_number(k.t_min) + " s violates t_min < t_max = " + format_number(k.t_max) + " s";
+            });
+      },
+      "optional linear creep (Kelvin-Voigt elements fitted to the log law)");
+  v.section(
+      "flexure",
+      [&] {
+        v.list("modes", c.flexure.modes, ListRule{1, nullptr}, "resonance modes {frequency, damping, gain} (>= 1)");
+      },
+      "the flexure mechanics: a modal sum");
+  v.section(
+      "sensor",
+      [&] {
+        auto& n = c.sensor;
+        v.number("bandwidth", n.f_s, Unit::Frequency, Constraint::positive(), "first-order sensor bandwidth (Hz)");
+        v.number("noise", n.sigma, Unit::Length, Constraint::non_negative(),
+                 "white noise standard deviation per ADC sample");
+        v.integer("adc_bits", n.bits, Constraint::closed(1, 32), "ADC resolution");
+        v.number("adc_min", n.range_min, Unit::Length, Constraint::any(), "ADC range, lower end");
+        v.number("adc_max", n.range_max, Unit::Length, Constraint::any(), "ADC range, upper end");
+        v.check_pair(
+            n.range_min < n.range_max, "adc_max",
+            [&] {
+              return "= " + format_number(n.range_max) +
+                     " m violates adc_max > adc_min = " + format_number(n.range_min) + " m";
+            },
+            "adc_min",
+            [&] {
+              return "= " + format_number(n.range_min) +
+                     " m violates adc_min < adc_max = " + format_number(n.range_max) + " m";
+            });
+        v.integer("delay_samples", n.delay_samples, Constraint::closed(0, 64), "transport delay in whole ADC samples");
+      },
+      "the capacitive sensor and its ADC (sampled at sampling.rate)");
+  v.section(
+      "dac",
+      [&] {
+        auto& d = c.dac;
+        v.integer("bits", d.bits, Constraint::closed(1, 32), "DAC resolution");
+        v.number("min", d.min, Unit::Length, Constraint::any(), "DAC range (position command), lower end");
+        v.number("max", d.max, Unit::Length, Constraint::any(), "DAC range, upper end");
+        v.check_pair(
+            d.min < d.max, "max",
+            [&] { return "= " + format_number(d.max) + " m violates max > min = " + format_number(d.min) + " m"; },
+            "min",
+            [&] { return "= " + format_number(d.min) + " m violates min < max = " + format_number(d.max) + " m"; });
+        v.integer("delay_samples", d.delay_samples, Constraint::closed(0, 64), "computation delay in whole samples");
+      },
+      "the DSP's DAC from the outer controller to the inner loop (at sampling.rate)");
+  v.section(
+      "inner_loop",
+      [&] {
+        auto& l = c.inner_loop;
+        v.choice("type", l.type, {"integral_notch", "integral_irc", "none"},
+                 "integral_notch (integral + lag + notch), integral_irc (integral + lag around IRC damping), "
+                 "or none (u = r / k_p_hat, open loop)");
+        v.choice("feedforward", l.feedforward, {"none", "inverse_bouc_wen"},
+                 "inverse_bouc_wen: a copy of the pzt's Bouc-Wen model cancels the hysteresis at the amplifier input");
+        v.optional_number("k_p_hat", l.k_p_hat, Unit::LengthPerVoltage, Constraint::positive(),
+                          "assumed stage gain per volt at the amplifier input; default gain * d * (1 - alpha), "
+                          "gain * d with feedforward inverse_bouc_wen, times D_f/(D_f - 1) with integral_irc");
+        if (l.type == "integral_irc") {
+          v.number("k_i", l.pre.k_i, Unit::InverseTime, Constraint::positive(), "integral gain");
+          v.number("tau_a", l.pre.tau_a, Unit::Time, Constraint::positive(), "lag time constant");
+          v.number("irc_d_f", l.irc_d_f, Unit::Dimensionless, Constraint::open(1, 1e6),
+                   "IRC feedthrough factor D_f (> 1); the gain follows the maximum-damping rule for mode 1");
+          v.excluded("notch", "type integral_irc damps the flexure by IRC, not by a notch");
+        } else if (l.type == "integral_notch") {
+          v.number("k_i", l.pre.k_i, Unit::InverseTime, Constraint::positive(), "integral gain");
+          v.number("tau_a", l.pre.tau_a, Unit::Time, Constraint::positive(), "lag time constant");
+          v.section(
+              "notch",
+              [&] {
+                v.boolean("enabled", l.pre.notch, "false: no notch, N(s) = 1");
+                v.number("omega_zero", l.pre.omega_n, Unit::AngularFrequency, Constraint::positive(),
+                         "frequency of the notch zeros (flexure mode 1)");
+                v.number("zeta_zero", l.pre.zeta_z, Unit::Dimensionless, Constraint::non_negative(),
+                         "damping of the zeros");
+                v.number("omega_pole", l.pre.omega_p, Unit::AngularFrequency, Constraint::positive(),
+                         "frequency of the notch poles (= omega_zero: classic notch)");
+                v.number("zeta_pole", l.pre.zeta_p, Unit::Dimensionless, Constraint::positive(),
+                         "damping of the poles");
+              },
+              "N(s) = (s^2/wz^2 + 2 zz s/wz + 1) / (s^2/wp^2 + 2 zp s/wp + 1)");
+        } else {
+          for (const char* k : {"k_i", "tau_a"})
+            v.excluded(k, "it applies only with type: integral_notch or integral_irc");
+          v.excluded("notch", "it applies only with type: integral_notch");
+        }
+        if (l.type != "integral_irc") v.excluded("irc_d_f", "it applies only with type: integral_irc");
+      },
+      "the analog inner loop around the chain");
   const bool ff = c.inner_loop.feedforward == "inverse_bouc_wen";
   v.check(c.inner_loop.k_p_hat.has_value() || ff || c.pzt.alpha < 1, "pzt.alpha", [&] {
     return "= " + format_number(c.pzt.alpha) +
@@ -864,7 +924,8 @@ void visit(V& v, PlantSpec& s) {
 /// levels: interim levels, rho_n, switching rule), false for lq.
 template <class V>
 void visit(V& v, NscSpec& s, bool nsc) {
-  v.section("design_model", [&] { visit(v, s.design_model); }, "design model of the controller; default (35)");
+  v.section(
+      "design_model", [&] { visit(v, s.design_model); }, "design model of the controller; default (35)");
   v.choice("checks", s.checks, {"strict", "warn"},
            "strict: (39) and (40) are errors; warn: they are warnings (they are sufficient for Q-bar > 0, "
            "not necessary for a stabilising Riccati solution), e.g. to reproduce the paper's omega = 2 pi 280");
@@ -875,18 +936,16 @@ void visit(V& v, NscSpec& s, bool nsc) {
     const Eigen::Index n = design_order(s.design_model);
     const Eigen::MatrixXd& Q = *s.Q;
     const bool square_n = Q.rows() == n && Q.cols() == n;
-    v.check(square_n, "Q", [&] {
-      return "is " + detail::shape_text(Q) + " but the design model has order " + std::to_string(n);
-    });
+    v.check(square_n, "Q",
+            [&] { return "is " + detail::shape_text(Q) + " but the design model has order " + std::to_string(n); });
     if (square_n) {
       const double asym = (Q - Q.transpose()).cwiseAbs().maxCoeff();
       const double scale = Q.cwiseAbs().maxCoeff();
       const bool symmetric = asym <= 1e-12 * scale;
       v.check(symmetric, "Q", [&] { return "is not symmetric (max |Q - Q^T| = " + format_number(asym) + ")"; });
       if (symmetric)
-        v.check(Eigen::LLT<Eigen::MatrixXd>(Q).info() == Eigen::Success, "Q", [] {
-          return "is not positive definite";
-        });
+        v.check(Eigen::LLT<Eigen::MatrixXd>(Q).info() == Eigen::Success, "Q",
+                [] { return "is not positive definite"; });
     }
   } else {
     v.number("omega", s.omega, Unit::AngularFrequency, Constraint::positive(),
@@ -903,10 +962,10 @@ void visit(V& v, NscSpec& s, bool nsc) {
       if (s.omega > omega_min) {
         const double bound = (2 * a1 + a2 * a2) / (4 * s.omega * s.omega) + 0.5;
         v.check(s.zeta * s.zeta > bound, "zeta", [&] {
-          return "= " + format_number(s.zeta) + " violates (40) zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " +
-                 detail::g6(bound) + " (zeta^2 = " + detail::g6(s.zeta * s.zeta) +
-                 ", omega = " + detail::hz_text(s.omega) + ", a1 = " + format_number(a1) +
-                 ", a2 = " + format_number(a2) + ")" +
+          return "= " + format_number(s.zeta) +
+                 " violates (40) zeta^2 > (2 a1 + a2^2)/(4 omega^2) + 0.5 = " + detail::g6(bound) +
+                 " (zeta^2 = " + detail::g6(s.zeta * s.zeta) + ", omega = " + detail::hz_text(s.omega) +
+                 ", a1 = " + format_number(a1) + ", a2 = " + format_number(a2) + ")" +
                  (bound >= 1 ? ": no zeta <= 1 satisfies it, increase omega" : ": increase zeta or omega");
         });
       }
@@ -934,22 +993,26 @@ void visit(V& v, NscSpec& s, bool nsc) {
            "or a sampled observer on the design model (observer)");
   if (s.state_source == "observer") {
     v.check(s.timing == "sampled", "state_source", [] { return "= observer needs timing: sampled"; });
-    v.section("observer", [&] {
-      choice(v, "design", s.observer_design, kObserverDesignNames, "steady-state Kalman filter, or pole placement");
-      if (s.observer_design == ObserverDesign::Kalman) {
-        v.number("process_noise", s.observer_process_rms, Unit::Length, Constraint::non_negative(),
-                 "rms of the disturbance on the input (m), q = rms^2");
-        v.optional_number("measurement_noise", s.observer_noise_rms, Unit::Length, Constraint::positive(),
-                          "rms of the measurement noise (m), r = rms^2; default the sensor's noise (4.7 nm)");
-        for (const char* k : {"omega", "zeta"}) v.excluded(k, "it applies only with design: luenberger");
-      } else {
-        v.number("omega", s.observer_omega, Unit::AngularFrequency, Constraint::positive(),
-                 "natural frequency of the observer poles");
-        v.number("zeta", s.observer_zeta, Unit::Dimensionless, Constraint::positive(), "damping of the observer poles");
-        for (const char* k : {"process_noise", "measurement_noise"})
-          v.excluded(k, "it applies only with design: kalman");
-      }
-    }, "the state observer (state_source: observer)");
+    v.section(
+        "observer",
+        [&] {
+          choice(v, "design", s.observer_design, kObserverDesignNames, "steady-state Kalman filter, or pole placement");
+          if (s.observer_design == ObserverDesign::Kalman) {
+            v.number("process_noise", s.observer_process_rms, Unit::Length, Constraint::non_negative(),
+                     "rms of the disturbance on the input (m), q = rms^2");
+            v.optional_number("measurement_noise", s.observer_noise_rms, Unit::Length, Constraint::positive(),
+                              "rms of the measurement noise (m), r = rms^2; default the sensor's noise (4.7 nm)");
+            for (const char* k : {"omega", "zeta"}) v.excluded(k, "it applies only with design: luenberger");
+          } else {
+            v.number("omega", s.observer_omega, Unit::AngularFrequency, Constraint::positive(),
+                     "natural frequency of the observer poles");
+            v.number("zeta", s.observer_zeta, Unit::Dimensionless, Constraint::positive(),
+                     "damping of the observer poles");
+            for (const char* k : {"process_noise", "measurement_noise"})
+              v.excluded(k, "it applies only with design: kalman");
+          }
+        },
+        "the state observer (state_source: observer)");
   } else {
     v.excluded("observer", "it applies only with state_source: observer");
   }
@@ -1001,11 +1064,14 @@ void visit(V& v, OpenLoopSpec& o) {
   v.choice("input", o.input, {"position", "amplifier"},
            "position: the plant's command input (m); amplifier: a stage_chain's amplifier input (V)");
   const Unit u = o.input == "amplifier" ? Unit::Voltage : Unit::Length;
-  v.section("sine", [&] {
-    v.number("offset", o.offset, u, Constraint::any(), "mean of the drive (m, or V for input: amplifier)");
-    v.number("amplitude", o.amplitude, u, Constraint::not_zero(), "amplitude of the drive", Need::required);
-    v.number("frequency", o.frequency, Unit::Frequency, Constraint::positive(), "frequency (Hz)");
-  }, "the drive offset + amplitude sin(2 pi f t - pi/2)", Need::required);
+  v.section(
+      "sine",
+      [&] {
+        v.number("offset", o.offset, u, Constraint::any(), "mean of the drive (m, or V for input: amplifier)");
+        v.number("amplitude", o.amplitude, u, Constraint::not_zero(), "amplitude of the drive", Need::required);
+        v.number("frequency", o.frequency, Unit::Frequency, Constraint::positive(), "frequency (Hz)");
+      },
+      "the drive offset + amplitude sin(2 pi f t - pi/2)", Need::required);
 }
 
 /// A controller: name, type (a name of the controller registry), the keys of that type.
@@ -1040,7 +1106,8 @@ void visit(V& v, SolverSpec& s) {
            "absolute tolerance of each state = atol_scale x its typical magnitude");
   v.number("max_step", s.max_step, Unit::Time, Constraint::non_negative(), "largest step; 0: no limit");
   v.integer("max_steps", s.max_steps, Constraint::at_least(1), "most internal steps per output interval");
-  v.section("chatter", [&] { visit(v, s.chatter); }, "policy for a guard that fires too often");
+  v.section(
+      "chatter", [&] { visit(v, s.chatter); }, "policy for a guard that fires too often");
 }
 
 template <class V>
@@ -1055,51 +1122,72 @@ template <class V>
 void visit(V& v, Scenario& s) {
   v.text("name", s.name, Charset::name, "scenario name", Need::required);
   v.text("description", s.description, Charset::any, "free text");
-  v.section("plant", [&] { visit(v, s.plant); }, "the plant and its input saturation", Need::required);
+  v.section(
+      "plant", [&] { visit(v, s.plant); }, "the plant and its input saturation", Need::required);
   v.list("controllers", s.controllers, ListRule{1, nullptr}, "controllers to compare (>= 1)", Need::required);
   v.list("cases", s.cases, ListRule{1, "step"}, "reference steps (>= 1): {name, step} or a bare \"500 nm\"",
          Need::required);
   v.number("duration", s.duration, Unit::Time, Constraint::positive(), "simulated time per case");
-  v.section("sampling", [&] {
-    v.number("rate", s.sample_rate, Unit::Frequency, Constraint::positive(), "sample rate of timing: sampled");
-  }, "the sampled controller clock");
-  v.section("solver", [&] { visit(v, s.solver); }, "the ODE integrator");
-  v.section("output", [&] { visit(v, s.output); }, "the result file");
-  v.section("metrics", [&] {
-    v.number("settle_band", s.settle_band, Unit::Length, Constraint::positive(),
-             "settling band: settled when |y - r| <= settle_band from then on");
-  }, "performance metrics");
-  v.section("comparison", [&] {
-    v.text("baseline", s.baseline, Charset::identifier, "controller the others are compared with; default the first");
-  }, "the comparison table");
+  v.section(
+      "sampling",
+      [&] {
+        v.number("rate", s.sample_rate, Unit::Frequency, Constraint::positive(), "sample rate of timing: sampled");
+      },
+      "the sampled controller clock");
+  v.section(
+      "solver", [&] { visit(v, s.solver); }, "the ODE integrator");
+  v.section(
+      "output", [&] { visit(v, s.output); }, "the result file");
+  v.section(
+      "metrics",
+      [&] {
+        v.number("settle_band", s.settle_band, Unit::Length, Constraint::positive(),
+                 "settling band: settled when |y - r| <= settle_band from then on");
+      },
+      "performance metrics");
+  v.section(
+      "comparison",
+      [&] {
+        v.text("baseline", s.baseline, Charset::identifier,
+               "controller the others are compared with; default the first");
+      },
+      "the comparison table");
   v.integer("seed", s.seed, Constraint::non_negative(), "seed of the random streams");
-  v.section("bode", [&] {
-    auto& b = s.bode;
-    v.number("f_min", b.f_min, Unit::Frequency, Constraint::positive(), "lowest frequency (Hz)");
-    v.number("f_max", b.f_max, Unit::Frequency, Constraint::positive(), "highest frequency of the linearised response");
-    v.check_pair(b.f_min < b.f_max, "f_max", [&] {
-      return "= " + format_number(b.f_max) + " Hz violates f_max > f_min = " + format_number(b.f_min) + " Hz";
-    }, "f_min", [&] {
-      return "= " + format_number(b.f_min) + " Hz violates f_min < f_max = " + format_number(b.f_max) + " Hz";
-    });
-    v.integer("points", b.points, Constraint::closed(2, 100000), "log-spaced points of the linearised response");
-    v.boolean("sweep", b.sweep, "also simulate a sine sweep of the nonlinear plant");
-    v.integer("sweep_points", b.sweep_points, Constraint::closed(1, 1000), "log-spaced sweep frequencies");
-    v.number("sweep_f_max", b.sweep_f_max, Unit::Frequency, Constraint::positive(), "highest sweep frequency");
-    v.check(b.sweep_f_max >= b.f_min && b.sweep_f_max <= b.f_max, "sweep_f_max", [&] {
-      return "= " + format_number(b.sweep_f_max) + " Hz violates f_min <= sweep_f_max <= f_max (" +
-             format_number(b.f_min) + " ... " + format_number(b.f_max) + " Hz)";
-    });
-    v.number("amplitude", b.amplitude, Unit::Length, Constraint::positive(), "sine amplitude of the sweep command");
-    v.integer("settle_periods", b.settle_periods, Constraint::at_least(1), "periods simulated before measuring");
-    v.number("settle_time", b.settle_time, Unit::Time, Constraint::non_negative(),
-             "settle at least this long before measuring");
-    v.integer("measure_periods", b.measure_periods, Constraint::at_least(1), "whole periods measured");
-    v.integer("samples_per_period", b.samples_per_period, Constraint::at_least(8),
-              "uniform samples per period for the correlation");
-    v.choice("reference", b.reference, {"none", "plant1"},
-             "a reference response beside the plant's: none, or the paper's plant (1) (Fig. 2)");
-  }, "the frequency response of pztsim bode");
+  v.section(
+      "bode",
+      [&] {
+        auto& b = s.bode;
+        v.number("f_min", b.f_min, Unit::Frequency, Constraint::positive(), "lowest frequency (Hz)");
+        v.number("f_max", b.f_max, Unit::Frequency, Constraint::positive(),
+                 "highest frequency of the linearised response");
+        v.check_pair(
+            b.f_min < b.f_max, "f_max",
+            [&] {
+              return "= " + format_number(b.f_max) + " Hz violates f_max > f_min = " + format_number(b.f_min) + " Hz";
+            },
+            "f_min",
+            [&] {
+              return "= " + format_number(b.f_min) + " Hz violates f_min < f_max = " + format_number(b.f_max) + " Hz";
+            });
+        v.integer("points", b.points, Constraint::closed(2, 100000), "log-spaced points of the linearised response");
+        v.boolean("sweep", b.sweep, "also simulate a sine sweep of the nonlinear plant");
+        v.integer("sweep_points", b.sweep_points, Constraint::closed(1, 1000), "log-spaced sweep frequencies");
+        v.number("sweep_f_max", b.sweep_f_max, Unit::Frequency, Constraint::positive(), "highest sweep frequency");
+        v.check(b.sweep_f_max >= b.f_min && b.sweep_f_max <= b.f_max, "sweep_f_max", [&] {
+          return "= " + format_number(b.sweep_f_max) + " Hz violates f_min <= sweep_f_max <= f_max (" +
+                 format_number(b.f_min) + " ... " + format_number(b.f_max) + " Hz)";
+        });
+        v.number("amplitude", b.amplitude, Unit::Length, Constraint::positive(), "sine amplitude of the sweep command");
+        v.integer("settle_periods", b.settle_periods, Constraint::at_least(1), "periods simulated before measuring");
+        v.number("settle_time", b.settle_time, Unit::Time, Constraint::non_negative(),
+                 "settle at least this long before measuring");
+        v.integer("measure_periods", b.measure_periods, Constraint::at_least(1), "whole periods measured");
+        v.integer("samples_per_period", b.samples_per_period, Constraint::at_least(8),
+                  "uniform samples per period for the correlation");
+        v.choice("reference", b.reference, {"none", "plant1"},
+                 "a reference response beside the plant's: none, or the paper's plant (1) (Fig. 2)");
+      },
+      "the frequency response of pztsim bode");
 
   if (s.output.file.empty() && !s.name.empty()) s.output.file = "results/" + s.name + ".h5";
   if (s.baseline.empty() && !s.controllers.empty()) s.baseline = s.controllers.front().name;
@@ -1109,9 +1197,8 @@ void visit(V& v, Scenario& s) {
     const std::string& n = s.controllers[i].name;
     for (std::size_t j = 0; j < i; ++j)
       if (s.controllers[j].name == n) {
-        v.check(false, "controllers[" + std::to_string(i) + "].name", [&] {
-          return "= " + n + " is used twice (also controllers[" + std::to_string(j) + "].name)";
-        });
+        v.check(false, "controllers[" + std::to_string(i) + "].name",
+                [&] { return "= " + n + " is used twice (also controllers[" + std::to_string(j) + "].name)"; });
         break;
       }
     names.push_back(n);
@@ -1129,9 +1216,8 @@ void visit(V& v, Scenario& s) {
         break;
       }
       if (!open && k.step == 0 && !c.type.empty()) {
-        v.check(false, at + ".step", [&] {
-          return "is 0 or missing, but controller '" + c.name + "' (" + c.type + ") needs a step != 0";
-        });
+        v.check(false, at + ".step",
+                [&] { return "is 0 or missing, but controller '" + c.name + "' (" + c.type + ") needs a step != 0"; });
         break;
       }
     }
@@ -1165,8 +1251,8 @@ void visit(V& v, Scenario& s) {
     });
   }
   v.check(s.output.grid <= s.duration, "output.grid", [&] {
-    return "= " + format_number(s.output.grid) + " s violates grid <= duration (duration = " +
-           format_number(s.duration) + " s)";
+    return "= " + format_number(s.output.grid) +
+           " s violates grid <= duration (duration = " + format_number(s.duration) + " s)";
   });
 }
 

@@ -28,8 +28,7 @@ SetOption parse_set_option(std::string_view option) {
   return out;
 }
 
-void Prober::number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view,
-                    Need) {
+void Prober::number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view, Need) {
   note(key, std::string(kind_name(unit)));
   if (const auto q = quantity(key, unit, c)) x = *q;
 }
@@ -50,8 +49,7 @@ void Prober::text(std::string_view key, std::string& x, Charset cs, std::string_
   if (const auto n = scalar(key); n && charset_allows(cs, n->Scalar())) x = n->Scalar();
 }
 
-void Prober::choice(std::string_view key, std::string& x, Choices options,
-                    std::string_view, Need) {
+void Prober::choice(std::string_view key, std::string& x, Choices options, std::string_view, Need) {
   note(key, "a choice");
   if (const auto n = scalar(key); n && std::find(options.begin(), options.end(), n->Scalar()) != options.end())
     x = n->Scalar();
@@ -82,8 +80,7 @@ void Prober::texts(std::string_view key, std::vector<std::string>& x, Charset cs
   x = std::move(out);
 }
 
-void Prober::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view,
-                    Need) {
+void Prober::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view, Need) {
   note_list(key, [&](Writer& w) { w.matrix(key, x, shape, ""); });
   // the visit functions branch on whether a matrix is given, not on its entries
   if (const auto n = find(key); n && !n->IsNull()) x = Eigen::MatrixXd::Zero(1, 1);
@@ -169,11 +166,12 @@ void apply_set(YAML::Node& root, const std::string& option, Origins& origins,
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const PathStep& st = steps[i];
     const bool last = i + 1 == steps.size();
-    const std::string here = st.index ? walked + "[" + std::to_string(*st.index) + "]"
-                                      : (walked.empty() ? st.key : walked + "." + st.key);
+    const std::string here =
+        st.index ? walked + "[" + std::to_string(*st.index) + "]" : (walked.empty() ? st.key : walked + "." + st.key);
     if (!st.index) {
       if (!cur.IsMap()) {
-        if (!cur.IsNull()) fail("cannot set " + canonical + ": " + walked + " is " + node_kind(cur) + ", not a mapping");
+        if (!cur.IsNull())
+          fail("cannot set " + canonical + ": " + walked + " is " + node_kind(cur) + ", not a mapping");
         cur = YAML::Node(YAML::NodeType::Map);
       }
       if (last) {

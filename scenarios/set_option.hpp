@@ -95,8 +95,7 @@ class Prober : public VisitorBase<Prober> {
   std::string what;         ///< for a key that is not a list: "a length", "a section", ...
   YAML::Node default_list;  ///< for a list: its default value (a sequence)
 
-  void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view,
-              Need = Need::optional);
+  void number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view, Need = Need::optional);
   void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint& c,
                        std::string_view);
   template <class Int>
@@ -112,8 +111,7 @@ class Prober : public VisitorBase<Prober> {
   }
   void boolean(std::string_view key, bool& x, std::string_view);
   void text(std::string_view key, std::string& x, Charset cs, std::string_view, Need = Need::optional);
-  void choice(std::string_view key, std::string& x, Choices options,
-              std::string_view, Need = Need::optional);
+  void choice(std::string_view key, std::string& x, Choices options, std::string_view, Need = Need::optional);
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view);
   void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view);
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view,

@@ -25,17 +25,26 @@ std::size_t number_prefix(std::string_view s) {
   std::size_t i = 0;
   if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
   std::size_t mantissa_digits = 0;
-  while (i < s.size() && is_digit(s[i])) { ++i; ++mantissa_digits; }
+  while (i < s.size() && is_digit(s[i])) {
+    ++i;
+    ++mantissa_digits;
+  }
   if (i < s.size() && s[i] == '.') {
     ++i;
-    while (i < s.size() && is_digit(s[i])) { ++i; ++mantissa_digits; }
+    while (i < s.size() && is_digit(s[i])) {
+      ++i;
+      ++mantissa_digits;
+    }
   }
   if (mantissa_digits == 0) return 0;
   if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
     std::size_t j = i + 1;
     if (j < s.size() && (s[j] == '+' || s[j] == '-')) ++j;
     std::size_t exp_digits = 0;
-    while (j < s.size() && is_digit(s[j])) { ++j; ++exp_digits; }
+    while (j < s.size() && is_digit(s[j])) {
+      ++j;
+      ++exp_digits;
+    }
     if (exp_digits > 0) i = j;
   }
   return i;
@@ -45,15 +54,8 @@ struct Prefix {
   std::string_view symbol;
   int exponent;  // the prefix is 10^exponent
 };
-constexpr std::array<Prefix, 9> kPrefixes{{{"p", -12},
-                                           {"n", -9},
-                                           {"u", -6},
-                                           {"\u00b5", -6},
-                                           {"\u03bc", -6},
-                                           {"m", -3},
-                                           {"k", 3},
-                                           {"M", 6},
-                                           {"G", 9}}};
+constexpr std::array<Prefix, 9> kPrefixes{
+    {{"p", -12}, {"n", -9}, {"u", -6}, {"\u00b5", -6}, {"\u03bc", -6}, {"m", -3}, {"k", 3}, {"M", 6}, {"G", 9}}};
 
 // A unit's scale: 10^exponent × factor (the power of ten is applied to the decimal
 // text, so "12.5 um" gives exactly the double 12.5e-6).
@@ -74,9 +76,12 @@ std::optional<Scale> prefixed(std::string_view unit, std::string_view base, doub
 
 std::optional<Scale> unit_scale(std::string_view unit, Unit kind) {
   switch (kind) {
-    case Unit::Dimensionless: return std::nullopt;
-    case Unit::Length: return prefixed(unit, "m");
-    case Unit::Time: return prefixed(unit, "s");
+    case Unit::Dimensionless:
+      return std::nullopt;
+    case Unit::Length:
+      return prefixed(unit, "m");
+    case Unit::Time:
+      return prefixed(unit, "s");
     case Unit::Frequency:
       if (unit == "1/s") return Scale{};
       return prefixed(unit, "Hz");
@@ -90,10 +95,14 @@ std::optional<Scale> unit_scale(std::string_view unit, Unit kind) {
     case Unit::InverseTimeSquared:
       if (unit == "1/s^2") return Scale{};
       return std::nullopt;
-    case Unit::Voltage: return prefixed(unit, "V");
-    case Unit::Current: return prefixed(unit, "A");
-    case Unit::Capacitance: return prefixed(unit, "F");
-    case Unit::LengthPerVoltage: return prefixed(unit, "m/V");
+    case Unit::Voltage:
+      return prefixed(unit, "V");
+    case Unit::Current:
+      return prefixed(unit, "A");
+    case Unit::Capacitance:
+      return prefixed(unit, "F");
+    case Unit::LengthPerVoltage:
+      return prefixed(unit, "m/V");
     case Unit::InverseVoltage:
       if (unit == "1/V") return Scale{};
       return std::nullopt;
@@ -112,7 +121,7 @@ std::string shift_exponent(std::string_view number, int shift) {
     if (!digits.empty() && digits.front() == '+') digits.remove_prefix(1);
     const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), exponent);
     if (ec != std::errc() || ptr != digits.data() + digits.size() || exponent > 100000 || exponent < -100000)
-      return std::string(number) ;  // out of any range: parse_number reports it
+      return std::string(number);  // out of any range: parse_number reports it
   }
   return std::string(number.substr(0, e)) + "e" + std::to_string(exponent + shift);
 }
@@ -121,36 +130,60 @@ std::string shift_exponent(std::string_view number, int shift) {
 
 std::string_view si_symbol(Unit unit) {
   switch (unit) {
-    case Unit::Dimensionless: return "1";
-    case Unit::Length: return "m";
-    case Unit::Time: return "s";
-    case Unit::Frequency: return "Hz";
-    case Unit::AngularFrequency: return "rad/s";
-    case Unit::InverseTime: return "1/s";
-    case Unit::InverseTimeSquared: return "1/s^2";
-    case Unit::Voltage: return "V";
-    case Unit::Current: return "A";
-    case Unit::Capacitance: return "F";
-    case Unit::LengthPerVoltage: return "m/V";
-    case Unit::InverseVoltage: return "1/V";
+    case Unit::Dimensionless:
+      return "1";
+    case Unit::Length:
+      return "m";
+    case Unit::Time:
+      return "s";
+    case Unit::Frequency:
+      return "Hz";
+    case Unit::AngularFrequency:
+      return "rad/s";
+    case Unit::InverseTime:
+      return "1/s";
+    case Unit::InverseTimeSquared:
+      return "1/s^2";
+    case Unit::Voltage:
+      return "V";
+    case Unit::Current:
+      return "A";
+    case Unit::Capacitance:
+      return "F";
+    case Unit::LengthPerVoltage:
+      return "m/V";
+    case Unit::InverseVoltage:
+      return "1/V";
   }
   return "?";
 }
 
 std::string_view kind_name(Unit unit) {
   switch (unit) {
-    case Unit::Dimensionless: return "a dimensionless number";
-    case Unit::Length: return "a length";
-    case Unit::Time: return "a time";
-    case Unit::Frequency: return "a frequency in Hz";
-    case Unit::AngularFrequency: return "an angular frequency";
-    case Unit::InverseTime: return "an inverse time";
-    case Unit::InverseTimeSquared: return "an inverse time squared";
-    case Unit::Voltage: return "a voltage";
-    case Unit::Current: return "a current";
-    case Unit::Capacitance: return "a capacitance";
-    case Unit::LengthPerVoltage: return "a length per volt";
-    case Unit::InverseVoltage: return "an inverse voltage";
+    case Unit::Dimensionless:
+      return "a dimensionless number";
+    case Unit::Length:
+      return "a length";
+    case Unit::Time:
+      return "a time";
+    case Unit::Frequency:
+      return "a frequency in Hz";
+    case Unit::AngularFrequency:
+      return "an angular frequency";
+    case Unit::InverseTime:
+      return "an inverse time";
+    case Unit::InverseTimeSquared:
+      return "an inverse time squared";
+    case Unit::Voltage:
+      return "a voltage";
+    case Unit::Current:
+      return "a current";
+    case Unit::Capacitance:
+      return "a capacitance";
+    case Unit::LengthPerVoltage:
+      return "a length per volt";
+    case Unit::InverseVoltage:
+      return "an inverse voltage";
   }
   return "a quantity";
 }
@@ -158,22 +191,32 @@ std::string_view kind_name(Unit unit) {
 std::string accepted_units(Unit unit) {
   const std::string prefixes = "prefixes p n u \u00b5 \u03bc m k M G";
   switch (unit) {
-    case Unit::Dimensionless: return "a plain number without a unit";
-    case Unit::Length: return "m with " + prefixes + " (e.g. \"500 nm\", \"12.5 um\"), or a plain number in m";
-    case Unit::Time: return "s with " + prefixes + " (e.g. \"10 ms\", \"32 us\"), or a plain number in s";
+    case Unit::Dimensionless:
+      return "a plain number without a unit";
+    case Unit::Length:
+      return "m with " + prefixes + " (e.g. \"500 nm\", \"12.5 um\"), or a plain number in m";
+    case Unit::Time:
+      return "s with " + prefixes + " (e.g. \"10 ms\", \"32 us\"), or a plain number in s";
     case Unit::Frequency:
       return "Hz with " + prefixes + " (e.g. \"20 kHz\"), 1/s (= Hz), or a plain number in Hz";
     case Unit::AngularFrequency:
-      return "rad/s (" + prefixes + " on rad), Hz with a prefix (multiplied by 2 pi, e.g. \"300 Hz\"), "
+      return "rad/s (" + prefixes +
+             " on rad), Hz with a prefix (multiplied by 2 pi, e.g. \"300 Hz\"), "
              "1/s (taken as rad/s), or a plain number in rad/s";
-    case Unit::InverseTime: return "1/s (e.g. \"17.5 1/s\"), or a plain number in 1/s";
-    case Unit::InverseTimeSquared: return "1/s^2 (e.g. \"1e6 1/s^2\"), or a plain number in 1/s^2";
-    case Unit::Voltage: return "V with " + prefixes + " (e.g. \"120 V\", \"500 mV\"), or a plain number in V";
-    case Unit::Current: return "A with " + prefixes + " (e.g. \"0.3 A\", \"300 mA\"), or a plain number in A";
-    case Unit::Capacitance: return "F with " + prefixes + " (e.g. \"3 uF\"), or a plain number in F";
+    case Unit::InverseTime:
+      return "1/s (e.g. \"17.5 1/s\"), or a plain number in 1/s";
+    case Unit::InverseTimeSquared:
+      return "1/s^2 (e.g. \"1e6 1/s^2\"), or a plain number in 1/s^2";
+    case Unit::Voltage:
+      return "V with " + prefixes + " (e.g. \"120 V\", \"500 mV\"), or a plain number in V";
+    case Unit::Current:
+      return "A with " + prefixes + " (e.g. \"0.3 A\", \"300 mA\"), or a plain number in A";
+    case Unit::Capacitance:
+      return "F with " + prefixes + " (e.g. \"3 uF\"), or a plain number in F";
     case Unit::LengthPerVoltage:
       return "m/V with " + prefixes + " on m (e.g. \"0.28 um/V\"), or a plain number in m/V";
-    case Unit::InverseVoltage: return "1/V (e.g. \"0.01 1/V\"), or a plain number in 1/V";
+    case Unit::InverseVoltage:
+      return "1/V (e.g. \"0.01 1/V\"), or a plain number in 1/V";
   }
   return "";
 }
@@ -333,9 +376,14 @@ std::vector<std::string> unit_spellings(Unit unit) {
     for (const auto& prefix : kPrefixes) out.push_back(std::string(prefix.symbol) + std::string(base));
   };
   switch (unit) {
-    case Unit::Dimensionless: break;
-    case Unit::Length: with_prefixes("m"); break;
-    case Unit::Time: with_prefixes("s"); break;
+    case Unit::Dimensionless:
+      break;
+    case Unit::Length:
+      with_prefixes("m");
+      break;
+    case Unit::Time:
+      with_prefixes("s");
+      break;
     case Unit::Frequency:
       with_prefixes("Hz");
       out.emplace_back("1/s");
@@ -345,13 +393,27 @@ std::vector<std::string> unit_spellings(Unit unit) {
       with_prefixes("Hz");
       out.emplace_back("1/s");
       break;
-    case Unit::InverseTime: out.emplace_back("1/s"); break;
-    case Unit::InverseTimeSquared: out.emplace_back("1/s^2"); break;
-    case Unit::Voltage: with_prefixes("V"); break;
-    case Unit::Current: with_prefixes("A"); break;
-    case Unit::Capacitance: with_prefixes("F"); break;
-    case Unit::LengthPerVoltage: with_prefixes("m/V"); break;
-    case Unit::InverseVoltage: out.emplace_back("1/V"); break;
+    case Unit::InverseTime:
+      out.emplace_back("1/s");
+      break;
+    case Unit::InverseTimeSquared:
+      out.emplace_back("1/s^2");
+      break;
+    case Unit::Voltage:
+      with_prefixes("V");
+      break;
+    case Unit::Current:
+      with_prefixes("A");
+      break;
+    case Unit::Capacitance:
+      with_prefixes("F");
+      break;
+    case Unit::LengthPerVoltage:
+      with_prefixes("m/V");
+      break;
+    case Unit::InverseVoltage:
+      out.emplace_back("1/V");
+      break;
   }
   return out;
 }

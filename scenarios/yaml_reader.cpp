@@ -32,8 +32,7 @@ void Reader::fail_at(const std::string& path, const std::string& message) const 
   rep_.fail(path, mark, message + note);
 }
 
-void Reader::number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view,
-                    Need need) {
+void Reader::number(std::string_view key, double& x, Unit unit, const Constraint& c, std::string_view, Need need) {
   const auto f = lookup(key);
   if (!f) {
     if (need == Need::required) missing(key);
@@ -74,8 +73,7 @@ void Reader::text(std::string_view key, std::string& x, Charset cs, std::string_
   record(path, f->value.Mark());
 }
 
-void Reader::choice(std::string_view key, std::string& x, Choices options,
-                    std::string_view, Need need) {
+void Reader::choice(std::string_view key, std::string& x, Choices options, std::string_view, Need need) {
   std::vector<std::string> valid(options.begin(), options.end());
   const auto f = lookup(key);
   if (!f) {
@@ -96,9 +94,8 @@ void Reader::choice(std::string_view key, std::string& x, Choices options,
 }
 
 void Reader::numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view) {
-  scalar_list(key, x, "a list of numbers such as [1, 2]", [&](const std::string& entry, const YAML::Node& n) {
-    return read_quantity(entry, key, n, n, unit, c);
-  });
+  scalar_list(key, x, "a list of numbers such as [1, 2]",
+              [&](const std::string& entry, const YAML::Node& n) { return read_quantity(entry, key, n, n, unit, c); });
 }
 
 void Reader::texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view) {
@@ -110,8 +107,7 @@ void Reader::texts(std::string_view key, std::vector<std::string>& x, Charset cs
   });
 }
 
-void Reader::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view,
-                    Need need) {
+void Reader::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view, Need need) {
   const auto f = lookup(key);
   if (!f) {
     if (need == Need::required) missing(key);
@@ -140,7 +136,8 @@ void Reader::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Sha
     }
     if (all_scalar) {
       if (shape == Shape::square && n != 1)
-        rep_.fail(path, mark, path + " is a flat list of " + std::to_string(n) + " numbers: expected a square matrix" + example);
+        rep_.fail(path, mark,
+                  path + " is a flat list of " + std::to_string(n) + " numbers: expected a square matrix" + example);
       m.resize(shape == Shape::column ? n : 1, shape == Shape::column ? 1 : n);
       for (Eigen::Index i = 0; i < n; ++i) {
         const auto r = shape == Shape::column ? i : 0, col = shape == Shape::column ? 0 : i;
@@ -152,14 +149,15 @@ void Reader::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Sha
       for (Eigen::Index r = 0; r < n; ++r) {
         const YAML::Node row = v[static_cast<std::size_t>(r)];
         if (static_cast<Eigen::Index>(row.size()) != cols || cols == 0)
-          rep_.fail(path, row.Mark(), path + " row " + std::to_string(r) + " has " + std::to_string(row.size()) +
-                                          " entries but row 0 has " + std::to_string(cols) +
-                                          ": rows must be non-empty and equally long");
+          rep_.fail(path, row.Mark(),
+                    path + " row " + std::to_string(r) + " has " + std::to_string(row.size()) +
+                        " entries but row 0 has " + std::to_string(cols) + ": rows must be non-empty and equally long");
         for (Eigen::Index col = 0; col < cols; ++col) {
           const YAML::Node e = row[static_cast<std::size_t>(col)];
           if (!e.IsScalar())
-            rep_.fail(path, e.Mark(), path + "[" + std::to_string(r) + "][" + std::to_string(col) +
-                                          "]: expected a number, got " + node_kind(e));
+            rep_.fail(path, e.Mark(),
+                      path + "[" + std::to_string(r) + "][" + std::to_string(col) + "]: expected a number, got " +
+                          node_kind(e));
           m(r, col) = entry(e, r, col);
         }
       }

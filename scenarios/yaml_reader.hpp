@@ -73,7 +73,8 @@ class Reader : public VisitorBase<Reader> {
     const YAML::Mark mark = f->value.Mark();
     const std::string range = "[" + std::to_string(std::numeric_limits<Int>::min()) + ", " +
                               std::to_string(std::numeric_limits<Int>::max()) + "]";
-    if (is_nan_or_inf_spelling(s)) rep_.fail(path, mark, path + " = " + shown(f->value) + ": NaN and infinity are not allowed");
+    if (is_nan_or_inf_spelling(s))
+      rep_.fail(path, mark, path + " = " + shown(f->value) + ": NaN and infinity are not allowed");
     Int v{};
     std::string_view d = s;
     if (!d.empty() && d.front() == '+') d.remove_prefix(1);
@@ -101,8 +102,7 @@ class Reader : public VisitorBase<Reader> {
 
   void text(std::string_view key, std::string& x, Charset cs, std::string_view, Need need = Need::optional);
 
-  void choice(std::string_view key, std::string& x, Choices options,
-              std::string_view, Need need = Need::optional);
+  void choice(std::string_view key, std::string& x, Choices options, std::string_view, Need need = Need::optional);
 
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view);
 
@@ -181,8 +181,9 @@ class Reader : public VisitorBase<Reader> {
     if (v.IsNull()) rep_.fail(path, f->key.Mark(), path + " has no value (expected a list)");
     if (!v.IsSequence()) rep_.fail(path, v.Mark(), path + ": expected a list, got " + node_kind(v));
     if (v.size() < rule.min_size)
-      rep_.fail(path, v.Mark(), path + " needs at least " + std::to_string(rule.min_size) + " entr" +
-                                    (rule.min_size == 1 ? "y" : "ies") + ", has " + std::to_string(v.size()));
+      rep_.fail(path, v.Mark(),
+                path + " needs at least " + std::to_string(rule.min_size) + " entr" +
+                    (rule.min_size == 1 ? "y" : "ies") + ", has " + std::to_string(v.size()));
     record(path, v.Mark());
     items.assign(v.size(), Item{});
     for (std::size_t i = 0; i < items.size(); ++i) {

@@ -60,8 +60,7 @@ void Writer::text(std::string_view key, std::string& x, Charset, std::string_vie
   line(std::string(key) + ": " + double_quoted(x));
 }
 
-void Writer::choice(std::string_view key, std::string& x, Choices, std::string_view,
-                    Need) {
+void Writer::choice(std::string_view key, std::string& x, Choices, std::string_view, Need) {
   line(std::string(key) + ": " + x);
 }
 
@@ -78,8 +77,7 @@ void Writer::texts(std::string_view key, std::vector<std::string>& x, Charset, s
   line(std::string(key) + ": " + l + "]");
 }
 
-void Writer::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
-                    Need) {
+void Writer::matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view, Need) {
   if (!x) return;
   std::string m = "[";
   for (Eigen::Index r = 0; r < x->rows(); ++r) {

@@ -35,20 +35,17 @@ class Writer : public VisitorBase<Writer> {
   std::string out;
 
   void number(std::string_view key, double& x, Unit unit, const Constraint&, std::string_view, Need = Need::optional);
-  void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint&,
-                       std::string_view);
+  void optional_number(std::string_view key, std::optional<double>& x, Unit unit, const Constraint&, std::string_view);
   template <class Int>
   void integer(std::string_view key, Int& x, const Constraint&, std::string_view) {
     line(std::string(key) + ": " + std::to_string(x));
   }
   void boolean(std::string_view key, bool& x, std::string_view);
   void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional);
-  void choice(std::string_view key, std::string& x, Choices, std::string_view,
-              Need = Need::optional);
+  void choice(std::string_view key, std::string& x, Choices, std::string_view, Need = Need::optional);
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint&, std::string_view);
   void texts(std::string_view key, std::vector<std::string>& x, Charset, std::string_view);
-  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view,
-              Need = Need::optional);
+  void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view, Need = Need::optional);
 
   template <class F>
   void section(std::string_view key, F&& body, std::string_view, Need = Need::optional) {
