@@ -11,6 +11,10 @@ herr_t innermost_message(unsigned n, const H5E_error2_t* err, void* client) {
     // Walked upward: entry 0 is where the error was first detected.
     std::string s = err->desc != nullptr ? err->desc : "";
     if (err->func_name != nullptr && *err->func_name != '\0') s += " (in " + std::string(err->func_name) + ")";
+    // HDF5's own text can hold line breaks (a ctime() in the middle of a write
+    // error): an error message stays on one line.
+    for (char& c : s)
+      if (c == '\n' || c == '\r') c = ' ';
     *out = s;
   }
   return 0;

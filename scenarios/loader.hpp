@@ -25,7 +25,7 @@
 
 namespace pztsim::scenario {
 
-inline constexpr std::size_t kMaxFileBytes = 16u * 1024u * 1024u;  ///< 16 MiB
+inline constexpr std::size_t kMaxFileBytes = std::size_t{16} * 1024 * 1024;  ///< 16 MiB
 inline constexpr int kMaxDepth = 64;
 
 /// Loads, checks and resolves a scenario file. `set_options` are "PATH=VALUE" texts

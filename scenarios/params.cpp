@@ -93,7 +93,7 @@ class Checker : public VisitorBase<Checker> {
     if (!x.empty() && !charset_allows(cs, x))
       fail(path_of(key) + " = \"" + x + "\" must match " + std::string(charset_rule(cs)));
   }
-  void choice(std::string_view key, std::string& x, Choices options, std::string_view, Need = Need::optional) {
+  void choice(std::string_view key, std::string& x, const Choices& options, std::string_view, Need = Need::optional) {
     if (std::find(options.begin(), options.end(), x) == options.end()) {
       std::string valid;
       for (auto o : options) {
@@ -193,7 +193,7 @@ class PathAccess : public VisitorBase<PathAccess> {
   void text(std::string_view key, std::string&, Charset, std::string_view, Need = Need::optional) {
     other(key, "text");
   }
-  void choice(std::string_view key, std::string&, Choices, std::string_view, Need = Need::optional) {
+  void choice(std::string_view key, std::string&, const Choices&, std::string_view, Need = Need::optional) {
     other(key, "a choice");
   }
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint& c, std::string_view) {
@@ -282,7 +282,9 @@ class Flattener : public VisitorBase<Flattener> {
   void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional) {
     add(key, "\"" + x + "\"");
   }
-  void choice(std::string_view key, std::string& x, Choices, std::string_view, Need = Need::optional) { add(key, x); }
+  void choice(std::string_view key, std::string& x, const Choices&, std::string_view, Need = Need::optional) {
+    add(key, x);
+  }
   void numbers(std::string_view key, std::vector<double>& x, Unit, const Constraint&, std::string_view) {
     std::string v = "[";
     for (double d : x) v += format_number(d) + ",";
@@ -366,7 +368,8 @@ class Describer : public VisitorBase<Describer> {
                                : "\"" + x + "\"",
         cs == Charset::any ? "" : std::string(charset_rule(cs)), doc);
   }
-  void choice(std::string_view key, std::string& x, Choices options, std::string_view doc, Need need = Need::optional) {
+  void choice(std::string_view key, std::string& x, const Choices& options, std::string_view doc,
+              Need need = Need::optional) {
     const auto it = overrides_.find(path_of(key));
     if (it != overrides_.end()) x = it->second;
     std::string all;

@@ -72,7 +72,7 @@ class VisitorBase {
   void integer(std::string_view, Int&, const Constraint&, std::string_view) {}
   void boolean(std::string_view, bool&, std::string_view) {}
   void text(std::string_view, std::string&, Charset, std::string_view, Need = Need::optional) {}
-  void choice(std::string_view, std::string&, Choices, std::string_view, Need = Need::optional) {}
+  void choice(std::string_view, std::string&, const Choices&, std::string_view, Need = Need::optional) {}
   void numbers(std::string_view, std::vector<double>&, Unit, const Constraint&, std::string_view) {}
   void texts(std::string_view, std::vector<std::string>&, Charset, std::string_view) {}
   void matrix(std::string_view, std::optional<Eigen::MatrixXd>&, Shape, std::string_view, Need = Need::optional) {}

@@ -17,7 +17,7 @@
 ///   v.integer(key, Int&, Constraint, doc)                   Int: int, long, uint64_t
 ///   v.boolean(key, bool&, doc)                               true | false
 ///   v.text(key, std::string&, Charset, doc, Need = optional)
-///   v.choice(key, std::string&, Choices, doc, Need = optional)     Choices: {options...} or a registry's list
+///   v.choice(key, std::string&, const Choices&, doc, Need = optional)     Choices: {options...} or a registry's list
 ///   v.numbers(key, std::vector<double>&, Unit, Constraint (each), doc)
 ///   v.texts(key, std::vector<std::string>&, Charset (each), doc)
 ///   v.matrix(key, std::optional<Eigen::MatrixXd>&, Shape, doc, Need = optional)
@@ -157,7 +157,7 @@ class KeyVisitor {
   virtual void boolean(std::string_view key, bool& x, std::string_view doc) = 0;
   virtual void text(std::string_view key, std::string& x, Charset cs, std::string_view doc,
                     Need need = Need::optional) = 0;
-  virtual void choice(std::string_view key, std::string& x, Choices options, std::string_view doc,
+  virtual void choice(std::string_view key, std::string& x, const Choices& options, std::string_view doc,
                       Need need = Need::optional) = 0;
   virtual void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& each,
                        std::string_view doc) = 0;
@@ -201,7 +201,7 @@ class KeyVisitorFor final : public KeyVisitor {
             Need need = Need::optional) override {
     v_.text(key, x, cs, doc, need);
   }
-  void choice(std::string_view key, std::string& x, Choices options, std::string_view doc,
+  void choice(std::string_view key, std::string& x, const Choices& options, std::string_view doc,
               Need need = Need::optional) override {
     v_.choice(key, x, options, doc, need);
   }

@@ -49,7 +49,7 @@ void Prober::text(std::string_view key, std::string& x, Charset cs, std::string_
   if (const auto n = scalar(key); n && charset_allows(cs, n->Scalar())) x = n->Scalar();
 }
 
-void Prober::choice(std::string_view key, std::string& x, Choices options, std::string_view, Need) {
+void Prober::choice(std::string_view key, std::string& x, const Choices& options, std::string_view, Need) {
   note(key, "a choice");
   if (const auto n = scalar(key); n && std::find(options.begin(), options.end(), n->Scalar()) != options.end())
     x = n->Scalar();

@@ -111,7 +111,7 @@ class Prober : public VisitorBase<Prober> {
   }
   void boolean(std::string_view key, bool& x, std::string_view);
   void text(std::string_view key, std::string& x, Charset cs, std::string_view, Need = Need::optional);
-  void choice(std::string_view key, std::string& x, Choices options, std::string_view, Need = Need::optional);
+  void choice(std::string_view key, std::string& x, const Choices& options, std::string_view, Need = Need::optional);
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view);
   void texts(std::string_view key, std::vector<std::string>& x, Charset cs, std::string_view);
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape shape, std::string_view,

@@ -73,7 +73,7 @@ void Reader::text(std::string_view key, std::string& x, Charset cs, std::string_
   record(path, f->value.Mark());
 }
 
-void Reader::choice(std::string_view key, std::string& x, Choices options, std::string_view, Need need) {
+void Reader::choice(std::string_view key, std::string& x, const Choices& options, std::string_view, Need need) {
   std::vector<std::string> valid(options.begin(), options.end());
   const auto f = lookup(key);
   if (!f) {

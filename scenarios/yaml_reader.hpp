@@ -102,7 +102,8 @@ class Reader : public VisitorBase<Reader> {
 
   void text(std::string_view key, std::string& x, Charset cs, std::string_view, Need need = Need::optional);
 
-  void choice(std::string_view key, std::string& x, Choices options, std::string_view, Need need = Need::optional);
+  void choice(std::string_view key, std::string& x, const Choices& options, std::string_view,
+              Need need = Need::optional);
 
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint& c, std::string_view);
 

@@ -60,7 +60,7 @@ void Writer::text(std::string_view key, std::string& x, Charset, std::string_vie
   line(std::string(key) + ": " + double_quoted(x));
 }
 
-void Writer::choice(std::string_view key, std::string& x, Choices, std::string_view, Need) {
+void Writer::choice(std::string_view key, std::string& x, const Choices&, std::string_view, Need) {
   line(std::string(key) + ": " + x);
 }
 

@@ -42,7 +42,7 @@ class Writer : public VisitorBase<Writer> {
   }
   void boolean(std::string_view key, bool& x, std::string_view);
   void text(std::string_view key, std::string& x, Charset, std::string_view, Need = Need::optional);
-  void choice(std::string_view key, std::string& x, Choices, std::string_view, Need = Need::optional);
+  void choice(std::string_view key, std::string& x, const Choices&, std::string_view, Need = Need::optional);
   void numbers(std::string_view key, std::vector<double>& x, Unit unit, const Constraint&, std::string_view);
   void texts(std::string_view key, std::vector<std::string>& x, Charset, std::string_view);
   void matrix(std::string_view key, std::optional<Eigen::MatrixXd>& x, Shape, std::string_view, Need = Need::optional);

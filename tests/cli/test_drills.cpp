@@ -358,6 +358,12 @@ TEST(DrillFullDisk, RunKeepsThePreviousResultAndLeavesNoPartial) {
   EXPECT_EQ(o.code, 1) << o.err;
   EXPECT_TRUE(contains(o.err, "run.h5")) << o.err;
   EXPECT_TRUE(contains(o.err, std::strerror(EFBIG))) << o.err;
+  // One line names both the file and the reason (HDF5's own text has line breaks).
+  const auto at = o.err.find(std::strerror(EFBIG));
+  const auto line_start = o.err.rfind('\n', at == std::string::npos ? 0 : at);
+  const std::string line = o.err.substr(line_start == std::string::npos ? 0 : line_start + 1,
+                                        o.err.find('\n', at == std::string::npos ? 0 : at) - line_start - 1);
+  EXPECT_TRUE(contains(line, "run.h5")) << "the line with the reason: " << line;
   EXPECT_TRUE(o.out.empty()) << "a table was printed: " << o.out;
   EXPECT_EQ(contents(dir), before) << "files now: " << joined(dir.names());
 }
