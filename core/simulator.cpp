@@ -1,13 +1,13 @@
 #include "core/simulator.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <deque>
 #include <limits>
 #include <memory>
 #include <sstream>
 
+#include "core/checks.hpp"
 #include "core/cvode_integrator.hpp"
 #include "core/error.hpp"
 #include "core/hybrid_system.hpp"
@@ -22,40 +22,30 @@ bool same_instant(double a, double b) {
   return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
 }
 
-namespace {
-
-/// The shortest text that reads back as x ("1e-06", "nan", "-inf").
-std::string exact_text(double x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
-
-}  // namespace
-
 bool SolverOptions::validate(std::string* error) const {
+  // The first rule broken, in the form of core/checks.hpp.
   std::string why;
+  const auto check = [&](bool ok, const char* name, const std::string& value, const std::string& rule) {
+    if (why.empty() && !ok) why = violation_message("SolverOptions", name, value, rule);
+  };
   const auto positive = [&](const char* name, double x) {
-    if (why.empty() && !(x > 0.0 && std::isfinite(x)))
-      why = std::string("SolverOptions::") + name + " = " + exact_text(x) + " violates " + name + " > 0 (finite)";
+    check(x > 0.0 && std::isfinite(x), name, value_text(x), std::string(name) + " > 0 (finite)");
   };
   const auto at_least_one = [&](const char* name, long x) {
-    if (why.empty() && x < 1)
-      why = std::string("SolverOptions::") + name + " = " + std::to_string(x) + " violates " + name + " >= 1";
+    check(x >= 1, name, std::to_string(x), std::string(name) + " >= 1");
   };
-  if (method != SolverMethod::cvode && method != SolverMethod::odeint)
-    why = "SolverOptions::method = " + std::to_string(static_cast<int>(method)) +
-          " violates method is SolverMethod::cvode or SolverMethod::odeint";
+  check(method == SolverMethod::cvode || method == SolverMethod::odeint, "method",
+        std::to_string(static_cast<int>(method)), "method is SolverMethod::cvode or SolverMethod::odeint");
   positive("rtol", rtol);
   positive("atol_scale", atol_scale);
-  if (why.empty() && !(max_step >= 0.0 && std::isfinite(max_step)))
-    why = "SolverOptions::max_step = " + exact_text(max_step) + " violates max_step >= 0 (finite; 0: no limit)";
+  check(max_step >= 0.0 && std::isfinite(max_step), "max_step", value_text(max_step),
+        "max_step >= 0 (finite; 0: no limit)");
   at_least_one("max_steps", max_steps);
   at_least_one("chatter_max_events", chatter_max_events);
   positive("chatter_window", chatter_window);
-  if (why.empty() && chatter_policy != ChatterPolicy::Error && chatter_policy != ChatterPolicy::Latch)
-    why = "SolverOptions::chatter_policy = " + std::to_string(static_cast<int>(chatter_policy)) +
-          " violates chatter_policy is ChatterPolicy::Error or ChatterPolicy::Latch";
+  check(chatter_policy == ChatterPolicy::Error || chatter_policy == ChatterPolicy::Latch, "chatter_policy",
+        std::to_string(static_cast<int>(chatter_policy)),
+        "chatter_policy is ChatterPolicy::Error or ChatterPolicy::Latch");
   if (why.empty()) return true;
   if (error != nullptr) *error = why;
   return false;

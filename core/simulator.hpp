@@ -79,7 +79,7 @@ struct SolverOptions {
   ChatterPolicy chatter_policy = ChatterPolicy::Error;
 
   /// True when every option keeps its rule. Otherwise false, and *error (when not
-  /// null) is set to "SolverOptions::OPTION = VALUE violates RULE" for the first
+  /// null) is set to "SolverOptions: parameter OPTION = VALUE violates RULE" for the first
   /// option, in the order of the members above, that breaks its rule.
   bool validate(std::string* error = nullptr) const;
 };

@@ -47,32 +47,37 @@ TEST(SolverOptions, DefaultsAndEdgeValuesAreValid) {
 }
 
 TEST(SolverOptions, EachRuleNamesTheOptionTheValueAndTheRule) {
-  EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = 0; }), "SolverOptions::rtol = 0 violates rtol > 0 (finite)");
+  EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = 0; }),
+            "SolverOptions: parameter rtol = 0 violates rtol > 0 (finite)");
   EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = -1e-6; }),
-            "SolverOptions::rtol = -1e-06 violates rtol > 0 (finite)");
-  EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = kNaN; }), "SolverOptions::rtol = nan violates rtol > 0 (finite)");
-  EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = kInf; }), "SolverOptions::rtol = inf violates rtol > 0 (finite)");
+            "SolverOptions: parameter rtol = -1e-06 violates rtol > 0 (finite)");
+  EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = kNaN; }),
+            "SolverOptions: parameter rtol = nan violates rtol > 0 (finite)");
+  EXPECT_EQ(problem([](SolverOptions& o) { o.rtol = kInf; }),
+            "SolverOptions: parameter rtol = inf violates rtol > 0 (finite)");
   EXPECT_EQ(problem([](SolverOptions& o) { o.atol_scale = 0; }),
-            "SolverOptions::atol_scale = 0 violates atol_scale > 0 (finite)");
+            "SolverOptions: parameter atol_scale = 0 violates atol_scale > 0 (finite)");
   EXPECT_EQ(problem([](SolverOptions& o) { o.max_step = -1; }),
-            "SolverOptions::max_step = -1 violates max_step >= 0 (finite; 0: no limit)");
+            "SolverOptions: parameter max_step = -1 violates max_step >= 0 (finite; 0: no limit)");
   EXPECT_EQ(problem([](SolverOptions& o) { o.max_step = kNaN; }),
-            "SolverOptions::max_step = nan violates max_step >= 0 (finite; 0: no limit)");
-  EXPECT_EQ(problem([](SolverOptions& o) { o.max_steps = 0; }), "SolverOptions::max_steps = 0 violates max_steps >= 1");
+            "SolverOptions: parameter max_step = nan violates max_step >= 0 (finite; 0: no limit)");
+  EXPECT_EQ(problem([](SolverOptions& o) { o.max_steps = 0; }),
+            "SolverOptions: parameter max_steps = 0 violates max_steps >= 1");
   EXPECT_EQ(problem([](SolverOptions& o) { o.chatter_max_events = -3; }),
-            "SolverOptions::chatter_max_events = -3 violates chatter_max_events >= 1");
+            "SolverOptions: parameter chatter_max_events = -3 violates chatter_max_events >= 1");
   EXPECT_EQ(problem([](SolverOptions& o) { o.chatter_window = 0; }),
-            "SolverOptions::chatter_window = 0 violates chatter_window > 0 (finite)");
+            "SolverOptions: parameter chatter_window = 0 violates chatter_window > 0 (finite)");
   EXPECT_EQ(problem([](SolverOptions& o) { o.method = static_cast<SolverMethod>(7); }),
-            "SolverOptions::method = 7 violates method is SolverMethod::cvode or SolverMethod::odeint");
+            "SolverOptions: parameter method = 7 violates method is SolverMethod::cvode or SolverMethod::odeint");
   EXPECT_EQ(problem([](SolverOptions& o) { o.chatter_policy = static_cast<ChatterPolicy>(5); }),
-            "SolverOptions::chatter_policy = 5 violates chatter_policy is ChatterPolicy::Error or ChatterPolicy::Latch");
+            "SolverOptions: parameter chatter_policy = 5 violates chatter_policy is ChatterPolicy::Error or "
+            "ChatterPolicy::Latch");
   // The first broken rule, in member order, is the one reported.
   EXPECT_EQ(problem([](SolverOptions& o) {
               o.chatter_window = -1;
               o.rtol = -1;
             }),
-            "SolverOptions::rtol = -1 violates rtol > 0 (finite)");
+            "SolverOptions: parameter rtol = -1 violates rtol > 0 (finite)");
   EXPECT_FALSE([] {
     SolverOptions o;
     o.max_steps = 0;
@@ -95,7 +100,7 @@ TEST(SolverOptions, SimulateRefusesInvalidOptionsWithTheSameMessage) {
       ADD_FAILURE() << m << ": simulate accepted chatter_window < 0";
     } catch (const SimulationError& e) {
       EXPECT_EQ(std::string(e.what()),
-                "simulate: SolverOptions::chatter_window = -1e-06 violates chatter_window > 0 "
+                "simulate: SolverOptions: parameter chatter_window = -1e-06 violates chatter_window > 0 "
                 "(finite)")
           << m;
       EXPECT_EQ(e.reason(), FailureReason::internal) << m;
