@@ -56,9 +56,7 @@ int unknown_subcommand(const std::string& word, const std::vector<std::string>& 
   return kExitUsage;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int dispatch(int argc, char** argv) {
   // No HDF5 clean-up at exit: every file is closed by its owner before then, and
   // after a failed H5Fclose (a full disk) HDF5 1.10 crashes in that clean-up
   // (H5F__close_cb from H5_term_library) on the file it could not close. Must come
@@ -135,4 +133,19 @@ int main(int argc, char** argv) {
     return kExitRunFailed;
   }
   return kExitUsage;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // dispatch reports every error it expects; this is the net for the rest (an
+  // exception thrown while the command line itself is being set up).
+  try {
+    return dispatch(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "pztsim: internal error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "pztsim: internal error: an unknown exception\n";
+  }
+  return kExitRunFailed;
 }

@@ -8,7 +8,7 @@
 namespace pztsim {
 
 NscController::NscController(std::string name, nsc::Design design, NscControllerOptions options)
-    : Block(std::move(name)), design_(std::move(design)), opt_(options) {
+    : Block(std::move(name)), design_(std::move(design)), opt_(std::move(options)) {
   n_ = static_cast<int>(design_.x0.size());
   top_ = static_cast<int>(design_.levels.size()) - 1;
   if (top_ < 0) throw SimulationError("nsc block '" + this->name() + "': the design has no levels");

@@ -134,7 +134,7 @@ MatrixXd validate_explicit_Q(const MatrixXd& Q, Eigen::Index n) {
   if (asym > 1e-12 * scale) {
     throw DesignError("explicit Q is not symmetric (max |Q - Q^T| = " + num(asym) + ")", "Q");
   }
-  const MatrixXd Qs = 0.5 * (Q + Q.transpose());
+  MatrixXd Qs = 0.5 * (Q + Q.transpose());
   Eigen::LLT<MatrixXd> llt(Qs);
   if (llt.info() != Eigen::Success || !(scale > 0.0)) {
     Eigen::SelfAdjointEigenSolver<MatrixXd> es(Qs, Eigen::EigenvaluesOnly);

@@ -51,7 +51,7 @@ double observability_ratio(const MatrixXd& Ad, const MatrixXd& C) {
     O.middleRows(k * C.rows(), C.rows()) = row;
   }
   Eigen::JacobiSVD<MatrixXd> svd(O);
-  const VectorXd sv = svd.singularValues();
+  const VectorXd& sv = svd.singularValues();
   if (!(sv(0) > 0.0)) return 0.0;
   return sv(sv.size() - 1) / sv(0);
 }
@@ -259,7 +259,8 @@ std::string block_who(const std::string& name) {
 
 }  // namespace
 
-StateObserver::StateObserver(std::string name, const StateSpaceModel& model, double ts, StateObserverOptions options)
+StateObserver::StateObserver(const std::string& name, const StateSpaceModel& model, double ts,
+                             const StateObserverOptions& options)
     : StateObserver(name, design_state_observer(model, ts, options, block_who(name))) {}
 
 StateObserver::StateObserver(std::string name, StateObserverDesign design)

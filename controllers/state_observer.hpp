@@ -194,7 +194,8 @@ class StateObserver : public Block {
   StateObserver(std::string name, StateObserverDesign design);
   /// Same as StateObserver(name, design_state_observer(model, ts, options,
   /// "state observer block 'NAME'")).
-  StateObserver(std::string name, const StateSpaceModel& model, double ts, StateObserverOptions options = {});
+  StateObserver(const std::string& name, const StateSpaceModel& model, double ts,
+                const StateObserverOptions& options = {});
 
   std::string kind() const override { return "state_observer"; }
   bool direct_feedthrough(int) const override { return false; }
