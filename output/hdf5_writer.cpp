@@ -329,7 +329,8 @@ void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
       const SummaryValue& v = rows[k][f];
       switch (kSummaryFields[f].kind) {
         case SummaryField::kString:
-          std::memcpy(base + offset[f], v.s.data(), v.s.size());
+          // The field is longest + 1 bytes and the buffer starts zeroed: the terminator is there.
+          std::copy(v.s.begin(), v.s.end(), base + offset[f]);
           break;
         case SummaryField::kDouble:
           std::memcpy(base + offset[f], &v.d, sizeof v.d);

@@ -173,6 +173,7 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
   const LinearModel& lin = at_rest.model;
   const std::vector<double> f = log_spaced_frequencies(b.f_min, b.f_max, b.points);
   std::vector<std::complex<double>> g;
+  g.reserve(f.size());
   for (double fi : f) g.push_back(lin.response(2 * kPi * fi));
   rec.input = ports.in_block + "." + ports.in_port + " (m)";
   rec.output = ports.out_block + "." + ports.out_port + " (m)";

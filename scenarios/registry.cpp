@@ -196,6 +196,7 @@ Registry<ControllerType>& controllers() {
 template <class Row>
 std::vector<std::string> names_of(const std::vector<Row>& rows) {
   std::vector<std::string> out;
+  out.reserve(rows.size());
   for (const auto& r : rows) out.push_back(r.name);
   return out;
 }
