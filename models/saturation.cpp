@@ -7,7 +7,8 @@
 
 namespace pztsim {
 
-Saturation::Saturation(std::string name, double u_bar, std::string unit) : Block(std::move(name)), u_bar_(u_bar) {
+Saturation::Saturation(std::string name, double u_bar, const std::string& unit)
+    : Block(std::move(name)), u_bar_(u_bar) {
   require_finite(u_bar > 0.0, "saturation block '" + this->name() + "'", "u_bar", u_bar, unit, "u_bar > 0 (finite)");
   declare_discrete({"mode", "", 0.0});
   declare_input({"u", 1, unit});

@@ -47,7 +47,7 @@ namespace pztsim {
 ///   parameter u_bar (unit), > 0 (SimulationError otherwise)
 class Saturation : public Block {
  public:
-  Saturation(std::string name, double u_bar, std::string unit = "m");
+  Saturation(std::string name, double u_bar, const std::string& unit = "m");
 
   std::string kind() const override { return "saturation"; }
   bool direct_feedthrough(int) const override { return true; }
