@@ -2,18 +2,29 @@
 # make lint: clang-format and clang-tidy over pztsim's production code (core,
 # models, controllers, scenarios, output, cli; not tests/ or bench/, to keep CI
 # time). The rules are .clang-format and .clang-tidy at the top of the tree.
-#   tools/lint.sh BUILD_DIR      BUILD_DIR holds compile_commands.json
+#   tools/lint.sh BUILD_DIR [FILE...]
+# BUILD_DIR holds compile_commands.json; FILEs (production sources or headers)
+# narrow the run to them, e.g. those a change touched: tools/lint.sh build-lint
+# $(git diff --name-only main).
 # Exit status 0 when both pass; 1 with every finding printed otherwise.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
-build=${1:?usage: tools/lint.sh BUILD_DIR}
+build=${1:?usage: tools/lint.sh BUILD_DIR [FILE...]}
+shift
 jobs=${JOBS:-$(nproc)}
 [ -f "$build/compile_commands.json" ] || { echo "lint: no $build/compile_commands.json" >&2; exit 2; }
 
 mapfile -t files < <(git ls-files 'core/*.cpp' 'core/*.hpp' 'models/*.cpp' 'models/*.hpp' \
   'controllers/*.cpp' 'controllers/*.hpp' 'scenarios/*.cpp' 'scenarios/*.hpp' \
   'output/*.cpp' 'output/*.hpp' 'cli/*.cpp' 'cli/*.hpp')
+if [ $# -gt 0 ]; then
+  chosen=()
+  for f in "${files[@]}"; do
+    for g in "$@"; do [ "$f" = "$g" ] && chosen+=("$f"); done
+  done
+  files=("${chosen[@]}")
+fi
 sources=()
 for f in "${files[@]}"; do [[ $f == *.cpp ]] && sources+=("$f"); done
 
