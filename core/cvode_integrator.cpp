@@ -6,6 +6,8 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
@@ -17,10 +19,19 @@
 namespace pztsim {
 namespace {
 
+/// CVODE's name of a return flag ("CV_TOO_MUCH_WORK"). CVodeGetReturnFlagName
+/// returns a malloc'ed copy that the caller frees.
+std::string flag_name(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  if (name == nullptr) return "flag " + std::to_string(flag);
+  std::string s(name);
+  std::free(name);
+  return s;
+}
+
 void check(int flag, const char* call) {
   if (flag < 0)
-    throw SimulationError(std::string(call) + " failed: " + CVodeGetReturnFlagName(flag) + " (" + std::to_string(flag) +
-                          ")");
+    throw SimulationError(std::string(call) + " failed: " + flag_name(flag) + " (" + std::to_string(flag) + ")");
 }
 
 template <class T>
@@ -81,7 +92,7 @@ class CvodeIntegrator final : public Integrator {
         rtol_(options.rtol) {
     std::memset(y_.data(), 0, sizeof(double) * static_cast<std::size_t>(n_));
     const auto atol = system.abs_tolerances(options.atol_scale);
-    std::memcpy(atol_.data(), atol.data(), sizeof(double) * atol.size());
+    std::copy_n(atol.data(), atol.size(), atol_.data());
     check(CVodeSetErrHandlerFn(cv_.mem, &CvodeIntegrator::on_error, this), "CVodeSetErrHandlerFn");
     check(CVodeInit(cv_.mem, &CvodeIntegrator::f, 0.0, y_.v), "CVodeInit");
     check(CVodeSetUserData(cv_.mem, this), "CVodeSetUserData");
@@ -100,7 +111,7 @@ class CvodeIntegrator final : public Integrator {
   void restart(double t, const double* x) override {
     // CVodeReInit resets CVODE's counters: bank what they hold first.
     collect_stats(pending_);
-    std::memcpy(y_.data(), x, sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
+    std::copy_n(x, sys_.diagram().num_states(), y_.data());  // x is null when there are no states
     check(CVodeReInit(cv_.mem, t, y_.v), "CVodeReInit");
     reported_ = {};
     t_ = t;
@@ -117,12 +128,11 @@ class CvodeIntegrator final : public Integrator {
       std::rethrow_exception(e);
     }
     if (flag < 0)
-      throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) +
-                                " s: " + CVodeGetReturnFlagName(flag) + (error_.empty() ? "" : ": " + error_) +
-                                limiting_state(flag),
+      throw SimulationError(std::string("CVode failed at t = ") + std::to_string(tret) + " s: " + flag_name(flag) +
+                                (error_.empty() ? "" : ": " + error_) + limiting_state(flag),
                             flag == CV_TOO_MUCH_WORK ? FailureReason::too_many_steps : FailureReason::solver_error);
     t_ = tret;
-    std::memcpy(x, y_.data(), sizeof(double) * static_cast<std::size_t>(sys_.diagram().num_states()));
+    std::copy_n(y_.data(), sys_.diagram().num_states(), x);
     Outcome out;
     out.t = tret;
     if (flag == CV_ROOT_RETURN) {
