@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "output/comparison.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
+#include "output/study_journal.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/loader.hpp"
 #include "scenarios/montecarlo.hpp"
@@ -53,7 +55,7 @@ class ProgressReport {
   void operator()(const scenario::StudyProgress& p) {
     if (quiet_ || p.total == 0) return;
     const double frac = static_cast<double>(p.done) / static_cast<double>(p.total);
-    const double rate = p.elapsed_s > 0 ? static_cast<double>(p.done) / p.elapsed_s : 0;
+    const double rate = p.elapsed_s > 0 ? static_cast<double>(p.done - p.first) / p.elapsed_s : 0;
     const double eta = rate > 0 ? static_cast<double>(p.total - p.done) / rate : 0;
     char line[200];
     if (tty_) {
@@ -215,6 +217,7 @@ int cmd_montecarlo(const Args& a) {
     std::cerr << out.string() << ": error: cannot write the output: " << why << "\n";
     return kExitUsage;
   }
+  const std::string identity = scenario::study_identity(s, *plan);
   output::StudyInfo info;
   info.file.software_version = kVersion;
   info.file.scenario_yaml = scenario::resolved_yaml(s);
@@ -224,14 +227,14 @@ int cmd_montecarlo(const Args& a) {
   info.samples = plan->samples;
   info.method = s.montecarlo.method;
   info.design = s.montecarlo.design;
+  info.identity = identity;
   output::StudyWriter writer(out, info, study.layout());
 
   const std::size_t nk = s.cases.size();
   std::vector<Tally> tallies(s.controllers.size() * nk);
   for (auto& t : tallies) t.passed.assign(plan->specs.size(), 0);
-  scenario::StudyRunOptions ro;
-  ro.threads = a.threads;
-  ro.sink = [&](std::uint64_t, std::span<const output::StudyRow> rows) {
+  // Every row, recovered or run, goes to the file and the summary alike.
+  const auto take = [&](std::span<const output::StudyRow> rows) {
     writer.append(rows);
     for (const auto& r : rows) {
       Tally& t = tallies[r.controller * nk + r.run_case];
@@ -246,6 +249,87 @@ int cmd_montecarlo(const Args& a) {
       for (std::size_t j = 0; j < r.specs.size(); ++j) t.passed[j] += r.specs[j];
     }
   };
+
+  // The journal (output/study_journal.hpp): the finished samples, durable, from which
+  // --resume continues. A resume reads it, or, without one, the study file itself.
+  const fs::path jpath = output::journal_path(out);
+  std::optional<output::StudyJournal> journal;
+  std::uint64_t first = 0;
+  if (a.resume) {
+    try {
+      if (fs::exists(jpath)) {
+        const output::JournalScan scan =
+            output::read_journal(jpath, identity, [&](std::uint64_t i, std::span<const output::StudyRow> rows) {
+              if (i < plan->samples) take(rows);
+            });
+        if (scan.samples > plan->samples) {
+          std::cerr << jpath.string() << ": error: the journal holds " << scan.samples
+                    << " samples, more than the study's " << plan->samples << "; resume with -n " << scan.samples
+                    << " or more\n";
+          return kExitUsage;
+        }
+        journal.emplace(jpath, scan);
+        first = scan.samples;
+        if (!a.quiet) {
+          std::cerr << "pztsim: resuming from " << jpath.string() << ": samples 0 ... "
+                    << (first == 0 ? std::string("(none)") : std::to_string(first - 1)) << " recovered";
+          if (scan.dropped_bytes > 0)
+            std::cerr << "; " << scan.dropped_bytes << " bytes after them dropped (" << scan.dropped_why << ")";
+          std::cerr << "\n";
+        }
+      } else if (output::result_file_kind(out) == "montecarlo") {
+        const output::StudyTable old = output::read_study(out);
+        if (old.identity != identity) {
+          std::cerr << out.string() << ": error: cannot resume: the file holds another study ("
+                    << (old.identity.empty() ? std::string("it records no study_identity")
+                                             : output::identity_difference(identity, old.identity, "the file"))
+                    << ")\n";
+          return kExitUsage;
+        }
+        if (old.samples_done > plan->samples) {
+          std::cerr << out.string() << ": error: the file holds " << old.samples_done
+                    << " samples, more than the study's " << plan->samples << "; resume with -n " << old.samples_done
+                    << " or more\n";
+          return kExitUsage;
+        }
+        journal.emplace(jpath, identity);
+        std::size_t r0 = 0;
+        for (std::uint64_t i = 0; i < old.samples_done; ++i) {
+          std::size_t r1 = r0;
+          while (r1 < old.rows.size() && old.rows[r1].sample == i) ++r1;
+          const std::span<const output::StudyRow> rows(old.rows.data() + r0, r1 - r0);
+          journal->append(i, rows);
+          take(rows);
+          r0 = r1;
+        }
+        journal->sync();
+        first = old.samples_done;
+        if (!a.quiet)
+          std::cerr << "pztsim: resuming from " << out.string() << " (no journal): samples 0 ... "
+                    << (first == 0 ? std::string("(none)") : std::to_string(first - 1)) << " recovered\n";
+      } else {
+        std::cerr << out.string() << ": error: nothing to resume: neither " << jpath.string() << " nor a study file "
+                  << out.string() << " exists (run without --resume to start the study)\n";
+        return kExitUsage;
+      }
+    } catch (const output::OutputError& e) {
+      std::cerr << out.string() << ": error: cannot resume: " << e.what() << "\n";
+      return kExitUsage;
+    }
+  } else {
+    if (fs::exists(jpath) && !a.quiet)
+      std::cerr << "pztsim: note: " << jpath.string()
+                << " holds the journal of an unfinished study; it is replaced (--resume would have continued it)\n";
+    journal.emplace(jpath, identity);
+  }
+
+  scenario::StudyRunOptions ro;
+  ro.threads = a.threads;
+  ro.first = first;
+  ro.sink = [&](std::uint64_t i, std::span<const output::StudyRow> rows) {
+    journal->append(i, rows);
+    take(rows);
+  };
   ProgressReport report(a.quiet);
   ro.progress = [&](const scenario::StudyProgress& p) { report(p); };
   const unsigned threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -254,19 +338,23 @@ int cmd_montecarlo(const Args& a) {
               << " controllers x " << nk << " cases, method " << s.montecarlo.method << ", seed " << plan->seed << ", "
               << threads << " thread" << (threads == 1 ? "" : "s") << "\n";
   const scenario::StudyOutcome res = study.run(ro);
-  writer.finish(res.samples_done, res.complete);
-  print_summary(s, *plan, tallies, res.samples_done);
+  const std::uint64_t done = first + res.samples_done;
+  journal->sync();
+  writer.finish(done, res.complete);
+  if (res.complete) journal->remove();
+  print_summary(s, *plan, tallies, done);
   if (!a.quiet) {
     char line[200];
-    std::snprintf(line, sizeof line, "pztsim: wrote %s: %llu samples in %.3g s (%.0f samples/s)\n",
-                  out.string().c_str(), static_cast<unsigned long long>(res.samples_done), res.elapsed_s,
+    std::snprintf(line, sizeof line, "pztsim: wrote %s: %llu samples (%llu run now in %.3g s, %.0f samples/s)\n",
+                  out.string().c_str(), static_cast<unsigned long long>(done),
+                  static_cast<unsigned long long>(res.samples_done), res.elapsed_s,
                   res.elapsed_s > 0 ? static_cast<double>(res.samples_done) / res.elapsed_s : 0.0);
     std::cerr << line;
   }
   if (!res.complete && res.signal != 0) {
     std::cerr << "pztsim: interrupted by " << signal_name(res.signal) << ": " << out.string() << " holds samples 0 ... "
-              << (res.samples_done == 0 ? std::string("(none)") : std::to_string(res.samples_done - 1)) << " of "
-              << plan->samples << " (attribute complete = 0)\n";
+              << (done == 0 ? std::string("(none)") : std::to_string(done - 1)) << " of " << plan->samples
+              << " (attribute complete = 0); continue with the same command and --resume\n";
     return 128 + res.signal;
   }
   return kExitOk;

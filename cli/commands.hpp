@@ -30,6 +30,7 @@ struct Args {
   std::optional<std::uint64_t> seed;     ///< --seed
   std::optional<std::uint64_t> replay;   ///< --replay K
   unsigned threads = 0;                  ///< --threads; 0: all cores
+  bool resume = false;                   ///< --resume
 };
 
 int cmd_run(const Args& a);

@@ -4,9 +4,8 @@
 //   pztsim design SCENARIO [--json] [--set PATH=VALUE]...
 //   pztsim bode SCENARIO [-o FILE.h5] [--no-png] [--set PATH=VALUE]... [-q]
 //   pztsim plot FILE.h5 [-o FILE.png] [--cases NAME...]
-//   pztsim montecarlo SCENARIO [-n N] [--seed S] [--threads T] [-o FILE.h5] [--replay K] [--set PATH=VALUE]... [-q]
-//   pztsim validate SCENARIO [--set PATH=VALUE]...
-//   pztsim list
+//   pztsim montecarlo SCENARIO [-n N] [--seed S] [--threads T] [-o FILE.h5] [--resume] [--replay K] [--set
+//   PATH=VALUE]... [-q] pztsim validate SCENARIO [--set PATH=VALUE]... pztsim list
 //
 // Exit codes: 0 success; 1 when any run failed (the file is still written, with
 // each run's status) or the output could not be written (nothing is written); 2 for
@@ -101,8 +100,13 @@ int dispatch(int argc, char** argv) {
   mc->add_option("--seed", a.seed, "seed of the draws and the sensor noise (default montecarlo.seed)");
   mc->add_option("--threads", a.threads, "worker threads (default: all cores); the table does not depend on it");
   mc->add_option("-o,--output", a.output, "output HDF5 file (default: the scenario's output.file)");
-  mc->add_option("--replay", a.replay,
-                 "run sample K alone with full traces and write it as pztsim run does (default FILE_sampleK.h5)");
+  mc->add_flag("--resume", a.resume,
+               "continue the study in FILE from its journal (FILE.journal) or from FILE itself: after an interrupt, "
+               "a crash, or to a larger -n");
+  auto* replay_opt =
+      mc->add_option("--replay", a.replay,
+                     "run sample K alone with full traces and write it as pztsim run does (default FILE_sampleK.h5)");
+  replay_opt->excludes("--resume");
   mc->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. montecarlo.samples=200");
   mc->add_flag("-q,--quiet", a.quiet, "no progress output");
 

@@ -327,6 +327,7 @@ struct StudyWriter::Impl {
     root.write_uint64("samples", info.samples);
     root.write_string("method", info.method);
     root.write_string("design", info.design);
+    if (!info.identity.empty()) root.write_string("study_identity", info.identity);
 
     group = root.create_group("montecarlo");
     const Loc mc = root.at(group, "montecarlo");
@@ -705,6 +706,7 @@ StudyTable read_study_file(const std::string& f) {
   out.complete = complete == 1;
   out.method = root.read_string("method");
   out.design = root.read_string("design");
+  if (root.has_attr("study_identity")) out.identity = root.read_string("study_identity");
 
   Id g = root.open_group("montecarlo");
   const Loc mc = root.at(g, "montecarlo");

@@ -7,7 +7,8 @@
 ///   /                      root attributes as write_hdf5 (software_version, scenario,
 ///                          scenario_file, created_utc, format_version) and
 ///                          kind = "montecarlo", seed (uint64), samples (N planned),
-///                          method, design, samples_done (uint64), complete (0/1)
+///                          method, design, samples_done (uint64), complete (0/1),
+///                          study_identity (what the rows depend on; --resume checks it)
 ///   /montecarlo/samples    a compound table, one row per sample × controller × case, in
 ///                          sample order, then controller, then case (scenario order):
 ///                            sample            uint64
@@ -72,6 +73,9 @@ struct StudyInfo {
   std::uint64_t seed = 0;
   std::uint64_t samples = 0;  ///< N planned
   std::string method, design;
+  /// The text of scenario::study_identity (root attribute study_identity): what the
+  /// rows depend on, so that --resume continues only the same study. "" writes none.
+  std::string identity;
 };
 
 /// One row of /montecarlo/samples.
@@ -126,6 +130,7 @@ struct StudyTable {
   std::uint64_t seed = 0, samples = 0, samples_done = 0;
   bool complete = false;
   std::string method, design;
+  std::string identity;  ///< the attribute study_identity, "" if the file has none
   std::vector<StudyRow> rows;
 };
 StudyTable read_study(const std::filesystem::path& file);

@@ -264,6 +264,7 @@ StudyOutcome Study::run(const StudyRunOptions& o) const {
 
   StudyProgress progress;
   progress.total = n;
+  progress.first = o.first;
   std::vector<output::StudyRow> rows;
   std::exception_ptr sink_error;
   for (;;) {
@@ -279,7 +280,7 @@ StudyOutcome Study::run(const StudyRunOptions& o) const {
     for (const auto& r : rows) progress.failed_rows += r.status != output::StudyStatus::ok;
     try {
       if (o.sink) o.sink(handed - 1, rows);
-      progress.done = handed - o.first;
+      progress.done = handed;
       progress.elapsed_s = std::chrono::duration<double>(Clock::now() - t0).count();
       if (o.progress) o.progress(progress);
     } catch (...) {

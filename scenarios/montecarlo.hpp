@@ -57,7 +57,8 @@
 namespace pztsim::scenario {
 
 struct StudyProgress {
-  std::uint64_t done = 0, total = 0;  ///< samples handed over, planned
+  std::uint64_t done = 0, total = 0;  ///< samples handed over (those before `first` included), planned
+  std::uint64_t first = 0;            ///< the sample the run started from (StudyRunOptions::first)
   std::uint64_t failed_rows = 0;      ///< rows whose status is not ok, so far
   double elapsed_s = 0;
 };

@@ -4,6 +4,8 @@
 #include <stdexcept>
 
 #include "core/error.hpp"
+#include "pztsim/version.hpp"
+#include "scenarios/loader.hpp"
 #include "scenarios/preflight.hpp"
 
 namespace pztsim::scenario {
@@ -298,6 +300,14 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
   }
   plan.samples = plan.design->samples();
   return plan;
+}
+
+std::string study_identity(const Scenario& s, const StudyPlan& plan) {
+  Scenario k = s;
+  k.montecarlo.seed = plan.seed;
+  const bool n_matters = plan.method == DesignMethod::latin_hypercube || plan.method == DesignMethod::grid;
+  k.montecarlo.samples = n_matters ? static_cast<long>(plan.samples) : 0;
+  return std::string("pztsim ") + kVersion + "\n" + resolved_yaml(k);
 }
 
 }  // namespace pztsim::scenario

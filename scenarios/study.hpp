@@ -93,4 +93,13 @@ struct StudyOverrides {
 /// a grid).
 StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides = {});
 
+/// The identity of a study's rows, as text: the pztsim version, then the resolved
+/// scenario (loader.hpp: resolved_yaml, after --set) with the plan's seed, and with
+/// the plan's sample count where the rows depend on it (lhs, whose strata are 1/N
+/// wide; grid, whose N is fixed) and 0 otherwise (random and Sobol point i do not
+/// depend on N, so a study of N samples continues to a larger N). Two studies whose
+/// identities are equal give the same rows for the same sample index: `--resume`
+/// continues a journal or a file only of the same identity.
+std::string study_identity(const Scenario& s, const StudyPlan& plan);
+
 }  // namespace pztsim::scenario

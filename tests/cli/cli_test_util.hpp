@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/temp_dir.hpp"
+
 namespace pztsim::cli_test {
 
 namespace fs = std::filesystem;
@@ -67,32 +69,7 @@ inline Output shell(const std::string& command, const fs::path& err_file) {
 }
 
 /// A fresh directory under the system's temporary directory, removed at the end.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag = "cli") {
-    path_ = fs::temp_directory_path() /
-            ("pztsim_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-  const fs::path& path() const { return path_; }
-  bool empty() const { return fs::is_empty(path_); }
-  /// The names of the files in the directory (not recursive), sorted.
-  std::vector<std::string> names() const {
-    std::vector<std::string> v;
-    for (const auto& e : fs::directory_iterator(path_)) v.push_back(e.path().filename().string());
-    std::sort(v.begin(), v.end());
-    return v;
-  }
-
- private:
-  fs::path path_;
-  static inline int counter_ = 0;
-};
+using pztsim::test_util::TempDir;
 
 /// `pztsim ARGS`, stderr kept apart in DIR/stderr.txt.
 inline Output run_pztsim(const std::string& args, const TempDir& dir) {

@@ -11,6 +11,7 @@
 #include "output/hdf5_reader.hpp"
 #include "output/study_writer.hpp"
 #include "tests/cli/cli_test_util.hpp"
+#include "tests/study_tables.hpp"
 
 using namespace pztsim::cli_test;
 
@@ -88,6 +89,53 @@ TEST(CliMonteCarlo, NoStudyOrABadSectionExitsTwoNamingTheKey) {
   EXPECT_EQ(grid_n.code, 2);
   EXPECT_TRUE(contains(grid_n.err, "montecarlo.samples")) << grid_n.err;
   EXPECT_TRUE(dir.names().size() <= 1) << "nothing but stderr.txt is written";
+}
+
+// A random study of N samples continues to a larger N with --resume from its finished
+// file (no journal is left once a study completes): samples 0 ... N-1 are kept and the
+// table equals a study of the larger N run at once.
+TEST(CliMonteCarlo, ResumeExtendsAFinishedStudyToMoreSamples) {
+  TempDir dir("mc");
+  const std::string scen = example("paper_robustness.yaml");
+  const std::string o = " -q -o " + (dir / "s.h5").string();
+  ASSERT_EQ(run_pztsim("montecarlo " + scen + " -n 20" + o, dir).code, 0);
+  EXPECT_FALSE(fs::exists(dir / "s.h5.journal"));
+  const auto more = run_pztsim("montecarlo " + scen + " -n 30 --resume -o " + (dir / "s.h5").string(), dir);
+  ASSERT_EQ(more.code, 0) << more.err;
+  EXPECT_TRUE(contains(more.err, "(no journal): samples 0 ... 19 recovered")) << more.err;
+  ASSERT_EQ(run_pztsim("montecarlo " + scen + " -n 30 -q -o " + (dir / "once.h5").string(), dir).code, 0);
+  auto a = pztsim::output::read_study(dir / "s.h5");
+  EXPECT_EQ(pztsim::test_util::table_difference(a, pztsim::output::read_study(dir / "once.h5")), "");
+  EXPECT_EQ(a.samples_done, 30u);
+}
+
+// --resume continues only the study that wrote the journal or the file, says what
+// differs, and writes nothing; with nothing to resume it says so.
+TEST(CliMonteCarlo, ResumeRefusesAnotherStudyAndNothingToResume) {
+  TempDir dir("mc");
+  const std::string scen = example("paper_robustness.yaml");
+  const std::string out = (dir / "s.h5").string();
+  const auto none = run_pztsim("montecarlo " + scen + " -n 10 --resume -o " + out, dir);
+  EXPECT_EQ(none.code, 2);
+  EXPECT_TRUE(contains(none.err, "nothing to resume: neither " + out + ".journal nor a study file")) << none.err;
+  ASSERT_EQ(run_pztsim("montecarlo " + scen + " -n 10 -q -o " + out, dir).code, 0);
+  const auto before = slurp(dir / "s.h5");
+  const auto seed = run_pztsim("montecarlo " + scen + " -n 20 --seed 99 --resume -o " + out, dir);
+  EXPECT_EQ(seed.code, 2);
+  EXPECT_TRUE(contains(seed.err, "cannot resume: the file holds another study (line ")) << seed.err;
+  EXPECT_TRUE(contains(seed.err, "seed: 99")) << seed.err;
+  const auto fewer = run_pztsim("montecarlo " + scen + " -n 5 --resume -o " + out, dir);
+  EXPECT_EQ(fewer.code, 2);
+  EXPECT_TRUE(contains(fewer.err, "the file holds 10 samples, more than the study's 5; resume with -n 10 or more"))
+      << fewer.err;
+  const auto lhs = run_pztsim("montecarlo " + scen + " -n 10 --set montecarlo.method=lhs --resume -o " + out, dir);
+  EXPECT_EQ(lhs.code, 2);
+  EXPECT_TRUE(contains(lhs.err, "method: lhs")) << lhs.err;
+  const auto both = run_pztsim("montecarlo " + scen + " -n 10 --resume --replay 3 -o " + out, dir);
+  EXPECT_EQ(both.code, 2);
+  EXPECT_TRUE(contains(both.err, "excludes")) << both.err;
+  EXPECT_EQ(slurp(dir / "s.h5"), before);
+  EXPECT_EQ(dir.names(), (std::vector<std::string>{"s.h5", "stderr.txt"}));
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 #include "output/hdf5_writer.hpp"
 #include "output/study_writer.hpp"
 #include "tests/cli/cli_test_util.hpp"
+#include "tests/study_tables.hpp"
 
 using namespace pztsim::cli_test;
 using Clock = std::chrono::steady_clock;
@@ -607,32 +608,71 @@ INSTANTIATE_TEST_SUITE_P(Drills, DrillSolver,
 
 // The study stops cleanly: the file holds the samples handed over, a prefix of the
 // study, marked complete = 0, and equal row for row to those of an uninterrupted one.
-TEST(DrillInterrupt, SigintDuringAStudyLeavesAConsistentPrefix) {
+// The journal stays beside it, and --resume continues the study to a table equal to
+// the uninterrupted one's, then removes the journal.
+TEST(DrillInterrupt, SigintDuringAStudyLeavesAConsistentPrefixThatResumes) {
   TempDir dir("drill");
   const std::string scen = example("paper_robustness.yaml");
   ASSERT_EQ(pztsim_in(dir, {"montecarlo", scen, "-n", "300", "-o", "full.h5", "-q"}).code, 0);
-  const auto o = pztsim_signalled(dir, {"montecarlo", scen, "-n", "300", "-o", "cut.h5"}, SIGINT, " 20 %", 60);
+  EXPECT_FALSE(fs::exists(dir / "full.h5.journal"));
+  const auto o = pztsim_signalled(dir, {"montecarlo", scen, "-n", "300", "-o", "cut.h5"}, SIGINT, " 50 %", 60);
   ASSERT_TRUE(o.signal_sent) << o.err;
   EXPECT_TRUE(o.exited) << "killed by signal " << o.term_signal;
   EXPECT_EQ(o.code, 130) << o.err;
   EXPECT_TRUE(contains(o.err, "interrupted by SIGINT: cut.h5 holds samples 0 ... ")) << o.err;
+  EXPECT_TRUE(contains(o.err, "continue with the same command and --resume")) << o.err;
   const auto full = pztsim::output::read_study(dir / "full.h5");
   const auto cut = pztsim::output::read_study(dir / "cut.h5");
   EXPECT_TRUE(full.complete);
   EXPECT_FALSE(cut.complete);
-  EXPECT_GE(cut.samples_done, 60u);
+  EXPECT_GE(cut.samples_done, 150u);
   EXPECT_LT(cut.samples_done, 300u);
   ASSERT_EQ(cut.rows.size(), cut.samples_done * 3);
-  for (std::size_t r = 0; r < cut.rows.size(); ++r) {
-    EXPECT_EQ(cut.rows[r].sample, full.rows[r].sample);
-    const auto bits = [](double x) {
-      std::uint64_t b = 0;
-      std::memcpy(&b, &x, sizeof b);
-      return b;
-    };
-    EXPECT_EQ(bits(cut.rows[r].settling_time_s), bits(full.rows[r].settling_time_s));
-    EXPECT_EQ(bits(cut.rows[r].iae), bits(full.rows[r].iae));
-    EXPECT_EQ(cut.rows[r].parameters, full.rows[r].parameters);
-  }
+  auto prefix = full;
+  prefix.rows.resize(cut.rows.size());
+  prefix.samples_done = cut.samples_done;
+  prefix.complete = false;
+  EXPECT_EQ(pztsim::test_util::table_difference(cut, prefix), "");
   EXPECT_FALSE(fs::exists(dir / "cut.h5.partial"));
+  ASSERT_TRUE(fs::exists(dir / "cut.h5.journal"));
+
+  const auto r = pztsim_in(dir, {"montecarlo", scen, "-n", "300", "-o", "cut.h5", "--resume"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "resuming from cut.h5.journal: samples 0 ... " + std::to_string(cut.samples_done - 1) +
+                                  " recovered"))
+      << r.err;
+  EXPECT_EQ(pztsim::test_util::table_difference(pztsim::output::read_study(dir / "cut.h5"), full), "");
+  EXPECT_FALSE(fs::exists(dir / "cut.h5.journal"));
+  EXPECT_FALSE(fs::exists(dir / "cut.h5.partial"));
+}
+
+// ---------------------------------------------------------------------------
+// Drill 3c: SIGKILL during a Monte Carlo study
+// ---------------------------------------------------------------------------
+
+// A study killed outright leaves FILE.partial (possibly unreadable) and the journal;
+// --resume recovers the samples of the journal, rebuilds the file, runs the rest, and
+// the table equals an uninterrupted study's. The summaries are the same too.
+TEST(DrillKill, SigkillDuringAStudyResumesToTheUninterruptedTable) {
+  TempDir dir("drill");
+  const std::string scen = example("paper_robustness.yaml");
+  const auto f = pztsim_in(dir, {"montecarlo", scen, "-n", "300", "-o", "full.h5"});
+  ASSERT_EQ(f.code, 0) << f.err;
+  const auto o = pztsim_signalled(dir, {"montecarlo", scen, "-n", "300", "-o", "cut.h5"}, SIGKILL, " 50 %", 60);
+  ASSERT_TRUE(o.signal_sent) << o.err;
+  EXPECT_FALSE(o.exited);
+  EXPECT_EQ(o.term_signal, SIGKILL);
+  EXPECT_FALSE(fs::exists(dir / "cut.h5"));
+  EXPECT_TRUE(fs::exists(dir / "cut.h5.partial"));
+  ASSERT_TRUE(fs::exists(dir / "cut.h5.journal"));
+
+  const auto r = pztsim_in(dir, {"montecarlo", scen, "-n", "300", "-o", "cut.h5", "--resume"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "resuming from cut.h5.journal: samples 0 ... ")) << r.err;
+  EXPECT_FALSE(contains(r.err, "samples 0 ... (none)")) << r.err;
+  EXPECT_EQ(pztsim::test_util::table_difference(pztsim::output::read_study(dir / "cut.h5"),
+                                                pztsim::output::read_study(dir / "full.h5")),
+            "");
+  EXPECT_EQ(r.out, f.out);
+  EXPECT_EQ(joined(names_except(dir, {"full.h5", "cut.h5"})), "");
 }

@@ -19,6 +19,7 @@
 #include "output/hdf5_reader.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/metrics.hpp"
+#include "tests/temp_dir.hpp"
 
 namespace pztsim::output {
 namespace {
@@ -26,24 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 using H5Handle = h5_test::Handle;
 
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    path_ = fs::temp_directory_path() /
-            ("pztsim_test_output_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
+struct TempDir : pztsim::test_util::TempDir {
+  TempDir() : pztsim::test_util::TempDir("test_output") {}
 };
 
 std::string slurp(const fs::path& p) {

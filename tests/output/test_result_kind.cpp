@@ -11,27 +11,15 @@
 
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
+#include "tests/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace pztsim::output;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / ("pztsim_kind_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter_++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-
- private:
-  fs::path path_;
-  static inline int counter_ = 0;
+struct TempDir : pztsim::test_util::TempDir {
+  TempDir() : pztsim::test_util::TempDir("kind") {}
 };
 
 FileInfo info() {

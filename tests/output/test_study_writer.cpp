@@ -26,6 +26,7 @@
 #include "output/hdf5_reader.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/study_writer.hpp"
+#include "tests/temp_dir.hpp"
 
 namespace pztsim::output {
 namespace {
@@ -33,25 +34,8 @@ namespace {
 namespace fs = std::filesystem;
 using H5Handle = h5_test::Handle;
 
-class StudyDir {
- public:
-  StudyDir() {
-    static int counter = 0;
-    path_ = fs::temp_directory_path() /
-            ("pztsim_test_study_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~StudyDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  StudyDir(const StudyDir&) = delete;
-  StudyDir& operator=(const StudyDir&) = delete;
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
+struct StudyDir : pztsim::test_util::TempDir {
+  StudyDir() : pztsim::test_util::TempDir("test_study") {}
 };
 
 fs::path partial_of(const fs::path& p) { return fs::path(p) += ".partial"; }
