@@ -233,9 +233,11 @@ int cmd_montecarlo(const Args& a) {
   const std::size_t nk = s.cases.size();
   std::vector<Tally> tallies(s.controllers.size() * nk);
   for (auto& t : tallies) t.passed.assign(plan->specs.size(), 0);
-  // Every row, recovered or run, goes to the file and the summary alike.
+  // Every row, recovered or run, goes to the file, the summary and the stop rule alike.
+  scenario::StopRule stop_rule(*plan, s.controllers.size(), nk);
   const auto take = [&](std::span<const output::StudyRow> rows) {
     writer.append(rows);
+    stop_rule.add(rows);
     for (const auto& r : rows) {
       Tally& t = tallies[r.controller * nk + r.run_case];
       ++t.runs;
@@ -330,6 +332,13 @@ int cmd_montecarlo(const Args& a) {
     journal->append(i, rows);
     take(rows);
   };
+  if (plan->stop_width > 0) {
+    ro.stop_after = [&](std::uint64_t k) { return stop_rule.met(k); };
+    if (plan->samples < 1024 && !a.quiet)
+      std::cerr << "pztsim: note: montecarlo.stop.width = " << scenario::format_number(plan->stop_width)
+                << " has no effect in a study of " << plan->samples
+                << " samples: the rule is checked at 1024, 2048, 4096, ... samples\n";
+  }
   ProgressReport report(a.quiet);
   ro.progress = [&](const scenario::StudyProgress& p) { report(p); };
   const unsigned threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -337,10 +346,16 @@ int cmd_montecarlo(const Args& a) {
     std::cerr << "pztsim: " << s.name << ": " << plan->samples << " samples x " << s.controllers.size()
               << " controllers x " << nk << " cases, method " << s.montecarlo.method << ", seed " << plan->seed << ", "
               << threads << " thread" << (threads == 1 ? "" : "s") << "\n";
-  const scenario::StudyOutcome res = study.run(ro);
+  // A resume of a study that had met its stop rule runs nothing more.
+  scenario::StudyOutcome res;
+  if (plan->stop_width > 0 && stop_rule.met(first) && first < plan->samples) {
+    res.complete = res.stopped_early = true;
+  } else {
+    res = study.run(ro);
+  }
   const std::uint64_t done = first + res.samples_done;
   journal->sync();
-  writer.finish(done, res.complete);
+  writer.finish(done, res.complete, res.stopped_early);
   if (res.complete) journal->remove();
   print_summary(s, *plan, tallies, done);
   if (!a.quiet) {
@@ -349,6 +364,15 @@ int cmd_montecarlo(const Args& a) {
                   out.string().c_str(), static_cast<unsigned long long>(done),
                   static_cast<unsigned long long>(res.samples_done), res.elapsed_s,
                   res.elapsed_s > 0 ? static_cast<double>(res.samples_done) / res.elapsed_s : 0.0);
+    std::cerr << line;
+  }
+  if (res.stopped_early && !a.quiet) {
+    char line[240];
+    std::snprintf(line, sizeof line,
+                  "pztsim: stopped early at %llu of %llu samples: every spec's 95 %% Wilson interval of the failure "
+                  "probability is narrower than %s (the widest is %.4g)\n",
+                  static_cast<unsigned long long>(done), static_cast<unsigned long long>(plan->samples),
+                  scenario::format_number(plan->stop_width).c_str(), stop_rule.widest());
     std::cerr << line;
   }
   if (!res.complete && res.signal != 0) {

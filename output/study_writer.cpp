@@ -508,7 +508,7 @@ void StudyWriter::append(std::span<const StudyRow> rows) {
 
 std::uint64_t StudyWriter::rows() const { return impl_->rows_appended; }
 
-void StudyWriter::finish(std::uint64_t samples_done, bool complete) {
+void StudyWriter::finish(std::uint64_t samples_done, bool complete, bool stopped_early) {
   Impl& im = *impl_;
   im.check_open("finish()");
   try {
@@ -518,6 +518,7 @@ void StudyWriter::finish(std::uint64_t samples_done, bool complete) {
       const Loc root(im.file_id.get(), "/", im.partial_s);
       root.write_uint64("samples_done", samples_done);
       root.write_int("complete", complete ? 1 : 0);
+      root.write_int("stopped_early", stopped_early ? 1 : 0);
     }
     im.failures.close_checked("H5Dclose", im.what("/montecarlo/failures"));
     im.samples.close_checked("H5Dclose", im.what("/montecarlo/samples"));
@@ -704,6 +705,7 @@ StudyTable read_study_file(const std::string& f) {
   if (complete != 0 && complete != 1)
     throw OutputError(root.what_attr("complete") + " is " + std::to_string(complete) + ", expected 0 or 1");
   out.complete = complete == 1;
+  out.stopped_early = root.has_attr("stopped_early") && root.read_int("stopped_early") == 1;
   out.method = root.read_string("method");
   out.design = root.read_string("design");
   if (root.has_attr("study_identity")) out.identity = root.read_string("study_identity");

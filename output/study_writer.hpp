@@ -8,6 +8,7 @@
 ///                          scenario_file, created_utc, format_version) and
 ///                          kind = "montecarlo", seed (uint64), samples (N planned),
 ///                          method, design, samples_done (uint64), complete (0/1),
+///                          stopped_early (0/1: the stop rule ended it before N),
 ///                          study_identity (what the rows depend on; --resume checks it)
 ///   /montecarlo/samples    a compound table, one row per sample × controller × case, in
 ///                          sample order, then controller, then case (scenario order):
@@ -114,7 +115,8 @@ class StudyWriter {
   std::uint64_t rows() const;
   /// Writes what is buffered, the attributes samples_done and complete, closes,
   /// fsyncs and renames FILE.partial to FILE. Nothing may be appended afterwards.
-  void finish(std::uint64_t samples_done, bool complete);
+  /// stopped_early: the study met its stop rule before N (attribute stopped_early).
+  void finish(std::uint64_t samples_done, bool complete, bool stopped_early = false);
 
  private:
   struct Impl;
@@ -129,6 +131,7 @@ struct StudyTable {
   StudyLayout layout;
   std::uint64_t seed = 0, samples = 0, samples_done = 0;
   bool complete = false;
+  bool stopped_early = false;  ///< the attribute stopped_early (absent: false)
   std::string method, design;
   std::string identity;  ///< the attribute study_identity, "" if the file has none
   std::vector<StudyRow> rows;

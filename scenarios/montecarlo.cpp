@@ -12,6 +12,7 @@
 
 #include "core/error.hpp"
 #include "core/interrupt.hpp"
+#include "core/statistics.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/preflight.hpp"
 #include "scenarios/runner.hpp"
@@ -267,6 +268,7 @@ StudyOutcome Study::run(const StudyRunOptions& o) const {
   progress.first = o.first;
   std::vector<output::StudyRow> rows;
   std::exception_ptr sink_error;
+  bool stopped_early = false;
   for (;;) {
     {
       std::unique_lock lock(m);
@@ -283,12 +285,17 @@ StudyOutcome Study::run(const StudyRunOptions& o) const {
       progress.done = handed;
       progress.elapsed_s = std::chrono::duration<double>(Clock::now() - t0).count();
       if (o.progress) o.progress(progress);
+      if (o.stop_after && o.stop_after(handed)) {
+        stopped_early = handed < n;
+        std::lock_guard lock(m);
+        stop = true;
+      }
     } catch (...) {
       sink_error = std::current_exception();
       std::lock_guard lock(m);
       stop = true;
     }
-    if (sink_error) {
+    if (sink_error || stopped_early) {
       cv_space.notify_all();
       break;
     }
@@ -298,10 +305,49 @@ StudyOutcome Study::run(const StudyRunOptions& o) const {
   if (error) std::rethrow_exception(error);
   StudyOutcome out;
   out.samples_done = handed - o.first;
-  out.complete = handed >= n;
+  out.stopped_early = stopped_early;
+  out.complete = handed >= n || stopped_early;
   out.signal = out.complete ? 0 : interrupt_signal();
   out.elapsed_s = std::chrono::duration<double>(Clock::now() - t0).count();
   return out;
+}
+
+StopRule::StopRule(const StudyPlan& plan, std::size_t controllers, std::size_t cases)
+    : width_(plan.stop_width),
+      specs_(plan.specs.size()),
+      cases_(cases),
+      runs_(controllers * cases, 0),
+      passed_(controllers * cases * plan.specs.size(), 0) {}
+
+void StopRule::add(std::span<const output::StudyRow> rows) {
+  for (const auto& r : rows) {
+    const std::size_t at = r.controller * cases_ + r.run_case;
+    ++runs_[at];
+    for (std::size_t j = 0; j < specs_ && j < r.specs.size(); ++j) passed_[at * specs_ + j] += r.specs[j];
+    if (samples_ == 0 || r.sample != last_sample_) {
+      ++samples_;
+      last_sample_ = r.sample;
+    }
+  }
+}
+
+bool StopRule::is_checkpoint(std::uint64_t samples) { return samples >= 1024 && (samples & (samples - 1)) == 0; }
+
+double StopRule::widest() const {
+  double w = 0;
+  for (std::size_t at = 0; at < runs_.size(); ++at)
+    for (std::size_t j = 0; j < specs_; ++j) {
+      if (runs_[at] == 0) return 1;
+      // The failure probability's interval is the pass probability's, mirrored.
+      const Interval iv =
+          wilson_interval(static_cast<std::int64_t>(passed_[at * specs_ + j]), static_cast<std::int64_t>(runs_[at]));
+      w = std::max(w, iv.upper - iv.lower);
+    }
+  return w;
+}
+
+bool StopRule::met(std::uint64_t samples) const {
+  return width_ > 0 && specs_ > 0 && is_checkpoint(samples) && samples == samples_ && widest() < width_;
 }
 
 }  // namespace pztsim::scenario

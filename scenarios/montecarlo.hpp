@@ -63,6 +63,33 @@ struct StudyProgress {
   double elapsed_s = 0;
 };
 
+/// The early stop of montecarlo.stop.width. Fed every row in sample order (recovered
+/// by a resume or run), it is met at a checkpoint K — 1024, 2048, 4096, … samples, the
+/// powers of 2 from 1024, where Sobol points are balanced — when, for every controller
+/// × case × spec, the 95 % Wilson interval of the failure probability over samples
+/// 0 … K−1 is narrower than the width. The rule sees only rows, in sample order, so
+/// where a study stops does not depend on timing or on the thread count.
+class StopRule {
+ public:
+  StopRule(const StudyPlan& plan, std::size_t controllers, std::size_t cases);
+  /// Counts the rows (those of whole samples, in sample order).
+  void add(std::span<const output::StudyRow> rows);
+  /// True for 1024, 2048, 4096, …
+  static bool is_checkpoint(std::uint64_t samples);
+  /// True when `samples` is a checkpoint, the rows counted are those of samples
+  /// 0 … samples − 1, the width is set, and every interval is narrower than it.
+  bool met(std::uint64_t samples) const;
+  /// The widest of the intervals now (0 before any row).
+  double widest() const;
+
+ private:
+  double width_;
+  std::size_t specs_, cases_;
+  std::vector<std::uint64_t> runs_;    ///< per controller × case
+  std::vector<std::uint64_t> passed_;  ///< per controller × case × spec
+  std::uint64_t samples_ = 0, last_sample_ = 0;
+};
+
 struct StudyRunOptions {
   unsigned threads = 0;      ///< 0: all cores
   std::uint64_t first = 0;   ///< the first sample to run (a resume)
@@ -71,11 +98,16 @@ struct StudyRunOptions {
   std::function<void(std::uint64_t sample, std::span<const output::StudyRow> rows)> sink;
   /// Called on the caller's thread after each sample handed over.
   std::function<void(const StudyProgress&)> progress;
+  /// Called on the caller's thread after the sink, with the number of samples handed
+  /// over (0 … K−1); true ends the study there (StopRule::met): no sample past K is
+  /// handed over, and the outcome is complete, stopped early.
+  std::function<bool(std::uint64_t samples)> stop_after;
 };
 
 struct StudyOutcome {
   std::uint64_t samples_done = 0;  ///< the samples handed over: first … first + samples_done − 1
-  bool complete = false;           ///< every sample of the plan was run
+  bool complete = false;           ///< every sample of the plan was run, or the study stopped early
+  bool stopped_early = false;      ///< stop_after ended it before N
   int signal = 0;                  ///< the interrupt that stopped it, or 0
   double elapsed_s = 0;
 };

@@ -255,11 +255,11 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
     throw ConfigIssue(kSection + ".parameters", kSection + ".parameters is missing: scenario '" + s.name +
                                                     "' is no study (give montecarlo.parameters, see "
                                                     "docs/montecarlo.md)");
-  // Read and checked, but not acted on yet: refused rather than ignored.
-  if (m.stop_width > 0)
+  if (m.stop_width > 0 && m.specs.empty())
     throw ConfigIssue(kSection + ".stop.width", kSection + ".stop.width = " + format_number(m.stop_width) +
-                                                    ": the early stop is not available yet in this version of "
-                                                    "pztsim; leave stop out (docs/montecarlo.md)");
+                                                    " needs montecarlo.specs: the early stop is a rule on the "
+                                                    "failure probability of each spec (docs/montecarlo.md)");
+  // Read and checked, but not acted on yet: refused rather than ignored.
   if (m.traces_first > 0)
     throw ConfigIssue(kSection + ".traces.first",
                       kSection + ".traces.first = " + std::to_string(m.traces_first) +

@@ -22,6 +22,7 @@ inline std::string table_difference(const output::StudyTable& a, const output::S
   if (a.samples_done != b.samples_done)
     return "samples_done " + std::to_string(a.samples_done) + " vs " + std::to_string(b.samples_done);
   if (a.complete != b.complete) return "complete differs";
+  if (a.stopped_early != b.stopped_early) return "stopped_early differs";
   if (a.rows.size() != b.rows.size())
     return std::to_string(a.rows.size()) + " rows vs " + std::to_string(b.rows.size());
   for (std::size_t r = 0; r < a.rows.size(); ++r) {

@@ -138,4 +138,50 @@ TEST(CliMonteCarlo, ResumeRefusesAnotherStudyAndNothingToResume) {
   EXPECT_EQ(dir.names(), (std::vector<std::string>{"s.h5", "stderr.txt"}));
 }
 
+// montecarlo.stop.width: a study of 4096 samples whose every spec's interval is
+// narrower than 0.1 by 1024 samples stops there, at one thread as at two, and its
+// table is that of a 1024-sample study without the rule.
+TEST(CliMonteCarlo, TheStopRuleEndsTheStudyAtTheFirstCheckpointWhereItHolds) {
+  TempDir dir("mc");
+  write_file(dir / "s.yaml",
+             "name: stop\n"
+             "plant: {type: model35, u_bar: 12.5 um}\n"
+             "controllers:\n"
+             "  - {name: nsc, type: nsc, omega: 300 Hz, zeta: 0.785}\n"
+             "cases: [5 um]\n"
+             "duration: 6 ms\n"
+             "output: {grid: 20 us}\n"
+             "solver: {rtol: 1e-8, atol_scale: 1e-8}\n"
+             "montecarlo:\n"
+             "  samples: 4096\n"
+             "  method: sobol\n"
+             "  parameters: [{path: plant.a1, distribution: normal, sigma: 3 %}]\n"
+             "  specs: [{name: fast, metric: settling_time_s, max: 4 ms}]\n"
+             "  stop: {width: 0.1}\n");
+  const std::string s = (dir / "s.yaml").string();
+  const auto one = run_pztsim("montecarlo " + s + " --threads 1 -o " + (dir / "one.h5").string(), dir);
+  ASSERT_EQ(one.code, 0) << one.err;
+  EXPECT_TRUE(contains(one.err, "stopped early at 1024 of 4096 samples: every spec's 95 % Wilson interval")) << one.err;
+  const auto two = run_pztsim("montecarlo " + s + " --threads 2 -q -o " + (dir / "two.h5").string(), dir);
+  ASSERT_EQ(two.code, 0) << two.err;
+  const auto plain =
+      run_pztsim("montecarlo " + s + " -n 1024 --set montecarlo.stop.width=0 -q -o " + (dir / "n.h5").string(), dir);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const auto a = pztsim::output::read_study(dir / "one.h5");
+  EXPECT_TRUE(a.complete);
+  EXPECT_TRUE(a.stopped_early);
+  EXPECT_EQ(a.samples_done, 1024u);
+  EXPECT_EQ(a.samples, 4096u);
+  EXPECT_EQ(pztsim::test_util::table_difference(a, pztsim::output::read_study(dir / "two.h5")), "");
+  auto b = pztsim::output::read_study(dir / "n.h5");
+  EXPECT_FALSE(b.stopped_early);
+  b.samples = a.samples;
+  b.stopped_early = true;
+  EXPECT_EQ(pztsim::test_util::table_difference(a, b), "");
+  // Below 1024 samples the rule cannot act, and the command says so.
+  const auto few = run_pztsim("montecarlo " + s + " -n 8 -o " + (dir / "few.h5").string(), dir);
+  EXPECT_EQ(few.code, 0) << few.err;
+  EXPECT_TRUE(contains(few.err, "montecarlo.stop.width = 0.1 has no effect in a study of 8 samples")) << few.err;
+}
+
 }  // namespace

@@ -244,6 +244,76 @@ TEST(MonteCarlo, EverySampleOfAStageChainHasItsOwnNoiseAndEveryControllerTheSame
 // Bad sections: exit code 2 of the CLI comes from these ScenarioErrors
 // ---------------------------------------------------------------------------------
 
+// The stop rule against the Wilson score interval written out here:
+// (p + z²/2n ± z·sqrt(p(1−p)/n + z²/4n²)) / (1 + z²/n), z = 1.959963985 (95 %).
+double wilson_width(double k, double n) {
+  const double z = 1.959963984540054, p = k / n;
+  return 2 * z * std::sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n);
+}
+
+std::vector<output::StudyRow> rows_passing(std::uint64_t sample, bool pass) {
+  output::StudyRow r;
+  r.sample = sample;
+  r.specs = {static_cast<std::uint8_t>(pass ? 1 : 0)};
+  return {r};
+}
+
+TEST(StudyStop, TheRuleIsMetAtPowersOfTwoFrom1024WhenEveryIntervalIsNarrower) {
+  for (std::uint64_t k : {1024ull, 2048ull, 4096ull, 1ull << 40}) EXPECT_TRUE(StopRule::is_checkpoint(k)) << k;
+  for (std::uint64_t k : {0ull, 1ull, 512ull, 1023ull, 1025ull, 1536ull, 3072ull})
+    EXPECT_FALSE(StopRule::is_checkpoint(k)) << k;
+  StudyPlan plan;
+  plan.specs.resize(1);
+  for (const double width : {0.05, 0.1}) {
+    plan.stop_width = width;
+    StopRule rule(plan, 1, 1);
+    std::uint64_t first_met = 0;
+    for (std::uint64_t i = 0; i < 4096 && first_met == 0; ++i) {
+      rule.add(rows_passing(i, i % 2 == 0));  // half pass: the widest interval there is
+      if (rule.met(i + 1)) first_met = i + 1;
+      if (i + 1 == 1024) {
+        EXPECT_NEAR(rule.widest(), wilson_width(512, 1024), 1e-12);
+      }
+    }
+    // 95 % Wilson widths at p = 1/2: 0.0612 at 1024, 0.0433 at 2048.
+    EXPECT_EQ(first_met, width == 0.1 ? 1024u : 2048u) << width;
+  }
+  // Not at a sample count that the rows do not match, nor without a width.
+  plan.stop_width = 0.5;
+  StopRule rule(plan, 1, 1);
+  for (std::uint64_t i = 0; i < 1023; ++i) rule.add(rows_passing(i, true));
+  EXPECT_FALSE(rule.met(1024));
+  rule.add(rows_passing(1023, true));
+  EXPECT_TRUE(rule.met(1024));
+  EXPECT_NEAR(rule.widest(), wilson_width(1024, 1024), 1e-12);
+  plan.stop_width = 0;
+  StopRule off(plan, 1, 1);
+  for (std::uint64_t i = 0; i < 1024; ++i) off.add(rows_passing(i, true));
+  EXPECT_FALSE(off.met(1024));
+}
+
+// The engine ends where stop_after says, at any thread count: the samples handed over
+// are exactly 0 ... K-1, equal to those of the full study.
+TEST(StudyStop, TheEngineStopsAfterTheSampleTheRuleNames) {
+  const Scenario s = load_scenario_text(kStudy, "mc.yaml");
+  const Study st(s, compile_study(s));
+  const auto full = all_rows(st, 1);
+  for (unsigned threads : {1u, 2u}) {
+    std::vector<output::StudyRow> rows;
+    StudyRunOptions o;
+    o.threads = threads;
+    o.window = 3;
+    o.sink = [&](std::uint64_t, std::span<const output::StudyRow> r) { rows.insert(rows.end(), r.begin(), r.end()); };
+    o.stop_after = [](std::uint64_t k) { return k == 5; };
+    const StudyOutcome out = st.run(o);
+    EXPECT_TRUE(out.complete);
+    EXPECT_TRUE(out.stopped_early);
+    EXPECT_EQ(out.samples_done, 5u);
+    ASSERT_EQ(rows.size(), 10u);
+    for (std::size_t r = 0; r < rows.size(); ++r) EXPECT_TRUE(same(rows[r], full[r])) << "row " << r;
+  }
+}
+
 TEST(MonteCarloErrors, BadSectionsNameTheKeyAndTheRule) {
   const auto err = [](const std::string& from, const std::string& to) {
     return error_of(with(kStudy, from, to));
@@ -271,6 +341,8 @@ TEST(MonteCarloErrors, BadSectionsNameTheKeyAndTheRule) {
   EXPECT_TRUE(contains(err("metric: overshoot", "metric: overshot"), "settling_time_s, overshoot, iae"));
   EXPECT_TRUE(contains(err("max: 4 ms", "max: 4 um"), "montecarlo.specs[0].max = \"4 um\""));
   EXPECT_TRUE(contains(err("path: plant.a1,", "path: montecarlo.seed,"), "the keys of the study itself"));
+  const std::string no_specs = kStudy.substr(0, kStudy.find("  specs:\n")) + "  stop: {width: 0.01}\n";
+  EXPECT_TRUE(contains(error_of(no_specs), "montecarlo.stop.width = 0.01 needs montecarlo.specs")) << error_of(no_specs);
 }
 
 }  // namespace
