@@ -65,6 +65,7 @@ bench: deps
 	@cmake -S . -B $(BUILD_DIR) $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DPZTSIM_BUILD_BENCH=ON >/dev/null
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@for b in $(BUILD_DIR)/bench/bench_*; do $$b; done
+	@/usr/bin/python3 bench/study_throughput.py $(BUILD_DIR)/cli/pztsim
 
 # The fuzz build: clang with libFuzzer, ASan and UBSan, the libraries the targets
 # link and the targets only (tests/fuzz/). Crash inputs are kept under FUZZ_DIR.

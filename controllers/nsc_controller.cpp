@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/error.hpp"
 
@@ -12,6 +13,9 @@ NscController::NscController(std::string name, nsc::Design design, NscController
   n_ = static_cast<int>(design_.x0.size());
   top_ = static_cast<int>(design_.levels.size()) - 1;
   if (top_ < 0) throw SimulationError("nsc block '" + this->name() + "': the design has no levels");
+  if (n_ > kMaxOrder)
+    throw SimulationError("nsc block '" + this->name() + "': the design's order " + std::to_string(n_) +
+                          " exceeds the largest supported, " + std::to_string(kMaxOrder));
   if (opt_.switching == NscSwitching::Hysteresis && !(opt_.hysteresis > 0 && opt_.hysteresis < 1))
     throw SimulationError("nsc block '" + this->name() + "': hysteresis band must lie in (0, 1)");
   const double level0 = design_.initial_level;
@@ -40,16 +44,19 @@ NscController::NscController(std::string name, nsc::Design design, NscController
   }
 }
 
-Eigen::VectorXd NscController::error_state(const Inputs& u) const {
+NscController::ErrorVec NscController::error_state(const Inputs& u) const {
   const ConstVec x = u[0];
-  Eigen::VectorXd xe(n_);
+  ErrorVec xe(n_);
   for (int i = 0; i < n_; ++i) xe[i] = x[i] - design_.x_r[i];
   return xe;
 }
 
-double NscController::quad(int level, const Eigen::VectorXd& xe) const { return xe.dot(design_.levels[level].P * xe); }
+double NscController::quad(int level, const ErrorVec& xe) const {
+  const ErrorVec p_xe = design_.levels[level].P * xe;
+  return xe.dot(p_xe);
+}
 
-int NscController::inward_level(int level, const Eigen::VectorXd& xe) const {
+int NscController::inward_level(int level, const ErrorVec& xe) const {
   while (level > 0) {
     const auto& inner = design_.levels[level - 1];
     if (quad(level - 1, xe) <= inner.mu * inner.mu)
@@ -60,7 +67,7 @@ int NscController::inward_level(int level, const Eigen::VectorXd& xe) const {
   return level;
 }
 
-int NscController::reselect_outward(int level, const Eigen::VectorXd& xe) const {
+int NscController::reselect_outward(int level, const ErrorVec& xe) const {
   const double band = (1.0 + opt_.hysteresis) * design_.levels[level].mu;
   if (level >= top_ || quad(level, xe) <= band * band) return level;
   for (int j = level + 1; j <= top_; ++j) {
@@ -88,7 +95,7 @@ int NscController::sat_mode(double v, int current) {
 }
 
 void NscController::outputs(double, ConstVec, ConstVec d, const Inputs& u, MutVec y) const {
-  const Eigen::VectorXd xe = error_state(u);
+  const ErrorVec xe = error_state(u);
   const int level = static_cast<int>(d[kLevel]);
   if (opt_.sample_period > 0) {
     y[0] = d[kHeldU];
@@ -104,7 +111,7 @@ void NscController::outputs(double, ConstVec, ConstVec d, const Inputs& u, MutVe
 }
 
 void NscController::guard_values(double, ConstVec, ConstVec d, const Inputs& u, MutVec g) const {
-  const Eigen::VectorXd xe = error_state(u);
+  const ErrorVec xe = error_state(u);
   const int level = static_cast<int>(d[kLevel]);
   if (level > 0) {
     const double mu = design_.levels[level - 1].mu;
@@ -124,7 +131,7 @@ void NscController::guard_values(double, ConstVec, ConstVec d, const Inputs& u, 
 }
 
 EventEffect NscController::on_guard(int guard, int direction, double t, MutVec, MutVec d, const Inputs& u) const {
-  const Eigen::VectorXd xe = error_state(u);
+  const ErrorVec xe = error_state(u);
   const int level = static_cast<int>(d[kLevel]);
   EventEffect effect;
   if (guard == kEnterInner && level > 0) {
@@ -148,7 +155,7 @@ EventEffect NscController::on_guard(int guard, int direction, double t, MutVec, 
 
 EventEffect NscController::refresh_modes(double, ConstVec, MutVec d, const Inputs& u) const {
   if (opt_.sample_period > 0) return {};
-  const Eigen::VectorXd xe = error_state(u);
+  const ErrorVec xe = error_state(u);
   const int sat = static_cast<int>(d[kSat]);
   const int next = sat_mode(v_of(static_cast<int>(d[kLevel]), xe), sat);
   if (next == sat) return {};
@@ -157,7 +164,7 @@ EventEffect NscController::refresh_modes(double, ConstVec, MutVec d, const Input
 }
 
 EventEffect NscController::on_tick(std::int64_t, double t, MutVec, MutVec d, const Inputs& u) const {
-  const Eigen::VectorXd xe = error_state(u);
+  const ErrorVec xe = error_state(u);
   int level = inward_level(static_cast<int>(d[kLevel]), xe);
   if (opt_.switching == NscSwitching::Hysteresis) level = reselect_outward(level, xe);
   switch_to(level, t, d);

@@ -53,6 +53,12 @@ struct NscControllerOptions {
 
 class NscController : public Block {
  public:
+  /// The largest design order: the error state lives on the stack (no allocation on
+  /// the hot path, where the guards and outputs are evaluated at every solver stage).
+  static constexpr int kMaxOrder = 16;
+  using ErrorVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxOrder, 1>;
+
+ public:
   NscController(std::string name, nsc::Design design, NscControllerOptions options);
 
   std::string kind() const override { return opt_.kind; }
@@ -71,11 +77,11 @@ class NscController : public Block {
   enum Guard { kEnterInner = 0, kLeave, kSatHigh, kSatLow };
 
  private:
-  Eigen::VectorXd error_state(const Inputs& u) const;
-  double quad(int level, const Eigen::VectorXd& xe) const;  ///< x_eᵀ P_i x_e
-  double v_of(int level, const Eigen::VectorXd& xe) const { return design_.levels[level].K.dot(xe); }
-  int inward_level(int level, const Eigen::VectorXd& xe) const;
-  int reselect_outward(int level, const Eigen::VectorXd& xe) const;
+  ErrorVec error_state(const Inputs& u) const;
+  double quad(int level, const ErrorVec& xe) const;  ///< x_eᵀ P_i x_e
+  double v_of(int level, const ErrorVec& xe) const { return design_.levels[level].K.dot(xe); }
+  int inward_level(int level, const ErrorVec& xe) const;
+  int reselect_outward(int level, const ErrorVec& xe) const;
   void switch_to(int level, double t, MutVec d) const;
   static int sat_mode(double v, int current);
 

@@ -165,7 +165,8 @@ class OdeintIntegrator final : public Integrator {
   /// Finds the earliest crossing in (t0, t1]; returns the time on the far side.
   bool find_root(double t0, double t1, double& t_root, int* roots) {
     double best = std::numeric_limits<double>::infinity();
-    std::vector<int> dirs(ng_, 0);
+    std::vector<int>& dirs = dirs_;
+    dirs.assign(static_cast<std::size_t>(ng_), 0);
     for (int k = 0; k < ng_; ++k) {
       const int d = crossing(k, g_lo_[k], g_hi_[k]);
       if (d == 0) continue;
@@ -185,8 +186,10 @@ class OdeintIntegrator final : public Integrator {
   }
   /// Illinois (modified regula falsi) on the dense output for guard k.
   double locate(int k, double a, double ga, double b, double gb) {
-    State z(n_);
-    std::vector<double> g(ng_);
+    State& z = z_locate_;
+    std::vector<double>& g = g_locate_;
+    z.resize(static_cast<std::size_t>(n_));
+    g.resize(static_cast<std::size_t>(ng_));
     int side = 0;
     for (int it = 0; it < 200; ++it) {
       const double tol = 4.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(a), std::abs(b)) + 1e-300;
@@ -221,6 +224,10 @@ class OdeintIntegrator final : public Integrator {
   std::vector<int> dir_;
   State z_, zt_, xt_, xg_;
   std::vector<double> g_lo_, g_hi_, g_tmp_;
+  // Scratch of find_root and locate, kept so that the step loop does not allocate.
+  std::vector<int> dirs_;
+  State z_locate_;
+  std::vector<double> g_locate_;
   double t_lo_ = 0.0;
   double last_dt_ = 0.0;  ///< the last accepted step, s (0 before the first)
   std::unique_ptr<Dense> dense_;

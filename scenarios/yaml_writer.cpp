@@ -56,7 +56,10 @@ void Writer::boolean(std::string_view key, bool& x, std::string_view) {
   line(std::string(key) + ": " + (x ? "true" : "false"));
 }
 
-void Writer::text(std::string_view key, std::string& x, Charset, std::string_view, Need) {
+void Writer::text(std::string_view key, std::string& x, Charset c, std::string_view, Need) {
+  // A key that must not be empty and is empty was not given (an optional text with no
+  // default, such as montecarlo.parameters[i].mean): left out, it reads back unset.
+  if (x.empty() && c == Charset::nonempty) return;
   line(std::string(key) + ": " + double_quoted(x));
 }
 

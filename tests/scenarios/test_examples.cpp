@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <numbers>
 #include <string>
 
@@ -110,6 +112,19 @@ TEST(Examples, ResolvedYamlRoundTripsBothExamples) {
     EXPECT_TRUE(contains(yaml, "    omega: 1884.9555921538758  # rad/s (300 Hz)\n"));
     EXPECT_TRUE(contains(yaml, "  rtol: 1e-10\n"));
   }
+}
+
+// Every shipped example, the studies too (whose optional distribution arguments are
+// empty texts until given), loads back from its resolved YAML. Found by fuzz_schema.
+TEST(Examples, ResolvedYamlRoundTripsEveryShippedExample) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples")) {
+    if (e.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(e.path().filename().string());
+    expect_round_trip(load_scenario(e.path().string()));
+    ++n;
+  }
+  EXPECT_GE(n, 10);
 }
 
 TEST(Examples, ResolvedYamlRoundTripsEveryType) {
