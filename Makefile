@@ -3,6 +3,7 @@
 #   make test   builds everything (the test suites too) and runs ctest
 # Reliability (docs/reliability.md):
 #   make test-sanitize   the whole suite under ASan + UBSan (build-sanitize/)
+#   make test-tsan       the study engine's tests under ThreadSanitizer (build-tsan/)
 #   make lint            clang-format and clang-tidy over the production code
 #   make coverage        line coverage of the suite, per folder (build-coverage/)
 #   make fuzz            builds the libFuzzer targets with clang in build-fuzz and runs each
@@ -11,7 +12,7 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 PZTSIM := $(BUILD_DIR)/cli/pztsim
 
-.PHONY: all deps configure build pztsim demo test test-sanitize lint coverage fuzz bench clean
+.PHONY: all deps configure build pztsim demo test test-sanitize test-tsan lint coverage fuzz bench clean
 
 all: build
 
@@ -47,6 +48,13 @@ test-sanitize: deps
 	@cmake --build --preset sanitize -j $(JOBS)
 	@ctest --preset sanitize -j $(JOBS)
 
+# The threads of a study (scenarios/montecarlo.cpp) under ThreadSanitizer: the
+# libraries and test_scenarios only, and of its tests those of the engine.
+test-tsan: deps
+	@cmake --preset tsan >/dev/null
+	@cmake --build --preset tsan -j $(JOBS)
+	@ctest --preset tsan -j $(JOBS)
+
 lint:
 	@bash tools/install-deps.sh lint
 	@cmake --preset lint >/dev/null
@@ -80,4 +88,4 @@ fuzz:
 	@bash tools/run-fuzz.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
 
 clean:
-	rm -rf $(BUILD_DIR) build-sanitize build-coverage build-lint build-fuzz
+	rm -rf $(BUILD_DIR) build-sanitize build-tsan build-coverage build-lint build-fuzz

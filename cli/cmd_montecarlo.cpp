@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "cli/commands.hpp"
+#include "cli/mpi_study.hpp"
 #include "cli/output_path.hpp"
 #include "core/interrupt.hpp"
 #include "core/statistics.hpp"
@@ -200,6 +202,25 @@ int cmd_montecarlo(const Args& a) {
     return kExitUsage;
   }
   const scenario::Study study(s, *plan);
+  // Under mpirun (cli/mpi_study.hpp): every rank has loaded and designed the same
+  // study; rank 0 writes, the others run the chunks they are given and return.
+  std::optional<MpiStudy> mpi;
+  std::chrono::steady_clock::time_point after_init;
+  if (started_by_mpi_launcher()) {
+    if (a.replay) {
+      std::cerr << s.source_file << ": error: --replay runs one sample: run it without mpirun\n";
+      return kExitUsage;
+    }
+    mpi.emplace();
+    after_init = std::chrono::steady_clock::now();
+    if (mpi->rank() != 0) {
+      mpi->run(study, {});
+      return kExitOk;
+    }
+    if (a.threads > 1 && !a.quiet)
+      std::cerr << "pztsim: note: --threads " << a.threads
+                << " is not used under mpirun: each rank runs one sample at a time (start one rank per core)\n";
+  }
   if (a.replay) return replay(a, s, study, *a.replay);
 
   const fs::path out = a.output.empty() ? fs::path(s.output.file) : fs::path(a.output);
@@ -342,21 +363,34 @@ int cmd_montecarlo(const Args& a) {
   ProgressReport report(a.quiet);
   ro.progress = [&](const scenario::StudyProgress& p) { report(p); };
   const unsigned threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
-  if (!a.quiet)
+  if (!a.quiet) {
     std::cerr << "pztsim: " << s.name << ": " << plan->samples << " samples x " << s.controllers.size()
-              << " controllers x " << nk << " cases, method " << s.montecarlo.method << ", seed " << plan->seed << ", "
-              << threads << " thread" << (threads == 1 ? "" : "s") << "\n";
+              << " controllers x " << nk << " cases, method " << s.montecarlo.method << ", seed " << plan->seed << ", ";
+    if (mpi) {
+      char init[64];
+      std::snprintf(init, sizeof init, "%.2g", mpi->init_seconds());
+      std::cerr << mpi->size() << " MPI rank" << (mpi->size() == 1 ? "" : "s") << " (MPI_Init took " << init << " s)\n";
+    } else {
+      std::cerr << threads << " thread" << (threads == 1 ? "" : "s") << "\n";
+    }
+  }
   // A resume of a study that had met its stop rule runs nothing more.
   scenario::StudyOutcome res;
   if (plan->stop_width > 0 && stop_rule.met(first) && first < plan->samples) {
     res.complete = res.stopped_early = true;
   } else {
-    res = study.run(ro);
+    res = mpi ? mpi->run(study, ro) : study.run(ro);
   }
   const std::uint64_t done = first + res.samples_done;
   journal->sync();
   writer.finish(done, res.complete, res.stopped_early);
   if (res.complete) journal->remove();
+  if (mpi && !a.quiet) {
+    char line[160];
+    std::snprintf(line, sizeof line, "pztsim: %d MPI ranks: %.3f s from the end of MPI_Init to the file's close\n",
+                  mpi->size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - after_init).count());
+    std::cerr << line;
+  }
   print_summary(s, *plan, tallies, done);
   if (!a.quiet) {
     char line[200];

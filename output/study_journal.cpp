@@ -121,6 +121,29 @@ bool get_row(Cursor& c, std::uint64_t sample, StudyRow& r) {
   return c.ok();
 }
 
+/// Reads the record at the cursor into `rows`. Returns "" when it is whole and holds
+/// sample `expect`, else why not (the cursor is then anywhere).
+std::string next_record(Cursor& c, const char* base, std::uint64_t expect, std::vector<StudyRow>& rows) {
+  const std::size_t start = c.at();
+  const auto tag = c.get<std::uint32_t>();
+  const auto sample = c.get<std::uint64_t>();
+  const auto nrows = c.get<std::uint32_t>();
+  const auto m = c.get<std::uint32_t>();
+  if (!c.ok() || c.left() < std::size_t{m} + 4) return "is cut short";
+  if (tag != kRecordTag) return "does not start with a record tag";
+  const std::string payload = c.bytes(m);
+  const auto check = c.get<std::uint32_t>();
+  if (check != crc32(base + start + 4, kRecordHead - 4 + m)) return "fails its CRC-32 check";
+  if (sample != expect)
+    return "holds sample " + std::to_string(sample) + " where sample " + std::to_string(expect) + " was due";
+  Cursor pc(payload.data(), payload.size());
+  rows.assign(nrows, StudyRow{});
+  bool good = true;
+  for (auto& r : rows) good = good && get_row(pc, sample, r);
+  if (!good || pc.left() != 0) return "does not hold the rows it declares";
+  return "";
+}
+
 }  // namespace
 
 std::string identity_difference(const std::string& here, const std::string& there, const std::string& where) {
@@ -173,41 +196,12 @@ JournalScan read_journal(const std::filesystem::path& journal, const std::string
   std::vector<StudyRow> rows;
   while (c.left() > 0) {
     const std::size_t start = c.at();
-    const auto stop = [&](const std::string& why) {
+    if (const std::string why = next_record(c, data.data(), scan.samples, rows); !why.empty()) {
       scan.dropped_bytes = data.size() - start;
       scan.dropped_why = "the record at byte " + std::to_string(start) + " " + why;
-    };
-    const auto tag = c.get<std::uint32_t>();
-    const auto sample = c.get<std::uint64_t>();
-    const auto nrows = c.get<std::uint32_t>();
-    const auto m = c.get<std::uint32_t>();
-    if (!c.ok() || c.left() < std::size_t{m} + 4) {
-      stop("is cut short");
       break;
     }
-    if (tag != kRecordTag) {
-      stop("does not start with a record tag");
-      break;
-    }
-    const std::string payload = c.bytes(m);
-    const auto check = c.get<std::uint32_t>();
-    if (check != crc32(data.data() + start + 4, kRecordHead - 4 + m)) {
-      stop("fails its CRC-32 check");
-      break;
-    }
-    if (sample != scan.samples) {
-      stop("holds sample " + std::to_string(sample) + " where sample " + std::to_string(scan.samples) + " was due");
-      break;
-    }
-    Cursor pc(payload.data(), payload.size());
-    rows.assign(nrows, StudyRow{});
-    bool good = true;
-    for (auto& r : rows) good = good && get_row(pc, sample, r);
-    if (!good || pc.left() != 0) {
-      stop("does not hold the rows it declares");
-      break;
-    }
-    if (visit) visit(sample, rows);
+    if (visit) visit(scan.samples, rows);
     ++scan.samples;
     scan.valid_bytes = c.at();
   }
@@ -261,20 +255,11 @@ void StudyJournal::append(std::uint64_t sample, std::span<const StudyRow> rows) 
   if (sample != next_)
     throw OutputError("the journal '" + path_.string() + "' expects sample " + std::to_string(next_) + ", not sample " +
                       std::to_string(sample));
-  std::string payload;
-  for (const auto& r : rows) {
+  for (const auto& r : rows)
     if (r.sample != sample)
       throw OutputError("the journal '" + path_.string() + "': a row of sample " + std::to_string(r.sample) +
                         " in the record of sample " + std::to_string(sample));
-    put_row(payload, r);
-  }
-  buffer_.clear();
-  put<std::uint32_t>(buffer_, kRecordTag);
-  put<std::uint64_t>(buffer_, sample);
-  put<std::uint32_t>(buffer_, static_cast<std::uint32_t>(rows.size()));
-  put<std::uint32_t>(buffer_, static_cast<std::uint32_t>(payload.size()));
-  buffer_ += payload;
-  put<std::uint32_t>(buffer_, crc32(buffer_.data() + 4, buffer_.size() - 4));
+  buffer_ = encode_record(sample, rows);
   write_all(buffer_);
   ++next_;
   if (now_s() - last_sync_s_ >= interval_s_) sync();
@@ -292,6 +277,35 @@ void StudyJournal::remove() {
   std::error_code ec;
   std::filesystem::remove(path_, ec);
   if (ec) throw OutputError("remove failed for '" + path_.string() + "': " + ec.message());
+}
+
+std::string encode_record(std::uint64_t sample, std::span<const StudyRow> rows) {
+  std::string payload;
+  for (const auto& r : rows) put_row(payload, r);
+  std::string b;
+  b.reserve(kRecordHead + payload.size() + 4);
+  put<std::uint32_t>(b, kRecordTag);
+  put<std::uint64_t>(b, sample);
+  put<std::uint32_t>(b, static_cast<std::uint32_t>(rows.size()));
+  put<std::uint32_t>(b, static_cast<std::uint32_t>(payload.size()));
+  b += payload;
+  put<std::uint32_t>(b, crc32(b.data() + 4, b.size() - 4));
+  return b;
+}
+
+std::uint64_t decode_records(std::string_view bytes, std::uint64_t first, const std::string& what,
+                             const std::function<void(std::uint64_t sample, std::span<const StudyRow> rows)>& visit) {
+  Cursor c(bytes.data(), bytes.size());
+  std::vector<StudyRow> rows;
+  std::uint64_t n = 0;
+  while (c.left() > 0) {
+    const std::size_t start = c.at();
+    if (const std::string why = next_record(c, bytes.data(), first + n, rows); !why.empty())
+      throw OutputError(what + ": the record at byte " + std::to_string(start) + " " + why);
+    if (visit) visit(first + n, rows);
+    ++n;
+  }
+  return n;
 }
 
 }  // namespace pztsim::output

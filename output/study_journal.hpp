@@ -37,6 +37,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 
 #include "output/study_writer.hpp"
 
@@ -66,6 +67,15 @@ struct JournalScan {
 /// header is not a journal's.
 JournalScan read_journal(const std::filesystem::path& journal, const std::string& expected_identity,
                          const std::function<void(std::uint64_t sample, std::span<const StudyRow> rows)>& visit);
+
+/// The bytes of one record (the format above) holding `rows` of `sample`. The
+/// messages of a study run under MPI carry the same records.
+std::string encode_record(std::uint64_t sample, std::span<const StudyRow> rows);
+/// Decodes the whole records of `bytes`, which must hold samples first, first + 1, …
+/// in order, handing each to `visit`; returns their count. Throws OutputError, `what`
+/// first, at a record that is cut short, damaged or out of order.
+std::uint64_t decode_records(std::string_view bytes, std::uint64_t first, const std::string& what,
+                             const std::function<void(std::uint64_t sample, std::span<const StudyRow> rows)>& visit);
 
 class StudyJournal {
  public:

@@ -62,7 +62,11 @@ std::optional<std::size_t> prescan_depth(std::string_view text, int limit) {
   int flow = 0;
   std::size_t flow_base = 0;
   char quote = 0;
-  std::optional<long> block_scalar_owner;  // skip lines indented deeper than this column
+  // Inside a block scalar: skip lines indented deeper than block_scalar_owner. (A plain
+  // flag and value, not std::optional: GCC 12 with -fsanitize=thread reports the
+  // optional's value as maybe uninitialized.)
+  bool in_block_scalar = false;
+  long block_scalar_owner = 0;
   const auto lim = static_cast<std::size_t>(limit);
 
   std::size_t pos = 0;
@@ -77,12 +81,12 @@ std::optional<std::size_t> prescan_depth(std::string_view text, int limit) {
     while (content < line.size() && is_blank(line[content])) ++content;
     const bool blank = content >= line.size();
 
-    if (block_scalar_owner) {
-      if (blank || static_cast<long>(indent) > *block_scalar_owner) {
+    if (in_block_scalar) {
+      if (blank || static_cast<long>(indent) > block_scalar_owner) {
         pos = end + 1;
         continue;
       }
-      block_scalar_owner.reset();
+      in_block_scalar = false;
     }
     std::size_t i = 0;
     if (quote == 0 && flow == 0) {
@@ -171,6 +175,7 @@ std::optional<std::size_t> prescan_depth(std::string_view text, int limit) {
       }
       if ((c == '|' || c == '>') && token_start) {
         block_scalar_owner = block.empty() ? -1L : static_cast<long>(block.back());
+        in_block_scalar = true;
         break;
       }
       if (token_start) token_col = i;

@@ -192,6 +192,15 @@ std::vector<output::StudyRow> Study::sample_rows(std::uint64_t i) const {
   return rows;
 }
 
+Study::Sampler::Sampler(const Study& study)
+    : study_(study), worker_(std::make_unique<Worker>(study.nominal_, study.plan_, study.controller_side_)) {}
+
+Study::Sampler::~Sampler() = default;
+
+void Study::Sampler::rows(std::uint64_t i, std::vector<output::StudyRow>& out) {
+  study_.evaluate(*worker_, i, out, false, nullptr);
+}
+
 Study::Replay Study::replay(std::uint64_t i) const {
   if (i >= plan_.samples)
     throw ConfigIssue("montecarlo.samples", "--replay " + std::to_string(i) + ": the study has samples 0 ... " +

@@ -44,6 +44,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -113,6 +114,8 @@ struct StudyOutcome {
 };
 
 class Study {
+  struct Worker;  ///< what one thread owns (montecarlo.cpp)
+
  public:
   /// Designs the controllers (design: nominal) on the nominal scenario `s`. Throws
   /// ConfigIssue as compile_study and design_controller do.
@@ -129,6 +132,23 @@ class Study {
   /// The rows of sample i alone, as run() gives them.
   std::vector<output::StudyRow> sample_rows(std::uint64_t i) const;
 
+  /// Runs samples one at a time on the caller's thread with one worker's state (the
+  /// scenario copy and its bindings, made once): for a caller that schedules the
+  /// samples itself, as an MPI rank does. rows(i) equals sample_rows(i). Throws
+  /// Interrupted once SIGINT or SIGTERM has arrived.
+  class Sampler {
+   public:
+    explicit Sampler(const Study& study);
+    ~Sampler();
+    Sampler(const Sampler&) = delete;
+    Sampler& operator=(const Sampler&) = delete;
+    void rows(std::uint64_t i, std::vector<output::StudyRow>& out);
+
+   private:
+    const Study& study_;
+    std::unique_ptr<Worker> worker_;
+  };
+
   /// Sample i replayed with full traces: the perturbed scenario, and one RunRecord per
   /// controller × case (the records of `pztsim run`). A sample whose draw is invalid
   /// throws ConfigIssue with the rule it breaks.
@@ -139,7 +159,6 @@ class Study {
   Replay replay(std::uint64_t i) const;
 
  private:
-  struct Worker;
   void evaluate(Worker& w, std::uint64_t i, std::vector<output::StudyRow>& rows, bool keep_traces,
                 std::vector<output::RunRecord>* records) const;
 

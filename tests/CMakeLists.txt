@@ -13,6 +13,11 @@ foreach(area core models controllers scenarios output cli reproduction)
     target_compile_definitions(test_${area} PRIVATE
       PZTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       PZTSIM_BINARY="$<TARGET_FILE:pztsim>")
+    # mpirun, for the tests of studies across processes; not under the sanitizers
+    # (OpenMPI's own allocations at start-up are reported as leaks).
+    if(PZTSIM_MPI AND NOT PZTSIM_SANITIZE AND NOT PZTSIM_TSAN AND MPIEXEC_EXECUTABLE)
+      target_compile_definitions(test_${area} PRIVATE PZTSIM_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+    endif()
     add_dependencies(test_${area} pztsim)
     gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()

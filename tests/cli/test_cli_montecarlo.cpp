@@ -184,4 +184,53 @@ TEST(CliMonteCarlo, TheStopRuleEndsTheStudyAtTheFirstCheckpointWhereItHolds) {
   EXPECT_TRUE(contains(few.err, "montecarlo.stop.width = 0.1 has no effect in a study of 8 samples")) << few.err;
 }
 
+// mpirun -np 2: rank 0 serves chunks, runs samples too and writes; the table is the
+// one a threaded study writes, for every method. An error on rank 0 before the study
+// (nothing to resume) releases the other rank: the job exits 2 and does not hang.
+TEST(CliMonteCarlo, MpirunWithTwoRanksWritesTheThreadedTableForEveryMethod) {
+#ifndef PZTSIM_MPIEXEC
+  GTEST_SKIP() << "pztsim is built without MPI, or with a sanitizer";
+#else
+  TempDir dir("mc");
+  const std::string mpirun = std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ") +
+                             PZTSIM_MPIEXEC + " --oversubscribe -np 2 " + PZTSIM_BINARY + " ";
+  write_file(dir / "grid.yaml",
+             "name: grid\n"
+             "plant: {type: model35, u_bar: 12.5 um}\n"
+             "controllers:\n"
+             "  - {name: nsc, type: nsc, omega: 300 Hz, zeta: 0.785}\n"
+             "  - {name: lq, type: lq, omega: 300 Hz, zeta: 0.785}\n"
+             "cases: [5 um, 2 um]\n"
+             "duration: 6 ms\n"
+             "output: {grid: 20 us}\n"
+             "solver: {type: odeint, rtol: 1e-8}\n"
+             "montecarlo:\n"
+             "  method: grid\n"
+             "  parameters:\n"
+             "    - {path: plant.a1, levels: [-6 %, -3 %, 0 %, 3 %, 6 %]}\n"
+             "    - {path: plant.b_tilde, levels: [-4 %, 0 %, 4 %, 8 %, 12 %, 16 %]}\n");
+  const std::string robust = example("paper_robustness.yaml");
+  for (const std::string method : {"random", "lhs", "sobol", "grid"}) {
+    SCOPED_TRACE(method);
+    const std::string scen = method == "grid" ? (dir / "grid.yaml").string()
+                                              : robust + " -n 150 --set montecarlo.method=" + method;
+    const auto t = run_pztsim("montecarlo " + scen + " --threads 2 -q -o " + (dir / "t.h5").string(), dir);
+    ASSERT_EQ(t.code, 0) << t.err;
+    const auto m = shell(mpirun + "montecarlo " + scen + " -o " + (dir / "m.h5").string(), dir / "stderr.txt");
+    ASSERT_EQ(m.code, 0) << m.err;
+    EXPECT_TRUE(contains(m.err, "2 MPI ranks (MPI_Init took")) << m.err;
+    EXPECT_TRUE(contains(m.err, "s from the end of MPI_Init to the file's close")) << m.err;
+    EXPECT_EQ(m.out, t.out);  // the summary, printed once, by rank 0
+    EXPECT_EQ(pztsim::test_util::table_difference(pztsim::output::read_study(dir / "t.h5"),
+                                                  pztsim::output::read_study(dir / "m.h5")),
+              "");
+  }
+  const auto none = shell(mpirun + "montecarlo " + robust + " -n 10 --resume -o " + (dir / "none.h5").string(),
+                          dir / "stderr.txt");
+  EXPECT_EQ(none.code, 2) << none.err;
+  EXPECT_TRUE(contains(none.err, "nothing to resume")) << none.err;
+  EXPECT_FALSE(fs::exists(dir / "none.h5"));
+#endif
+}
+
 }  // namespace

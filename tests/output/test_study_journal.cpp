@@ -253,5 +253,34 @@ TEST(StudyJournal, AppendKeepsSampleOrderAndRemoveDeletes) {
   EXPECT_THROW(j.append(1, r1), OutputError);
 }
 
+// The records a study sends between MPI ranks: several samples in one message come
+// back in order, and a damaged or misplaced one is an error naming it.
+TEST(StudyJournal, RecordsEncodeAndDecodeAsMessages) {
+  std::string msg;
+  for (std::uint64_t i = 40; i < 43; ++i) {
+    const auto rows = rows_of(i);
+    msg += encode_record(i, rows);
+  }
+  std::uint64_t expect = 40;
+  EXPECT_EQ(decode_records(msg, 40, "message", [&](std::uint64_t i, std::span<const StudyRow> rows) {
+              ASSERT_EQ(i, expect++);
+              const auto want = rows_of(i);
+              ASSERT_EQ(rows.size(), want.size());
+              for (std::size_t r = 0; r < rows.size(); ++r) expect_same(rows[r], want[r], "sample " + std::to_string(i));
+            }),
+            3u);
+  EXPECT_EQ(decode_records("", 7, "empty", nullptr), 0u);
+  try {
+    decode_records(msg, 41, "message from rank 1", nullptr);
+    ADD_FAILURE() << "no error";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("message from rank 1: the record at byte 0 holds sample 40 where sample 41 was due"),
+              std::string::npos)
+        << e.what();
+  }
+  std::string cut = msg.substr(0, msg.size() - 1);
+  EXPECT_THROW(decode_records(cut, 40, "cut", nullptr), OutputError);
+}
+
 }  // namespace
 }  // namespace pztsim::output
