@@ -41,6 +41,10 @@ long controller_of(const std::string& path) {
 
 bool inner_loop_path(const std::string& path) { return starts_with(path, "plant.inner_loop."); }
 
+/// A key of a controller or of the stage chain's inner loop: set on the basis of a
+/// per-sample redesign too.
+bool is_controller_side(const std::string& path) { return controller_of(path) >= 0 || inner_loop_path(path); }
+
 void fill_metrics(output::StudyRow& row, const output::Metrics& m) {
   row.settled = m.settled;
   row.settling_time_s = m.settling_time_s;
@@ -67,18 +71,23 @@ double metric_value(const output::StudyRow& row, const std::string& metric) {
 /// parameters bound on it.
 struct Study::Worker {
   Scenario plant;
-  std::vector<ParameterBinding> bindings;
+  std::vector<std::vector<ParameterBinding>> bindings;  ///< per parameter: its path, then its tied keys
   Scenario basis;
-  std::vector<std::optional<ParameterBinding>> basis_bindings;  ///< per parameter, controller-side ones only
+  std::vector<std::vector<ParameterBinding>> basis_bindings;  ///< per parameter: its controller-side keys
   std::vector<double> values;
 
   Worker(const Scenario& nominal, const StudyPlan& plan, const std::vector<bool>& controller_side)
       : plant(nominal), basis(nominal), values(plan.parameters.size()) {
     plant.seed = plan.seed;
     for (std::size_t j = 0; j < plan.parameters.size(); ++j) {
-      bindings.push_back(bind_parameter(plant, plan.parameters[j].path));
-      basis_bindings.push_back(controller_side[j] ? std::optional(bind_parameter(basis, plan.parameters[j].path))
-                                                  : std::nullopt);
+      auto& mine = bindings.emplace_back();
+      auto& theirs = basis_bindings.emplace_back();
+      for (const std::string* key = &plan.parameters[j].path; key != nullptr;) {
+        mine.push_back(bind_parameter(plant, *key));
+        if (controller_side[j] && is_controller_side(*key)) theirs.push_back(bind_parameter(basis, *key));
+        const std::size_t k = mine.size() - 1;
+        key = k < plan.parameters[j].also.size() ? &plan.parameters[j].also[k] : nullptr;
+      }
     }
   }
 };
@@ -88,11 +97,17 @@ Study::Study(const Scenario& s, StudyPlan plan) : nominal_(s), plan_(std::move(p
   const std::size_t nc = nominal_.controllers.size(), nk = nominal_.cases.size();
   redesign_.assign(nc, plan_.per_sample_design);
   for (const auto& p : plan_.parameters) {
-    const long c = controller_of(p.path);
-    const bool inner = inner_loop_path(p.path);
-    controller_side_.push_back(c >= 0 || inner);
-    if (inner) std::fill(redesign_.begin(), redesign_.end(), true);
-    if (c >= 0 && static_cast<std::size_t>(c) < nc) redesign_[static_cast<std::size_t>(c)] = true;
+    bool side = false;
+    std::vector<const std::string*> keys = {&p.path};
+    for (const auto& q : p.also) keys.push_back(&q);
+    for (const std::string* key : keys) {
+      const long c = controller_of(*key);
+      const bool inner = inner_loop_path(*key);
+      side = side || c >= 0 || inner;
+      if (inner) std::fill(redesign_.begin(), redesign_.end(), true);
+      if (c >= 0 && static_cast<std::size_t>(c) < nc) redesign_[static_cast<std::size_t>(c)] = true;
+    }
+    controller_side_.push_back(side);
   }
   designed_.assign(nc, std::vector<std::optional<DesignedController>>(nk));
   for (std::size_t ci = 0; ci < nc; ++ci)
@@ -107,13 +122,16 @@ output::StudyLayout Study::layout() const {
     l.parameter_columns.push_back(p.column);
     l.parameter_paths.push_back(p.path);
     l.parameter_units.emplace_back(si_symbol(p.unit));
+    std::string t;
     if (p.distribution) {
-      l.parameter_distributions.push_back(p.distribution->describe());
+      t = p.distribution->describe();
     } else {
-      std::string t = "levels [";
+      t = "levels [";
       for (std::size_t k = 0; k < p.levels.size(); ++k) t += (k ? ", " : "") + format_number(p.levels[k]);
-      l.parameter_distributions.push_back(t + "]");
+      t += "]";
     }
+    for (std::size_t k = 0; k < p.also.size(); ++k) t += (k ? ", " : "; also sets ") + p.also[k];
+    l.parameter_distributions.push_back(t);
   }
   for (const auto& c : nominal_.controllers) l.controllers.push_back(c.name);
   for (const auto& k : nominal_.cases) l.cases.push_back(k.name);
@@ -130,9 +148,11 @@ void Study::evaluate(Worker& w, std::uint64_t i, std::vector<output::StudyRow>& 
   plan_.draw(i, w.values);
   std::optional<std::string> invalid;
   for (std::size_t j = 0; j < w.bindings.size(); ++j) {
-    *w.bindings[j].value = w.values[j];
-    if (w.basis_bindings[j]) *w.basis_bindings[j]->value = w.values[j];
-    if (!invalid) invalid = w.bindings[j].violation(w.values[j]);
+    for (auto& b : w.bindings[j]) {
+      *b.value = w.values[j];
+      if (!invalid) invalid = b.violation(w.values[j]);
+    }
+    for (auto& b : w.basis_bindings[j]) *b.value = w.values[j];
   }
   if (!invalid) invalid = first_violation(w.plant);
   w.plant.noise_sample = i;

@@ -536,6 +536,7 @@ struct BodeSpec {
 /// full factorial takes for it.
 struct StudyParameterSpec {
   std::string path;
+  std::vector<std::string> also;  ///< keys set to the same value (a tied parameter)
   std::vector<std::string> levels;
   std::string distribution = "normal";
   std::string mean, sigma, low, high, mode, median;
@@ -1177,6 +1178,9 @@ template <class V>
 void visit(V& v, StudyParameterSpec& p) {
   v.text("path", p.path, Charset::nonempty, "the perturbed key, in the syntax of --set (plant.a1, controllers[2].kp)",
          Need::required);
+  v.texts("also", p.also, Charset::nonempty,
+          "other keys set to the same value in each sample (one axis for several keys, such as the omega of two "
+          "controllers); each in the unit of path");
   v.texts("levels", p.levels, Charset::nonempty,
           "method grid: the values of the key in the full factorial (quantities in its unit)");
   if (!p.levels.empty()) {

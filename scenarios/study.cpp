@@ -1,5 +1,6 @@
 #include "scenarios/study.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -85,6 +86,25 @@ StudyParameter resolve_parameter(const Scenario& s, const StudyParameterSpec& p,
   out.unit = b.unit;
   out.nominal = *b.value;
   out.column = column_name(b.path);
+  for (std::size_t k = 0; k < p.also.size(); ++k) {
+    const std::string key = at + ".also[" + std::to_string(k) + "]";
+    const std::string& q = p.also[k];
+    if (q.compare(0, kSection.size(), kSection) == 0 && (q.size() == kSection.size() || q[kSection.size()] == '.'))
+      throw ConfigIssue(key, key + " = " + q + ": the keys of the study itself are not parameters");
+    ParameterBinding t;
+    try {
+      t = bind_parameter(copy, q);
+    } catch (const ScenarioError& e) {
+      throw ConfigIssue(key, key + ": " + e.message());
+    }
+    if (t.unit != b.unit)
+      throw ConfigIssue(key, key + " = " + t.path + " is in " + std::string(si_symbol(t.unit)) + ", " + at +
+                                 ".path = " + b.path + " in " + std::string(si_symbol(b.unit)) +
+                                 ": a tied key takes the same value, so it needs the same unit");
+    if (t.path == b.path || std::find(out.also.begin(), out.also.end(), t.path) != out.also.end())
+      throw ConfigIssue(key, key + " = " + t.path + " is given twice in " + at);
+    out.also.push_back(t.path);
+  }
   const auto value = [&](const std::string& text, const char* key) {
     return argument(text, b.unit, out.nominal, Relative::value, at + "." + key);
   };
@@ -272,8 +292,21 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
   plan.stop_width = m.stop_width;
   plan.traces_first = m.traces_first;
   plan.position_limit = m.position_limit;
-  for (std::size_t i = 0; i < m.parameters.size(); ++i)
+  std::vector<std::pair<std::string, std::string>> keys;  // every perturbed key, and where it is given
+  for (std::size_t i = 0; i < m.parameters.size(); ++i) {
     plan.parameters.push_back(resolve_parameter(s, m.parameters[i], i));
+    const std::string at = kSection + ".parameters[" + std::to_string(i) + "]";
+    std::vector<std::pair<std::string, std::string>> mine = {{plan.parameters.back().path, at + ".path"}};
+    for (std::size_t k = 0; k < plan.parameters.back().also.size(); ++k)
+      mine.emplace_back(plan.parameters.back().also[k], at + ".also[" + std::to_string(k) + "]");
+    for (const auto& [key, where] : mine) {
+      for (const auto& [other, other_where] : keys)
+        if (other == key)
+          throw ConfigIssue(where, where + " = " + key + " is perturbed already, by " + other_where +
+                                       ": each key takes one value per sample");
+      keys.emplace_back(key, where);
+    }
+  }
   for (std::size_t i = 0; i < m.specs.size(); ++i) plan.specs.push_back(resolve_spec(m.specs[i], i));
   const auto d = static_cast<std::int64_t>(plan.parameters.size());
   try {

@@ -41,7 +41,8 @@ namespace pztsim::scenario {
 
 /// One perturbed parameter, resolved.
 struct StudyParameter {
-  std::string path;  ///< canonical
+  std::string path;               ///< canonical
+  std::vector<std::string> also;  ///< canonical: keys set to the same value (montecarlo.parameters[i].also)
   Unit unit = Unit::Dimensionless;
   double nominal = 0;                        ///< SI, the loaded scenario's value
   std::optional<Distribution> distribution;  ///< random, lhs, sobol

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <iostream>
 #include <map>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -312,6 +313,69 @@ TEST(StudyStop, TheEngineStopsAfterTheSampleTheRuleNames) {
     ASSERT_EQ(rows.size(), 10u);
     for (std::size_t r = 0; r < rows.size(); ++r) EXPECT_TRUE(same(rows[r], full[r])) << "row " << r;
   }
+}
+
+// A tied parameter (montecarlo.parameters[i].also): one axis of a grid sets the omega
+// of the NSC and of the LQ gain alike. Each row equals a run built by hand: the
+// scenario's two omegas set to the level, the controller designed on it, run on the
+// nominal plant.
+const std::string kTied =
+    "name: tied\n"
+    "plant: {type: model35, u_bar: 12.5 um}\n"
+    "controllers:\n"
+    "  - {name: nsc, type: nsc, omega: 300 Hz, zeta: 0.785}\n"
+    "  - {name: lq, type: lq, omega: 300 Hz, zeta: 0.785}\n"
+    "cases: [5 um]\n"
+    "duration: 6 ms\n"
+    "output: {grid: 20 us}\n"
+    "solver: {type: odeint, rtol: 1e-8}\n"
+    "montecarlo:\n"
+    "  method: grid\n"
+    "  parameters:\n"
+    "    - {path: \"controllers[0].omega\", also: [\"controllers[1].omega\"], levels: [300 Hz, 350 Hz, 400 Hz]}\n";
+
+TEST(MonteCarlo, ATiedParameterSetsEveryKeyOfItsAxis) {
+  const Scenario s = load_scenario_text(kTied, "tied.yaml");
+  const Study st(s, compile_study(s));
+  ASSERT_EQ(st.plan().samples, 3u);
+  EXPECT_EQ(st.plan().parameters[0].also, std::vector<std::string>{"controllers[1].omega"});
+  EXPECT_NE(st.layout().parameter_distributions[0].find("also sets controllers[1].omega"), std::string::npos);
+  const auto rows = all_rows(st, 2);
+  ASSERT_EQ(rows.size(), 6u);
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    const double omega = 2 * std::numbers::pi * (i == 0 ? 300.0 : i == 1 ? 350.0 : 400.0);
+    Scenario by_hand = s;
+    set_parameter(by_hand, "controllers[0].omega", omega);
+    set_parameter(by_hand, "controllers[1].omega", omega);
+    const Study::Replay r = st.replay(i);
+    EXPECT_DOUBLE_EQ(get_parameter(r.scenario, "controllers[0].omega"), omega);
+    EXPECT_DOUBLE_EQ(get_parameter(r.scenario, "controllers[1].omega"), omega);
+    for (std::size_t c = 0; c < 2; ++c) {
+      RunOptions ro;
+      ro.keep_traces = false;
+      const auto rec =
+          run_one(by_hand, design_controller(by_hand, by_hand.controllers[c], by_hand.cases[0]), by_hand.cases[0], ro);
+      const auto& row = rows[2 * i + c];
+      EXPECT_EQ(row.parameters[0], omega);
+      EXPECT_EQ(row.iae, rec.metrics.iae) << "sample " << i << " controller " << c;
+      EXPECT_EQ(row.overshoot, rec.metrics.overshoot) << "sample " << i << " controller " << c;
+    }
+  }
+  // A faster design settles sooner here: the axis reaches both controllers.
+  EXPECT_LT(rows[2 * 2 + 1].iae, rows[2 * 0 + 1].iae);
+}
+
+TEST(MonteCarloErrors, ATiedKeyNeedsTheUnitOfItsPathAndOneValuePerSample) {
+  const auto tied_err = [](const std::string& from, const std::string& to) { return error_of(with(kTied, from, to)); };
+  EXPECT_TRUE(contains(tied_err("also: [\"controllers[1].omega\"]", "also: [\"controllers[1].zeta\"]"),
+                       "montecarlo.parameters[0].also[0] = controllers[1].zeta is in 1, montecarlo.parameters[0].path "
+                       "= controllers[0].omega in rad/s: a tied key takes the same value, so it needs the same unit"));
+  EXPECT_TRUE(contains(tied_err("also: [\"controllers[1].omega\"]", "also: [\"controllers[1].omegaa\"]"),
+                       "montecarlo.parameters[0].also[0]: unknown parameter path"));
+  EXPECT_TRUE(contains(tied_err("levels: [300 Hz, 350 Hz, 400 Hz]}\n",
+                                "levels: [300 Hz, 350 Hz, 400 Hz]}\n    - {path: \"controllers[1].omega\", levels: [1 Hz]}\n"),
+                       "montecarlo.parameters[1].path = controllers[1].omega is perturbed already, by "
+                       "montecarlo.parameters[0].also[0]"));
 }
 
 TEST(MonteCarloErrors, BadSectionsNameTheKeyAndTheRule) {
