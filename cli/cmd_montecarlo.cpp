@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -139,6 +140,100 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
     }
 }
 
+/// Which samples' traces a study keeps (montecarlo.traces): the first K, and the K
+/// worst per controller by settling time (over its cases; a run that failed or did
+/// not settle is worse than any that settled; ties go to the lower sample index).
+/// Fed the rows in sample order, recovered or run.
+class TraceSelection {
+ public:
+  TraceSelection(long first, long worst, std::size_t controllers)
+      : first_(static_cast<std::uint64_t>(first)), worst_(static_cast<std::size_t>(worst)), per_(controllers) {}
+  bool any() const { return first_ > 0 || worst_ > 0; }
+
+  void add(std::span<const output::StudyRow> rows) {
+    if (rows.empty() || worst_ == 0) return;
+    const std::uint64_t i = rows.front().sample;
+    std::vector<double> key(per_.size(), -std::numeric_limits<double>::infinity());
+    for (const auto& r : rows) {
+      const double k = r.status == output::StudyStatus::ok && r.settled ? r.settling_time_s
+                                                                        : std::numeric_limits<double>::infinity();
+      key[r.controller] = std::max(key[r.controller], k);
+    }
+    for (std::size_t c = 0; c < per_.size(); ++c) {
+      auto& v = per_[c];
+      v.emplace_back(key[c], i);
+      std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
+        return a.first != b.first ? a.first > b.first : a.second < b.second;
+      });
+      if (v.size() > worst_) v.pop_back();
+    }
+  }
+
+  /// The samples to replay, sorted, among samples 0 … done − 1.
+  std::vector<std::uint64_t> samples(std::uint64_t done) const {
+    std::vector<std::uint64_t> v;
+    for (std::uint64_t i = 0; i < std::min(first_, done); ++i) v.push_back(i);
+    for (const auto& w : per_)
+      for (const auto& [key, i] : w) v.push_back(i);
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return v;
+  }
+
+ private:
+  std::uint64_t first_;
+  std::size_t worst_;
+  std::vector<std::vector<std::pair<double, std::uint64_t>>> per_;  ///< per controller: (key, sample), worst first
+};
+
+/// FILE_traces.h5 beside the study file FILE.h5.
+fs::path traces_path(const fs::path& study_file) {
+  fs::path p = study_file;
+  p.replace_extension();
+  p += "_traces.h5";
+  return p;
+}
+
+/// Replays the selected samples and writes their runs as pztsim run does, each run
+/// named after its sample (id sample<K>__<run>, case "<case> sample <K>"). A sample
+/// whose draw is invalid has no runs and is named in the message.
+void write_traces(const fs::path& file, const scenario::Scenario& s, const scenario::Study& study,
+                  const std::vector<std::uint64_t>& samples, bool quiet) {
+  std::vector<output::RunRecord> runs;
+  std::vector<std::uint64_t> invalid;
+  for (const std::uint64_t k : samples) {
+    scenario::Study::Replay r;
+    try {
+      r = study.replay(k);
+    } catch (const scenario::ConfigIssue&) {
+      invalid.push_back(k);
+      continue;
+    }
+    for (auto& run : r.runs) {
+      run.id = "sample" + std::to_string(k) + "__" + run.id;
+      run.case_name += " sample " + std::to_string(k);
+      runs.push_back(std::move(run));
+    }
+  }
+  output::FileInfo info;
+  info.software_version = kVersion;
+  info.scenario_yaml = scenario::resolved_yaml(s);
+  info.created_utc = output::utc_now_iso8601();
+  info.scenario_file = s.source_file;
+  output::write_hdf5(file, info, runs);
+  if (!quiet) {
+    std::cerr << "pztsim: wrote " << file.string() << ": the traces of " << samples.size() - invalid.size() << " sample"
+              << (samples.size() - invalid.size() == 1 ? "" : "s") << " (";
+    for (std::size_t j = 0; j < samples.size(); ++j) std::cerr << (j ? ", " : "") << samples[j];
+    std::cerr << ")";
+    if (!invalid.empty()) {
+      std::cerr << "; none for the invalid draws of samples";
+      for (const auto k : invalid) std::cerr << " " << k;
+    }
+    std::cerr << "\n";
+  }
+}
+
 int replay(const Args& a, const scenario::Scenario& s, const scenario::Study& study, std::uint64_t k) {
   const scenario::Study::Replay r = study.replay(k);
   fs::path out = a.output;
@@ -238,6 +333,15 @@ int cmd_montecarlo(const Args& a) {
     std::cerr << out.string() << ": error: cannot write the output: " << why << "\n";
     return kExitUsage;
   }
+  TraceSelection traces(plan->traces_first, plan->traces_worst, s.controllers.size());
+  const fs::path tpath = traces_path(out);
+  if (traces.any())
+    if (const std::string kind = output::result_file_kind(tpath); kind == "montecarlo" || kind == "bode") {
+      std::cerr << tpath.string() << ": error: the file holds "
+                << (kind == "montecarlo" ? "a study of pztsim montecarlo" : "a frequency response of pztsim bode")
+                << "; the traces of montecarlo.traces are not written over it (give another -o)\n";
+      return kExitUsage;
+    }
   const std::string identity = scenario::study_identity(s, *plan);
   output::StudyInfo info;
   info.file.software_version = kVersion;
@@ -259,6 +363,7 @@ int cmd_montecarlo(const Args& a) {
   const auto take = [&](std::span<const output::StudyRow> rows) {
     writer.append(rows);
     stop_rule.add(rows);
+    traces.add(rows);
     for (const auto& r : rows) {
       Tally& t = tallies[r.controller * nk + r.run_case];
       ++t.runs;
@@ -392,6 +497,12 @@ int cmd_montecarlo(const Args& a) {
     std::cerr << line;
   }
   print_summary(s, *plan, tallies, done);
+  if (traces.any()) {
+    if (res.complete)
+      write_traces(tpath, s, study, traces.samples(done), a.quiet);
+    else if (!a.quiet)
+      std::cerr << "pztsim: the traces of montecarlo.traces are written when the study completes (--resume it)\n";
+  }
   if (!a.quiet) {
     char line[200];
     std::snprintf(line, sizeof line, "pztsim: wrote %s: %llu samples (%llu run now in %.3g s, %.0f samples/s)\n",

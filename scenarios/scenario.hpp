@@ -568,6 +568,7 @@ struct MonteCarloSpec {
   std::vector<StudySpecSpec> specs;
   double stop_width = 0;      ///< key stop.width: 0 (no early stop) or in (0, 1)
   long traces_first = 0;      ///< key traces.first: full traces of the first K samples
+  long traces_worst = 0;      ///< key traces.worst: full traces of the K worst samples per controller
   double position_limit = 0;  ///< m, >= 0: a run whose |y| exceeds it fails as unstable; 0: none
 };
 
@@ -1257,6 +1258,9 @@ void visit(V& v, MonteCarloSpec& m) {
       "traces",
       [&] {
         v.integer("first", m.traces_first, Constraint::at_least(0), "keep the full traces of the first K samples");
+        v.integer("worst", m.traces_worst, Constraint::at_least(0),
+                  "keep the full traces of the K samples with the longest settling time per controller (runs "
+                  "that failed or did not settle first)");
       },
       "traces kept by a study (none by default)");
   v.number("position_limit", m.position_limit, Unit::Length, Constraint::non_negative(),

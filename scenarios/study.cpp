@@ -279,18 +279,13 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
     throw ConfigIssue(kSection + ".stop.width", kSection + ".stop.width = " + format_number(m.stop_width) +
                                                     " needs montecarlo.specs: the early stop is a rule on the "
                                                     "failure probability of each spec (docs/montecarlo.md)");
-  // Read and checked, but not acted on yet: refused rather than ignored.
-  if (m.traces_first > 0)
-    throw ConfigIssue(kSection + ".traces.first",
-                      kSection + ".traces.first = " + std::to_string(m.traces_first) +
-                          ": kept traces are not available yet in this version of pztsim; use pztsim montecarlo "
-                          "--replay K for the traces of sample K (docs/montecarlo.md)");
   StudyPlan plan;
   plan.method = method_of(m.method);
   plan.seed = overrides.seed.value_or(m.seed);
   plan.per_sample_design = m.design == "per_sample";
   plan.stop_width = m.stop_width;
   plan.traces_first = m.traces_first;
+  plan.traces_worst = m.traces_worst;
   plan.position_limit = m.position_limit;
   std::vector<std::pair<std::string, std::string>> keys;  // every perturbed key, and where it is given
   for (std::size_t i = 0; i < m.parameters.size(); ++i) {
@@ -340,6 +335,8 @@ std::string study_identity(const Scenario& s, const StudyPlan& plan) {
   k.montecarlo.seed = plan.seed;
   const bool n_matters = plan.method == DesignMethod::latin_hypercube || plan.method == DesignMethod::grid;
   k.montecarlo.samples = n_matters ? static_cast<long>(plan.samples) : 0;
+  // The kept traces are replays at the end: the rows do not depend on them.
+  k.montecarlo.traces_first = k.montecarlo.traces_worst = 0;
   return std::string("pztsim ") + kVersion + "\n" + resolved_yaml(k);
 }
 

@@ -72,6 +72,7 @@ struct StudyPlan {
   std::vector<StudySpec> specs;
   double stop_width = 0;
   long traces_first = 0;
+  long traces_worst = 0;
   double position_limit = 0;
   std::optional<SampleDesign> design;
 
@@ -98,7 +99,8 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides = {})
 /// scenario (loader.hpp: resolved_yaml, after --set) with the plan's seed, and with
 /// the plan's sample count where the rows depend on it (lhs, whose strata are 1/N
 /// wide; grid, whose N is fixed) and 0 otherwise (random and Sobol point i do not
-/// depend on N, so a study of N samples continues to a larger N). Two studies whose
+/// depend on N, so a study of N samples continues to a larger N), and without
+/// montecarlo.traces (replays at the end, which the rows do not depend on). Two studies whose
 /// identities are equal give the same rows for the same sample index: `--resume`
 /// continues a journal or a file only of the same identity.
 std::string study_identity(const Scenario& s, const StudyPlan& plan);

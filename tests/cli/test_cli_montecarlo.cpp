@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <set>
 #include <string>
 
 #include "output/hdf5_reader.hpp"
@@ -231,6 +232,53 @@ TEST(CliMonteCarlo, MpirunWithTwoRanksWritesTheThreadedTableForEveryMethod) {
   EXPECT_TRUE(contains(none.err, "nothing to resume")) << none.err;
   EXPECT_FALSE(fs::exists(dir / "none.h5"));
 #endif
+}
+
+// montecarlo.traces: the first K samples and the K worst per controller (by settling
+// time, a run that did not settle or failed worst) are replayed at the end into
+// FILE_traces.h5, a file of pztsim run; each run's metrics are its row's.
+TEST(CliMonteCarlo, TracesKeepTheFirstAndTheWorstSamplesAsRunsWithTheRowsMetrics) {
+  TempDir dir("mc");
+  const std::string scen = example("paper_robustness.yaml");
+  const auto r = run_pztsim("montecarlo " + scen +
+                                " -n 24 --set montecarlo.traces.first=2 --set montecarlo.traces.worst=1 -o " +
+                                (dir / "s.h5").string(),
+                            dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "s_traces.h5: the traces of")) << r.err;
+  const auto table = pztsim::output::read_study(dir / "s.h5");
+  std::set<std::uint64_t> want = {0, 1};
+  for (std::uint32_t c = 0; c < 3; ++c) {
+    double worst = -1;
+    std::uint64_t at = 0;
+    for (const auto& row : table.rows) {
+      if (row.controller != c) continue;
+      const double k = row.status == pztsim::output::StudyStatus::ok && row.settled ? row.settling_time_s : 1e300;
+      if (k > worst) {
+        worst = k;
+        at = row.sample;
+      }
+    }
+    want.insert(at);
+  }
+  const auto runs = pztsim::output::read_hdf5(dir / "s_traces.h5");
+  ASSERT_EQ(runs.size(), 3 * want.size());
+  std::set<std::uint64_t> got;
+  for (const auto& run : runs) {
+    ASSERT_EQ(run.id.rfind("sample", 0), 0u) << run.id;
+    const std::uint64_t k = std::stoull(run.id.substr(6));
+    got.insert(k);
+    EXPECT_TRUE(contains(run.case_name, " sample " + std::to_string(k))) << run.case_name;
+    EXPECT_FALSE(run.trace.t.empty());
+    bool found = false;
+    for (const auto& row : table.rows)
+      if (row.sample == k && table.layout.controllers[row.controller] == run.controller) {
+        found = true;
+        EXPECT_TRUE(same_bits(run.metrics.iae, row.iae)) << run.id;
+      }
+    EXPECT_TRUE(found) << run.id;
+  }
+  EXPECT_EQ(got, want);
 }
 
 }  // namespace
