@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/file_info.hpp"
 #include "cli/output_path.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
@@ -60,11 +61,7 @@ int cmd_bode(const Args& a) {
     if (!a.quiet) std::cerr << "\r  sweep " << i << "/" << n << std::flush;
   });
   if (!a.quiet && s.bode.sweep) std::cerr << "\n";
-  output::FileInfo info;
-  info.software_version = kVersion;
-  info.scenario_yaml = scenario::resolved_yaml(s);
-  info.created_utc = output::utc_now_iso8601();
-  info.scenario_file = s.source_file;
+  const output::FileInfo info = file_info(s, s.source_file);
   if (holds_runs()) return kExitUsage;
   output::write_bode_hdf5(out, info, r.record);
   std::cout << scenario::format_bode_summary(r.summary, s.bode);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cli/commands.hpp"
+#include "cli/file_info.hpp"
 #include "cli/mpi_study.hpp"
 #include "cli/output_path.hpp"
 #include "core/interrupt.hpp"
@@ -215,11 +216,7 @@ void write_traces(const fs::path& file, const scenario::Scenario& s, const scena
       runs.push_back(std::move(run));
     }
   }
-  output::FileInfo info;
-  info.software_version = kVersion;
-  info.scenario_yaml = scenario::resolved_yaml(s);
-  info.created_utc = output::utc_now_iso8601();
-  info.scenario_file = s.source_file;
+  const output::FileInfo info = file_info(s, s.source_file);
   output::write_hdf5(file, info, runs);
   if (!quiet) {
     std::cerr << "pztsim: wrote " << file.string() << ": the traces of " << samples.size() - invalid.size() << " sample"
@@ -252,11 +249,7 @@ int replay(const Args& a, const scenario::Scenario& s, const scenario::Study& st
     std::cerr << out.string() << ": error: cannot write the output: " << why << "\n";
     return kExitUsage;
   }
-  output::FileInfo info;
-  info.software_version = kVersion;
-  info.scenario_yaml = scenario::resolved_yaml(r.scenario);
-  info.created_utc = output::utc_now_iso8601();
-  info.scenario_file = s.source_file;
+  const output::FileInfo info = file_info(r.scenario, s.source_file);
   output::write_hdf5(out, info, r.runs);
   std::vector<std::string> cn, kn;
   for (const auto& c : s.controllers) cn.push_back(c.name);
@@ -344,10 +337,7 @@ int cmd_montecarlo(const Args& a) {
     }
   const std::string identity = scenario::study_identity(s, *plan);
   output::StudyInfo info;
-  info.file.software_version = kVersion;
-  info.file.scenario_yaml = scenario::resolved_yaml(s);
-  info.file.created_utc = output::utc_now_iso8601();
-  info.file.scenario_file = s.source_file;
+  info.file = file_info(s, s.source_file);
   info.seed = plan->seed;
   info.samples = plan->samples;
   info.method = s.montecarlo.method;

@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/file_info.hpp"
 #include "cli/output_path.hpp"
 #include "core/interrupt.hpp"
 #include "output/comparison.hpp"
@@ -73,11 +74,7 @@ int cmd_run(const Args& a) {
   };
   const auto runs = scenario::run_all(s, opt);
 
-  output::FileInfo info;
-  info.software_version = kVersion;
-  info.scenario_yaml = scenario::resolved_yaml(s);
-  info.created_utc = output::utc_now_iso8601();
-  info.scenario_file = s.source_file;
+  const output::FileInfo info = file_info(s, s.source_file);
   output::write_hdf5(out, info, runs);
 
   auto table = output::make_comparison(runs, controller_names(s), case_names(s), s.baseline);
