@@ -7,6 +7,7 @@
 #include "cli/commands.hpp"
 #include "cli/file_info.hpp"
 #include "cli/output_path.hpp"
+#include "cli/python_script.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
 #include "pztsim/version.hpp"
@@ -72,13 +73,11 @@ int cmd_bode(const Args& a) {
   if (!a.no_png) {
     fs::path png = out;
     png.replace_extension(".png");
-    const std::string cmd = std::string("/usr/bin/python3 '") + PZTSIM_SOURCE_DIR + "/output/plot_bode.py' '" +
-                            out.string() + "' -o '" + png.string() + "'";
-    if (std::system(cmd.c_str()) == 0) {
+    if (run_plot_script("plot_bode.py", {out.string(), "-o", png.string()}) == 0) {
       if (!a.quiet) std::cerr << "pztsim: wrote " << png.string() << "\n";
     } else {
-      std::cerr << "pztsim: warning: the plot was not written (" << cmd << " failed); the data is in " << out.string()
-                << "\n";
+      std::cerr << "pztsim: warning: the plot was not written (" << plot_script("plot_bode.py").string()
+                << " failed); the data is in " << out.string() << "\n";
     }
   }
   return kExitOk;

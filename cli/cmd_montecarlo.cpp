@@ -25,6 +25,7 @@
 #include "output/hdf5_writer.hpp"
 #include "output/result_kind.hpp"
 #include "output/study_journal.hpp"
+#include "output/study_report.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/loader.hpp"
 #include "scenarios/montecarlo.hpp"
@@ -88,16 +89,8 @@ class ProgressReport {
   int last_decile_ = -1;
 };
 
-/// The statistics of the summary, per controller × case, gathered as rows arrive
-/// (a few numbers per row: the settling times are kept to take percentiles).
-struct Tally {
-  std::vector<Observation> settling;  ///< censored at the run's duration when not settled
-  std::uint64_t runs = 0, failed = 0, invalid = 0, unstable = 0;
-  std::vector<std::uint64_t> passed;
-};
-
-void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan, const std::vector<Tally>& tallies,
-                   std::uint64_t samples) {
+void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
+                   const std::vector<output::GroupTally>& tallies, std::uint64_t samples) {
   std::cout << "study '" << s.name << "': " << samples << " samples x " << s.controllers.size() << " controllers x "
             << s.cases.size() << " cases, method " << s.montecarlo.method << ", seed " << plan.seed << "\n";
   std::cout << "settling time: p50 and p95 (Hyndman-Fan type 7; a run that did not settle counts as settling after "
@@ -111,33 +104,33 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
   std::cout << head << "\n";
   for (std::size_t ci = 0; ci < s.controllers.size(); ++ci)
     for (std::size_t ki = 0; ki < s.cases.size(); ++ki) {
-      const Tally& t = tallies[ci * s.cases.size() + ki];
-      const unsigned long long failed_runs = t.failed + t.invalid + t.unstable;
-      const auto pct = [&](double p) -> std::string {
-        if (t.settling.empty()) return "-";
-        const PercentileEstimate e = percentile(std::span<const Observation>(t.settling), p);
+      const output::GroupSummary g = output::summarize(tallies[ci * s.cases.size() + ki]);
+      const unsigned long long failed_runs = g.failed + g.invalid + g.unstable;
+      const auto pct = [&](std::size_t j) -> std::string {
+        if (g.percentiles.empty()) return "-";
+        const PercentileEstimate& e = g.percentiles[j].estimate;
         return e.censored ? "> " + ms(e.value) : ms(e.value);
       };
       std::snprintf(line, sizeof line, "%-12s %-14s %8llu %8llu %12s %12s", s.controllers[ci].name.c_str(),
-                    s.cases[ki].name.c_str(), static_cast<unsigned long long>(t.runs), failed_runs, pct(50).c_str(),
-                    pct(95).c_str());
+                    s.cases[ki].name.c_str(), static_cast<unsigned long long>(g.runs), failed_runs, pct(1).c_str(),
+                    pct(2).c_str());
       std::string row = line;
       for (std::size_t j = 0; j < plan.specs.size(); ++j) {
-        const auto n = static_cast<std::int64_t>(t.runs), k = static_cast<std::int64_t>(t.passed[j]);
         char cell[96];
-        if (n == 0) {
+        if (g.runs == 0) {
           std::snprintf(cell, sizeof cell, "  %s", "-");
         } else {
-          const Interval w = wilson_interval(k, n);
+          const Interval& w = g.specs[j].wilson;
           std::snprintf(cell, sizeof cell, "  %6.2f %% [%.2f, %.2f]",
-                        100.0 * static_cast<double>(k) / static_cast<double>(n), 100 * w.lower, 100 * w.upper);
+                        100.0 * static_cast<double>(g.specs[j].passed) / static_cast<double>(g.runs), 100 * w.lower,
+                        100 * w.upper);
         }
         row += cell;
       }
       std::cout << row << "\n";
-      if (t.invalid + t.unstable > 0)
-        std::cout << "    of the failed: " << t.invalid << " invalid_parameters, " << t.unstable << " unstable, "
-                  << t.failed << " failed\n";
+      if (g.invalid + g.unstable > 0)
+        std::cout << "    of the failed: " << g.invalid << " invalid_parameters, " << g.unstable << " unstable, "
+                  << g.failed << " failed\n";
     }
 }
 
@@ -148,33 +141,18 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
 class TraceSelection {
  public:
   TraceSelection(long first, long worst, std::size_t controllers)
-      : first_(static_cast<std::uint64_t>(first)), worst_(static_cast<std::size_t>(worst)), per_(controllers) {}
-  bool any() const { return first_ > 0 || worst_ > 0; }
+      : first_(static_cast<std::uint64_t>(first)),
+        keep_worst_(worst > 0),
+        worst_(static_cast<std::size_t>(worst), controllers) {}
+  bool any() const { return first_ > 0 || keep_worst_; }
 
-  void add(std::span<const output::StudyRow> rows) {
-    if (rows.empty() || worst_ == 0) return;
-    const std::uint64_t i = rows.front().sample;
-    std::vector<double> key(per_.size(), -std::numeric_limits<double>::infinity());
-    for (const auto& r : rows) {
-      const double k = r.status == output::StudyStatus::ok && r.settled ? r.settling_time_s
-                                                                        : std::numeric_limits<double>::infinity();
-      key[r.controller] = std::max(key[r.controller], k);
-    }
-    for (std::size_t c = 0; c < per_.size(); ++c) {
-      auto& v = per_[c];
-      v.emplace_back(key[c], i);
-      std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
-        return a.first != b.first ? a.first > b.first : a.second < b.second;
-      });
-      if (v.size() > worst_) v.pop_back();
-    }
-  }
+  void add(std::span<const output::StudyRow> rows) { worst_.add(rows); }
 
   /// The samples to replay, sorted, among samples 0 … done − 1.
   std::vector<std::uint64_t> samples(std::uint64_t done) const {
     std::vector<std::uint64_t> v;
     for (std::uint64_t i = 0; i < std::min(first_, done); ++i) v.push_back(i);
-    for (const auto& w : per_)
+    for (const auto& w : worst_.worst())
       for (const auto& [key, i] : w) v.push_back(i);
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
@@ -183,8 +161,8 @@ class TraceSelection {
 
  private:
   std::uint64_t first_;
-  std::size_t worst_;
-  std::vector<std::vector<std::pair<double, std::uint64_t>>> per_;  ///< per controller: (key, sample), worst first
+  bool keep_worst_;
+  output::WorstSamples worst_;
 };
 
 /// FILE_traces.h5 beside the study file FILE.h5.
@@ -343,29 +321,19 @@ int cmd_montecarlo(const Args& a) {
   info.method = s.montecarlo.method;
   info.design = s.montecarlo.design;
   info.identity = identity;
+  info.duration_s = s.duration;
   output::StudyWriter writer(out, info, study.layout());
 
   const std::size_t nk = s.cases.size();
-  std::vector<Tally> tallies(s.controllers.size() * nk);
-  for (auto& t : tallies) t.passed.assign(plan->specs.size(), 0);
+  std::vector<output::GroupTally> tallies(s.controllers.size() * nk,
+                                          output::GroupTally(plan->specs.size(), s.duration));
   // Every row, recovered or run, goes to the file, the summary and the stop rule alike.
   scenario::StopRule stop_rule(*plan, s.controllers.size(), nk);
   const auto take = [&](std::span<const output::StudyRow> rows) {
     writer.append(rows);
     stop_rule.add(rows);
     traces.add(rows);
-    for (const auto& r : rows) {
-      Tally& t = tallies[r.controller * nk + r.run_case];
-      ++t.runs;
-      if (r.status == output::StudyStatus::ok)
-        t.settling.push_back(r.settled ? Observation{r.settling_time_s, false} : Observation{s.duration, true});
-      else
-        t.settling.push_back(Observation{s.duration, true});
-      t.failed += r.status == output::StudyStatus::failed;
-      t.invalid += r.status == output::StudyStatus::invalid_parameters;
-      t.unstable += r.status == output::StudyStatus::unstable;
-      for (std::size_t j = 0; j < r.specs.size(); ++j) t.passed[j] += r.specs[j];
-    }
+    for (const auto& r : rows) tallies[r.controller * nk + r.run_case].add(r);
   };
 
   // The journal (output/study_journal.hpp): the finished samples, durable, from which

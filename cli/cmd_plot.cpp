@@ -1,16 +1,14 @@
 // pztsim plot: draws a result file: step responses (output/plot_runs.py), the
 // hysteresis loops of open_loop runs (plot_hysteresis.py), a frequency response
 // (plot_bode.py).
-#include <sys/wait.h>
-
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
 
 #include "cli/commands.hpp"
 #include "cli/output_path.hpp"
+#include "cli/python_script.hpp"
 #include "output/hdf5_reader.hpp"
 #include "output/result_kind.hpp"
 #include "scenarios/registry.hpp"
@@ -18,24 +16,6 @@
 namespace fs = std::filesystem;
 
 namespace pztsim::cli {
-
-namespace {
-
-/// A shell word: single-quoted, with embedded single quotes escaped.
-std::string shell_quoted(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) {
-    if (c == '\'')
-      q += "'\\''";
-    else
-      q += c;
-  }
-  return q + "'";
-}
-
-constexpr const char* kPython = "/usr/bin/python3";
-
-}  // namespace
 
 // plot_runs.py checks the file (a run file of pztsim run) and the case names (did
 // you mean, or the list of cases) and exits 2 for them; the script's exit status
@@ -96,10 +76,8 @@ int cmd_plot(const Args& a) {
               << ", drawn whole\n";
     return kExitUsage;
   }
-  const fs::path script = fs::path(PZTSIM_SOURCE_DIR) / "output" / name;
-  if (!fs::exists(script, ec) || !fs::exists(kPython, ec)) {
-    std::cerr << "pztsim plot: error: needs " << kPython << " and " << script.string()
-              << " (with h5py, matplotlib and yaml: tools/install-deps.sh)\n";
+  if (const std::string why = plot_script_problem(name); !why.empty()) {
+    std::cerr << "pztsim plot: error: " << why << "\n";
     return kExitRunFailed;
   }
   const fs::path png = a.output.empty() ? fs::path(in).replace_extension(".png") : fs::path(a.output);
@@ -107,17 +85,15 @@ int cmd_plot(const Args& a) {
     std::cerr << png.string() << ": error: cannot write the plot: " << why << "\n";
     return kExitUsage;
   }
-  std::string cmd = std::string(kPython) + " " + shell_quoted(script.string()) + " " + shell_quoted(in.string()) +
-                    " -o " + shell_quoted(png.string());
-  if (name == "plot_runs.py") cmd += " --prog " + shell_quoted("pztsim plot");
-  for (const auto& c : a.cases) cmd += " --case " + shell_quoted(c);
-  const int rc = std::system(cmd.c_str());
+  std::vector<std::string> args = {in.string(), "-o", png.string()};
+  if (name == "plot_runs.py") args.insert(args.end(), {"--prog", "pztsim plot"});
+  for (const auto& c : a.cases) args.insert(args.end(), {"--case", c});
+  const int rc = run_plot_script(name, args);
   if (rc == -1) {
-    std::cerr << "pztsim plot: error: cannot start " << kPython << "\n";
+    std::cerr << "pztsim plot: error: " << kPython << " did not start or was killed\n";
     return kExitRunFailed;
   }
-  if (!WIFEXITED(rc)) return kExitRunFailed;  // killed by a signal
-  return WEXITSTATUS(rc);                     // 0, 1 (no run to draw) or 2 (not a run file, unknown case)
+  return rc;  // 0, 1 (no run to draw) or 2 (not a run file, unknown case)
 }
 
 }  // namespace pztsim::cli

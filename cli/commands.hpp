@@ -31,6 +31,8 @@ struct Args {
   std::optional<std::uint64_t> replay;   ///< --replay K
   unsigned threads = 0;                  ///< --threads; 0: all cores
   bool resume = false;                   ///< --resume
+  // report:
+  std::string format = "md";  ///< --format md|html
 };
 
 int cmd_run(const Args& a);
@@ -39,6 +41,7 @@ int cmd_bode(const Args& a);
 int cmd_validate(const Args& a);
 int cmd_plot(const Args& a);
 int cmd_montecarlo(const Args& a);
+int cmd_report(const Args& a);
 int cmd_list();
 
 }  // namespace pztsim::cli

@@ -110,13 +110,26 @@ int dispatch(int argc, char** argv) {
   mc->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. montecarlo.samples=200");
   mc->add_flag("-q,--quiet", a.quiet, "no progress output");
 
+  auto* report = app.add_subcommand(
+      "report",
+      "analyse a study file of pztsim montecarlo: percentiles, spec probabilities, paired differences, "
+      "sensitivities and plots");
+  report->add_option("file", a.file, "study file written by pztsim montecarlo (.h5), also a partial one")->required();
+  report->add_option("-o,--output", a.output,
+                     "directory for report.md (or report.html) and the PNGs (default: FILE without .h5, then _report)");
+  report->add_option("--format", a.format, "md (report.md and PNGs) or html (one self-contained report.html)")
+      ->check(CLI::IsMember({"md", "html"}));
+  report->add_flag("--json", a.json, "print every number of the report as one JSON object, and write nothing");
+  report->add_flag("--no-plots", a.no_png, "write the tables only (no Python needed)");
+  report->add_flag("-q,--quiet", a.quiet, "no progress output");
+
   auto* validate = app.add_subcommand("validate", "check a scenario as run would, and run nothing");
   validate->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
   validate->add_option("--set", a.sets, "override a scenario key: PATH=VALUE");
 
   auto* list = app.add_subcommand("list", "list plant and controller types with their parameters, units and defaults");
 
-  const std::vector<std::string> names = {"run", "design", "bode", "plot", "montecarlo", "validate", "list"};
+  const std::vector<std::string> names = {"run", "design", "bode", "plot", "montecarlo", "report", "validate", "list"};
   if (argc > 1) {
     const std::string first = argv[1];
     if (!first.empty() && first[0] != '-' && std::find(names.begin(), names.end(), first) == names.end())
@@ -138,6 +151,7 @@ int dispatch(int argc, char** argv) {
     if (bode->parsed()) return cmd_bode(a);
     if (plot->parsed()) return cmd_plot(a);
     if (mc->parsed()) return cmd_montecarlo(a);
+    if (report->parsed()) return cmd_report(a);
     if (validate->parsed()) return cmd_validate(a);
     if (list->parsed()) return cmd_list();
   } catch (const Interrupted& e) {

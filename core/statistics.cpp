@@ -8,8 +8,11 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
 #include <boost/math/distributions/binomial.hpp>
 #include <boost/math/distributions/normal.hpp>
+#include <boost/math/distributions/students_t.hpp>
+#include <numeric>
 
 #include "core/checks.hpp"
 #include "core/text.hpp"
@@ -219,6 +222,124 @@ double maximum(std::span<const double> sample) {
   check_not_empty(who, sample.size());
   check_no_nan(who, sample);
   return *std::max_element(sample.begin(), sample.end());
+}
+
+namespace {
+
+void check_finite_sample(const char* who, const char* key, std::span<const double> x) {
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i])) fail(who, std::string(key) + "[" + std::to_string(i) + "]", x[i], "finite");
+}
+
+void check_pair(const char* who, std::span<const double> x, std::span<const double> y, std::size_t least) {
+  if (x.size() != y.size())
+    fail_integer(who, "size of y", static_cast<std::int64_t>(y.size()),
+                 "equal to the size of x, " + std::to_string(x.size()));
+  if (x.size() < least)
+    fail_integer(who, "n", static_cast<std::int64_t>(x.size()), "at least " + std::to_string(least) + " values");
+  check_finite_sample(who, "x", x);
+  check_finite_sample(who, "y", y);
+}
+
+/// Two-sided p-value of r with dof degrees of freedom (Student's t).
+Correlation with_p_value(double r, std::int64_t dof) {
+  Correlation c{r, std::numeric_limits<double>::quiet_NaN(), dof};
+  if (std::isnan(r) || dof < 1) return c;
+  if (std::abs(r) >= 1.0) {
+    c.p_value = 0.0;
+    return c;
+  }
+  const double t = std::abs(r) * std::sqrt(static_cast<double>(dof) / ((1.0 - r) * (1.0 + r)));
+  const boost::math::students_t_distribution<double, Policy> st(static_cast<double>(dof));
+  c.p_value = 2.0 * boost::math::cdf(boost::math::complement(st, t));
+  return c;
+}
+
+double pearson_unchecked(std::span<const double> x, std::span<const double> y) {
+  const auto n = static_cast<double>(x.size());
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= n;
+  my /= n;
+  double sxy = 0, sxx = 0, syy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double dx = x[i] - mx, dy = y[i] - my;
+    sxy += dx * dy;
+    sxx += dx * dx;
+    syy += dy * dy;
+  }
+  if (sxx == 0.0 || syy == 0.0) return std::numeric_limits<double>::quiet_NaN();
+  return std::clamp(sxy / std::sqrt(sxx * syy), -1.0, 1.0);
+}
+
+}  // namespace
+
+std::vector<double> fractional_ranks(std::span<const double> x) {
+  check_finite_sample("fractional ranks", "x", x);
+  std::vector<std::size_t> order(x.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  std::vector<double> r(x.size());
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i;
+    while (j + 1 < order.size() && x[order[j + 1]] == x[order[i]]) ++j;
+    const double shared = 0.5 * static_cast<double>(i + j) + 1.0;  // mean of ranks i+1 … j+1
+    for (std::size_t m = i; m <= j; ++m) r[order[m]] = shared;
+    i = j + 1;
+  }
+  return r;
+}
+
+double pearson(std::span<const double> x, std::span<const double> y) {
+  check_pair("pearson", x, y, 2);
+  return pearson_unchecked(x, y);
+}
+
+Correlation spearman(std::span<const double> x, std::span<const double> y) {
+  check_pair("spearman", x, y, 3);
+  const std::vector<double> rx = fractional_ranks(x), ry = fractional_ranks(y);
+  return with_p_value(pearson_unchecked(rx, ry), static_cast<std::int64_t>(x.size()) - 2);
+}
+
+std::vector<Correlation> partial_rank_correlations(const std::vector<std::span<const double>>& x,
+                                                   std::span<const double> y) {
+  const char* who = "partial rank correlation";
+  const std::size_t k = x.size(), n = y.size();
+  if (k == 0) fail_integer(who, "parameters", 0, "at least 1");
+  for (const auto& col : x) check_pair(who, col, y, k + 2);
+  if (k == 1) return {spearman(x[0], y)};
+  // Columns: intercept, then the ranks of every parameter.
+  Eigen::MatrixXd ranked(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(k));
+  for (std::size_t j = 0; j < k; ++j) {
+    const std::vector<double> r = fractional_ranks(x[j]);
+    for (std::size_t i = 0; i < n; ++i) ranked(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = r[i];
+  }
+  const std::vector<double> ry = fractional_ranks(y);
+  const Eigen::Map<const Eigen::VectorXd> rank_y(ry.data(), static_cast<Eigen::Index>(n));
+  std::vector<Correlation> out;
+  out.reserve(k);
+  const auto ni = static_cast<Eigen::Index>(n);
+  for (std::size_t j = 0; j < k; ++j) {
+    Eigen::MatrixXd others(ni, static_cast<Eigen::Index>(k));  // intercept + the k − 1 others
+    others.col(0).setOnes();
+    for (std::size_t m = 0, c = 1; m < k; ++m)
+      if (m != j) others.col(static_cast<Eigen::Index>(c++)) = ranked.col(static_cast<Eigen::Index>(m));
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(others);
+    const Eigen::VectorXd xj = ranked.col(static_cast<Eigen::Index>(j));
+    const Eigen::VectorXd ex = xj - others * qr.solve(xj);
+    const Eigen::VectorXd ey = rank_y - others * qr.solve(Eigen::VectorXd(rank_y));
+    // A residual that is zero to rounding (x_j determined by the others, or y constant)
+    // leaves the correlation undefined.
+    const double scale_x = xj.norm(), scale_y = rank_y.norm();
+    double r = std::numeric_limits<double>::quiet_NaN();
+    if (ex.norm() > 1e-12 * scale_x && ey.norm() > 1e-12 * scale_y)
+      r = std::clamp(ex.dot(ey) / (ex.norm() * ey.norm()), -1.0, 1.0);
+    out.push_back(with_p_value(r, static_cast<std::int64_t>(n) - 2 - static_cast<std::int64_t>(k - 1)));
+  }
+  return out;
 }
 
 }  // namespace pztsim

@@ -48,13 +48,32 @@
 ///
 /// Mean, minimum, maximum: the plain definitions (the mean summed in sample order).
 ///
+/// Rank correlations (sensitivity of a study's metric to its parameters).
+///   Fractional ranks: the values sorted ascending get ranks 1 … n, and a run of ties
+///   shares the mean of its ranks (scipy.stats.rankdata's "average").
+///   Pearson r = Σ(x − x̄)(y − ȳ) / √(Σ(x − x̄)² Σ(y − ȳ)²), NaN when x or y is constant.
+///   Spearman ρ = Pearson r of the ranks of x and y.
+///   Partial rank correlation (PRCC; Iman and Conover 1980, Marino et al., J. Theor.
+///   Biol. 254, 2008): of parameter j with y, given the other k − 1 parameters: rank
+///   every parameter and y; regress the ranks of x_j and of y, each by least squares
+///   with an intercept, on the ranks of the other parameters; PRCC_j is the Pearson r
+///   of the two residuals. With k = 1 it is Spearman's ρ.
+///   p-value of H0 "no correlation" (two-sided), from Student's t with ν degrees of
+///   freedom: t = r·√(ν/(1 − r²)), ν = n − 2 for ρ (as scipy.stats.spearmanr), ν = n − 2
+///   − (k − 1) for a PRCC with k − 1 parameters partialled out; p = 2·(1 − F_ν(|t|))
+///   (Boost.Math's students_t), 0 for |r| = 1, NaN for r NaN or ν < 1.
+///   Entries must be finite (a censored run enters with its censoring value: with one
+///   common duration, all censored runs tie above the others, as their ranks should).
+///
 /// Errors: std::invalid_argument "WHO: parameter KEY = VALUE violates RULE"
 /// (core/checks.hpp) for an empty sample, a NaN entry (KEY "sample[i]"), p outside
 /// [0, 100] ((0, 100) for the interval), confidence outside (0, 1), n < 1, k outside
-/// [0, n], or censored values below uncensored ones.
+/// [0, n], or censored values below uncensored ones; for the correlations, samples of
+/// unequal length, fewer than 3 values (k + 2 for a PRCC), or a non-finite entry.
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace pztsim {
 
@@ -102,5 +121,22 @@ Interval percentile_interval(std::span<const Observation> sample, double p, doub
 double mean(std::span<const double> sample);
 double minimum(std::span<const double> sample);
 double maximum(std::span<const double> sample);
+
+/// A correlation with its two-sided p-value and degrees of freedom.
+struct Correlation {
+  double r = 0.0;
+  double p_value = 0.0;
+  std::int64_t dof = 0;
+};
+
+/// Fractional ranks 1 … n (ties share the mean of their ranks).
+std::vector<double> fractional_ranks(std::span<const double> x);
+/// Pearson's r of equal-length samples; NaN when either is constant.
+double pearson(std::span<const double> x, std::span<const double> y);
+/// Spearman's ρ with its p-value (n − 2 degrees of freedom).
+Correlation spearman(std::span<const double> x, std::span<const double> y);
+/// The PRCC of each column of `x` (k columns of n values) with y.
+std::vector<Correlation> partial_rank_correlations(const std::vector<std::span<const double>>& x,
+                                                   std::span<const double> y);
 
 }  // namespace pztsim

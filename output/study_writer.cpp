@@ -1,6 +1,7 @@
 #include "output/study_writer.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstring>
 #include <exception>
@@ -328,6 +329,7 @@ struct StudyWriter::Impl {
     root.write_string("method", info.method);
     root.write_string("design", info.design);
     if (!info.identity.empty()) root.write_string("study_identity", info.identity);
+    if (!std::isnan(info.duration_s)) root.write_double("duration_s", info.duration_s);
 
     group = root.create_group("montecarlo");
     const Loc mc = root.at(group, "montecarlo");
@@ -709,6 +711,11 @@ StudyTable read_study_file(const std::string& f) {
   out.method = root.read_string("method");
   out.design = root.read_string("design");
   if (root.has_attr("study_identity")) out.identity = root.read_string("study_identity");
+  if (root.has_attr("duration_s")) out.duration_s = root.read_double("duration_s");
+  out.file.software_version = root.read_string("software_version");
+  out.file.scenario_yaml = root.read_string("scenario");
+  out.file.scenario_file = root.read_string("scenario_file");
+  out.file.created_utc = root.read_string("created_utc");
 
   Id g = root.open_group("montecarlo");
   const Loc mc = root.at(g, "montecarlo");

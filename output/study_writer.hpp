@@ -77,6 +77,9 @@ struct StudyInfo {
   /// The text of scenario::study_identity (root attribute study_identity): what the
   /// rows depend on, so that --resume continues only the same study. "" writes none.
   std::string identity;
+  /// The runs' duration (root attribute duration_s): a run that did not settle is
+  /// censored there. NaN writes none.
+  double duration_s = NaN;
 };
 
 /// One row of /montecarlo/samples.
@@ -133,7 +136,9 @@ struct StudyTable {
   bool complete = false;
   bool stopped_early = false;  ///< the attribute stopped_early (absent: false)
   std::string method, design;
-  std::string identity;  ///< the attribute study_identity, "" if the file has none
+  std::string identity;     ///< the attribute study_identity, "" if the file has none
+  double duration_s = NaN;  ///< the attribute duration_s, NaN if the file has none
+  FileInfo file;            ///< software_version, scenario, scenario_file, created_utc
   std::vector<StudyRow> rows;
 };
 StudyTable read_study(const std::filesystem::path& file);

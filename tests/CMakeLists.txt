@@ -31,6 +31,16 @@ foreach(example paper_table1 paper_table1_printed_bound double_integrator double
             $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/${example}.yaml)
 endforeach()
 
+# pztsim report's statistics (output/study_report.cpp over core/statistics.cpp)
+# against NumPy and SciPy, recomputed from the study file: percentiles and their
+# order-statistic intervals, Wilson intervals, paired differences, Spearman, PRCC.
+add_test(NAME report_vs_scipy.paper_robustness
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_report_scipy.py
+          $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/paper_robustness.yaml 400)
+add_test(NAME report_vs_scipy.omega_sweep
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_report_scipy.py
+          $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/omega_sweep.yaml)
+
 # The paper's printed design of Section 3.5 (omega = 2 pi 280 with checks: warn,
 # rho_1 = 13 at 500 nm) against its printed mu0, mu1, P0, P1 and q1, within 2 %.
 add_test(NAME acceptance.printed_design

@@ -276,3 +276,65 @@ TEST(Statistics, BadInputNamesTheKeyAndTheRule) {
             "percentile: parameter sample[0].value = nan violates not NaN (leave a failed run out or count it as "
             "censored)");
 }
+
+TEST(Statistics, FractionalRanksShareTiesAsSciPysRankdata) {
+  // scipy.stats.rankdata's documented example: rankdata([0, 2, 3, 2]) = [1, 2.5, 4, 2.5].
+  const std::vector<double> x = {0, 2, 3, 2};
+  EXPECT_EQ(fractional_ranks(x), (std::vector<double>{1, 2.5, 4, 2.5}));
+  const std::vector<double> same = {7, 7, 7};
+  EXPECT_EQ(fractional_ranks(same), (std::vector<double>{2, 2, 2}));
+}
+
+TEST(Statistics, SpearmanAsSciPysDocumentedExample) {
+  // scipy.stats.spearmanr([1, 2, 3, 4, 5], [5, 6, 7, 8, 7]): statistic 0.8207826816681233,
+  // p-value 0.08858700531354381 (SciPy 1.10's documentation and output).
+  const std::vector<double> x = {1, 2, 3, 4, 5}, y = {5, 6, 7, 8, 7};
+  const Correlation c = spearman(x, y);
+  EXPECT_NEAR(c.r, 0.8207826816681233, 1e-15);
+  EXPECT_NEAR(c.p_value, 0.08858700531354381, 1e-13);
+  EXPECT_EQ(c.dof, 3);
+  // A monotone map of x: ρ = 1 exactly, p = 0; a constant y: undefined.
+  std::vector<double> e;
+  for (const double v : x) e.push_back(std::exp(-v));
+  EXPECT_EQ(spearman(x, e).r, -1.0);
+  EXPECT_EQ(spearman(x, e).p_value, 0.0);
+  EXPECT_TRUE(std::isnan(spearman(x, std::vector<double>(5, 1.0)).r));
+}
+
+TEST(Statistics, PartialRankCorrelationRemovesTheOtherParameters) {
+  // y a monotone function of x1 alone: the residual ranks of y and x1 given x2 are equal,
+  // PRCC_1 = 1; given x1, the ranks of y have no residual left, so PRCC_2 is undefined.
+  std::vector<double> x1, x2, y;
+  for (int i = 0; i < 40; ++i) {
+    x1.push_back(std::sin(1.7 * i));
+    x2.push_back(std::cos(2.9 * i + 0.3));
+    y.push_back(std::exp(x1.back()));
+  }
+  const auto c = partial_rank_correlations({x1, x2}, y);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_NEAR(c[0].r, 1.0, 1e-12);
+  EXPECT_EQ(c[0].dof, 37);
+  EXPECT_TRUE(std::isnan(c[1].r));
+  // y = x1 + x2 on a full 2-D lattice (x1 and x2 orthogonal): a positive PRCC for both,
+  // equal by symmetry.
+  std::vector<double> a, b, s;
+  for (int i = 0; i < 7; ++i)
+    for (int j = 0; j < 7; ++j) {
+      a.push_back(i);
+      b.push_back(j);
+      s.push_back(i + j);
+    }
+  const auto d = partial_rank_correlations({a, b}, s);
+  EXPECT_GT(d[0].r, 0.9);
+  EXPECT_NEAR(d[0].r, d[1].r, 1e-12);
+  // With one parameter the PRCC is Spearman's ρ.
+  const std::vector<double> x = {1, 2, 3, 4, 5}, yy = {5, 6, 7, 8, 7};
+  EXPECT_NEAR(partial_rank_correlations({x}, yy)[0].r, spearman(x, yy).r, 0.0);
+  // Errors: too few values, unequal lengths, a non-finite entry.
+  EXPECT_THROW(partial_rank_correlations({a, b}, std::vector<double>(3, 1.0)), std::invalid_argument);
+  EXPECT_THROW(spearman(std::vector<double>{1, 2}, std::vector<double>{1, 2}), std::invalid_argument);
+  EXPECT_NE(message_of([] {
+              (void)spearman(std::vector<double>{1, 2, kInf}, std::vector<double>{1, 2, 3});
+            }).find("finite"),
+            std::string::npos);
+}

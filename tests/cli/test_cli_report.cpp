@@ -1,0 +1,146 @@
+// pztsim report from the command line: the markdown and its plots, the self-contained
+// HTML page, a partial study, the replay commands of the worst samples (each reruns
+// its sample to the row's metrics), and the errors for a file that is not a study.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "output/hdf5_reader.hpp"
+#include "output/study_writer.hpp"
+#include "tests/cli/cli_test_util.hpp"
+
+using namespace pztsim::cli_test;
+
+namespace {
+
+bool is_png(const fs::path& p) {
+  const std::string s = slurp(p);
+  return s.size() > 1000 && s.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
+}
+
+TEST(CliReport, WritesTheMarkdownAndThePlotsOrOneHtmlPage) {
+  TempDir dir("report");
+  const std::string study = (dir / "s.h5").string();
+  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") + " -n 64 -q -o " + study, dir).code, 0);
+  const auto md = run_pztsim("report " + study + " -o " + (dir / "md").string(), dir);
+  ASSERT_EQ(md.code, 0) << md.err;
+  for (const char* w : {"## Settling time", "p5 [95 % CI]", "p95 [95 % CI]", "## Specifications", "95 % Wilson",
+                        "## Paired differences", "## Worst samples", "--replay", "## Sensitivity", "PRCC", "`plant_a1`",
+                        "64 of 64 samples (complete)", "settling_cdf.png"})
+    EXPECT_TRUE(contains(md.out, w)) << w << " not in:\n" << md.out;
+  EXPECT_EQ(slurp(dir / "md" / "report.md"), md.out);
+  for (const char* png : {"settling_cdf.png", "tornado.png", "scatter.png", "convergence.png"})
+    EXPECT_TRUE(is_png(dir / "md" / png)) << png;
+  EXPECT_FALSE(fs::exists(dir / "md" / "grid.png")) << "a random study has no grid plot";
+  EXPECT_FALSE(fs::exists(dir / "md" / ".report_data.json"));
+
+  const auto html = run_pztsim("report " + study + " --format html -o " + (dir / "html").string(), dir);
+  ASSERT_EQ(html.code, 0) << html.err;
+  const std::string page = slurp(dir / "html" / "report.html");
+  EXPECT_TRUE(contains(page, "<table>"));
+  EXPECT_TRUE(contains(page, "<h2>Paired differences</h2>"));
+  EXPECT_TRUE(contains(page, "src=\"data:image/png;base64,iVBORw0KGgo")) << "the PNGs are inline";
+  EXPECT_FALSE(contains(page, "src=\"settling_cdf.png\""));
+
+  // --no-plots: the tables alone; the default directory is FILE without .h5 + _report.
+  const auto bare = run_pztsim("report " + study + " --no-plots -q", dir);
+  ASSERT_EQ(bare.code, 0) << bare.err;
+  EXPECT_TRUE(fs::exists(dir / "s_report" / "report.md"));
+  EXPECT_FALSE(fs::exists(dir / "s_report" / "tornado.png"));
+  EXPECT_FALSE(contains(bare.out, "## Plots"));
+}
+
+// Each worst sample's command reruns it: its runs carry the row's settling time.
+TEST(CliReport, TheReplayCommandOfAWorstSampleReproducesItsRow) {
+  TempDir dir("report");
+  const std::string study = (dir / "s.h5").string();
+  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") + " -n 48 --seed 7 -q -o " + study, dir).code,
+            0);
+  const auto rep = run_pztsim("report " + study + " --no-plots -q", dir);
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  std::smatch m;
+  const std::regex cmd("pztsim montecarlo (\\S+) --seed 7 -n 48 --replay ([0-9]+)");
+  ASSERT_TRUE(std::regex_search(rep.out, m, cmd)) << rep.out;
+  const std::uint64_t k = std::stoull(m[2]);
+  const auto replay = run_pztsim(
+      "montecarlo " + m[1].str() + " --seed 7 -n 48 --replay " + m[2].str() + " -q -o " + (dir / "k.h5").string(), dir);
+  ASSERT_LE(replay.code, 1) << replay.err;
+  const auto table = pztsim::output::read_study(study);
+  const auto runs = pztsim::output::read_hdf5(dir / "k.h5");
+  ASSERT_EQ(runs.size(), table.layout.controllers.size());
+  for (const auto& row : table.rows) {
+    if (row.sample != k) continue;
+    const auto& run = runs[row.controller];
+    EXPECT_EQ(std::isnan(run.metrics.settling_time_s), std::isnan(row.settling_time_s));
+    if (!std::isnan(row.settling_time_s)) {
+      EXPECT_EQ(std::memcmp(&run.metrics.settling_time_s, &row.settling_time_s, sizeof(double)), 0);
+    }
+  }
+}
+
+// A study cut short (complete = 0) is reported for the samples it holds, and says so.
+TEST(CliReport, APartialStudyIsReportedAsPartial) {
+  TempDir dir("report");
+  const std::string full = (dir / "full.h5").string();
+  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") + " -n 30 -q -o " + full, dir).code, 0);
+  const auto t = pztsim::output::read_study(full);
+  pztsim::output::StudyInfo info;
+  info.file = t.file;
+  info.seed = t.seed;
+  info.samples = t.samples;
+  info.method = t.method;
+  info.design = t.design;
+  info.identity = t.identity;
+  info.duration_s = t.duration_s;
+  {
+    pztsim::output::StudyWriter w(dir / "part.h5", info, t.layout);
+    std::vector<pztsim::output::StudyRow> rows;
+    for (const auto& r : t.rows)
+      if (r.sample < 12) rows.push_back(r);
+    w.append(rows);
+    w.finish(12, false);
+  }
+  const auto rep = run_pztsim("report " + (dir / "part.h5").string() + " --no-plots -q", dir);
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  EXPECT_TRUE(contains(rep.out, "12 of 30 samples (**partial**")) << rep.out;
+  EXPECT_TRUE(contains(rep.out, "| nsc | step_5000nm | 12 |")) << rep.out;
+}
+
+TEST(CliReport, AFileThatIsNoStudyOrIsDamagedExitsTwoNamingIt) {
+  TempDir dir("report");
+  const std::string runs = (dir / "runs.h5").string();
+  ASSERT_EQ(run_pztsim("run " + example("paper_table1.yaml") + " -q -o " + runs, dir).code, 0);
+  const auto r = run_pztsim("report " + runs, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(contains(r.err, runs + ": error: a run file of pztsim run, not a study")) << r.err;
+
+  const fs::path text = dir / "notes.h5";
+  write(text, "not an HDF5 file\n");
+  const auto t = run_pztsim("report " + text.string(), dir);
+  EXPECT_EQ(t.code, 2);
+  EXPECT_TRUE(contains(t.err, text.string() + ": error: not a readable HDF5 file")) << t.err;
+
+  const auto missing = run_pztsim("report " + (dir / "none.h5").string(), dir);
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_TRUE(contains(missing.err, "none.h5: error: cannot open")) << missing.err;
+
+  // A study file whose table was cut: its size halved.
+  const fs::path study = dir / "s.h5";
+  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") + " -n 200 -q -o " + study.string(), dir).code,
+            0);
+  const std::string bytes = slurp(study);
+  write(dir / "cut.h5", bytes.substr(0, bytes.size() / 2));
+  const auto cut = run_pztsim("report " + (dir / "cut.h5").string(), dir);
+  EXPECT_EQ(cut.code, 2);
+  EXPECT_TRUE(contains(cut.err, (dir / "cut.h5").string() + ": error:")) << cut.err;
+  // Nothing was written for any of them.
+  for (const char* d : {"runs_report", "notes_report", "none_report", "cut_report"})
+    EXPECT_FALSE(fs::exists(dir / d)) << d;
+}
+
+}  // namespace
