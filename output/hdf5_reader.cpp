@@ -311,6 +311,11 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
                            measured && rec.controller_type != "open_loop" ? nonneg : or_nan(nonneg));
     mt.iae = checked(m, "iae", m.read_double("iae"), measured && in_m ? nonneg : or_nan(nonneg));
     mt.peak_abs_u = checked(m, "peak_abs_u", m.read_double("peak_abs_u"), measured && in_m ? nonneg : or_nan(nonneg));
+    // Absent from files of earlier versions: NaN.
+    if (m.has_attr("peak_abs_command"))
+      mt.peak_abs_command = checked(m, "peak_abs_command", m.read_double("peak_abs_command"), or_nan(nonneg));
+    if (m.has_attr("peak_command_rate"))
+      mt.peak_command_rate = checked(m, "peak_command_rate", m.read_double("peak_command_rate"), or_nan(nonneg));
     const Range time_on = or_nan(between(0, span, slack));
     mt.saturated_time_s = checked(m, "saturated_time_s", m.read_double("saturated_time_s"), time_on);
     const std::pair<const char*, double*> limits[] = {{"saturated_command_s", &mt.saturated_command_s},

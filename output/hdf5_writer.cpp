@@ -196,6 +196,8 @@ void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
     dbl("overshoot", mt.overshoot, "1");
     dbl("iae", mt.iae, "m*s");
     dbl("peak_abs_u", mt.peak_abs_u, "m");
+    dbl("peak_abs_command", mt.peak_abs_command, "m");
+    dbl("peak_command_rate", mt.peak_command_rate, "m/s");
     dbl("saturated_time_s", mt.saturated_time_s, "s");
     dbl("saturated_command_s", mt.saturated_command_s, "s");
     dbl("saturated_dac_s", mt.saturated_dac_s, "s");

@@ -20,7 +20,7 @@ OnlineMetrics::OnlineMetrics(double step_m, double band_m, Limits present)
   }
 }
 
-void OnlineMetrics::add(double t, double y, double r, double u, Limits limits) {
+void OnlineMetrics::add(double t, double y, double r, double u, Limits limits, double command) {
   if (!std::isfinite(t)) {
     std::ostringstream s;
     s << "OnlineMetrics::add: sample " << n_ << " has a non-finite time " << t;
@@ -48,6 +48,8 @@ void OnlineMetrics::add(double t, double y, double r, double u, Limits limits) {
     } else {
       iae_ += dt * (a * a + b * b) / (2 * (a + b));
     }
+    if (dt > 0 && std::isfinite(command) && std::isfinite(c_prev_))
+      peak_rate_ = std::fmax(peak_rate_, std::abs(command - c_prev_) / dt);
     if (lim_prev_.any()) sat_time_ += dt;
     if (lim_prev_.command) sat_command_ += dt;
     if (lim_prev_.dac) sat_dac_ += dt;
@@ -72,6 +74,8 @@ void OnlineMetrics::add(double t, double y, double r, double u, Limits limits) {
   const double sgn = step_ > 0 ? 1.0 : (step_ < 0 ? -1.0 : 0.0);
   if (sgn != 0) max_dev_ = std::fmax(max_dev_, (y - step_) * sgn);
   peak_u_ = std::fmax(peak_u_, std::abs(u));
+  peak_command_ = std::fmax(peak_command_, std::abs(command));
+  c_prev_ = command;
 
   t_prev_ = t;
   e_prev_ = e;
@@ -95,6 +99,8 @@ Metrics OnlineMetrics::finish() const {
   }  // else: every y was NaN, overshoot stays NaN
   m.iae = iae_;
   m.peak_abs_u = peak_u_;
+  m.peak_abs_command = peak_command_;
+  m.peak_command_rate = n_ > 1 ? (std::isnan(peak_rate_) ? 0.0 : peak_rate_) : NaN;
   m.saturated_time_s = sat_time_;
   m.saturated_command_s = present_.command ? sat_command_ : NaN;
   m.saturated_dac_s = present_.dac ? sat_dac_ : NaN;

@@ -27,7 +27,17 @@
 ///   changes sign (the interval split at the interpolated zero crossing).
 ///   Exact for a piecewise-linear e.
 ///
-/// - Peak input: peak_abs_u = max_k |u_k|, m.
+/// - Peak input: peak_abs_u = max_k |u_k|, m (the plant input, after the command
+///   clip: never above ū).
+///
+/// - Peak command and command rate, of the controller's output c_k before the clip
+///   (the samples' `command`; = u_k where the caller gives none):
+///       peak_abs_command = max_k |c_k|,  m;
+///       peak_command_rate = max over k with t_{k+1} > t_k of |c_{k+1} − c_k|/(t_{k+1} − t_k),  m/s.
+///   A jump of c at one instant (the two samples of an event, or a sampled
+///   controller's tick) has no finite rate and is left out; the rate over the
+///   samples' intervals depends on the output grid (output.grid) like every
+///   sampled metric.
 ///
 /// - Saturated time: Σ_k (t_{k+1} − t_k) over the intervals whose left sample
 ///   has s_k = true. At an event the before/after pair shares one t, so the
@@ -77,7 +87,9 @@ class OnlineMetrics {
   /// smaller than the previous sample's t.
   void add(double t, double y, double r, double u, bool saturated) { add(t, y, r, u, Limits{saturated}); }
   /// Adds one sample with the limits active from this sample on.
-  void add(double t, double y, double r, double u, Limits limits);
+  void add(double t, double y, double r, double u, Limits limits) { add(t, y, r, u, limits, u); }
+  /// Adds one sample with the controller's output before the clip.
+  void add(double t, double y, double r, double u, Limits limits, double command);
 
   /// Counts one level switch.
   void add_switch() { ++switches_; }
@@ -102,6 +114,7 @@ class OnlineMetrics {
   double max_dev_ = -std::numeric_limits<double>::infinity();  ///< max (y − s)·sgn(s)
   double iae_ = 0;
   double peak_u_ = NaN;
+  double peak_command_ = NaN, peak_rate_ = NaN, c_prev_ = NaN;
   double sat_time_ = 0;
   double sat_command_ = 0, sat_dac_ = 0, sat_amp_range_ = 0, sat_amp_slew_ = 0;
 };

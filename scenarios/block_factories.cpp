@@ -412,6 +412,7 @@ void ControllerLoop::close_loop() {
   record_plant_signals();
   lay_.r = dg_.signal("ref", "r");
   lay_.u = dg_.signal("sat", "y");
+  lay_.command = dg_.signal("controller", "u");
   lay_.clipped = dg_.signal("sat", "clipped");
   if (chain_) lay_.dac_clipped = dg_.signal("dac", "clipped");
 }

@@ -128,7 +128,7 @@ class RunObserver : public Observer {
       lim.amp_range = m == 2.0;
       lim.amp_slew = m == 1.0;
     }
-    metrics_.add(c.t, y, r, u, lim);
+    metrics_.add(c.t, y, r, u, lim, lay_.command.offset >= 0 ? c.signals[lay_.command.offset] : u);
     if (!keep_) return;
     auto& tr = rec_.trace;
     tr.t.push_back(c.t);
@@ -264,7 +264,9 @@ output::RunRecord run_designed(const Scenario& s, const ControllerSpec& c, const
       rec.metrics.settling_time_s = output::NaN;
       rec.metrics.settled = false;
       rec.metrics.overshoot = output::NaN;
-      if (lay.command_unit != "m") rec.metrics.iae = rec.metrics.peak_abs_u = output::NaN;
+      if (lay.command_unit != "m")
+        rec.metrics.iae = rec.metrics.peak_abs_u = rec.metrics.peak_abs_command = rec.metrics.peak_command_rate =
+            output::NaN;
     }
     rec.stats = {res.stats.steps,           res.stats.rhs_evals,        res.stats.jac_evals,
                  res.stats.nonlinear_iters, res.stats.error_test_fails, res.stats.root_evals,

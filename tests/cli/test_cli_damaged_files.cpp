@@ -527,6 +527,10 @@ std::vector<Object> run_file_objects() {
       {R + "/metrics", "overshoot", Kind::kFloat},
       {R + "/metrics", "iae", Kind::kFloat},
       {R + "/metrics", "peak_abs_u", Kind::kFloat},
+      // The controller's output before the clip: absent in files before them, NaN
+      // where the command is in V.
+      {R + "/metrics", "peak_abs_command", Kind::kFloat, {M::kDelete, M::kNaN}},
+      {R + "/metrics", "peak_command_rate", Kind::kFloat, {M::kDelete, M::kNaN}},
       {R + "/metrics", "saturated_time_s", Kind::kFloat},
       // The time on each limit: NaN for a limit the loop does not have; absent in
       // files before them.

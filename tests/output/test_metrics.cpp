@@ -281,5 +281,27 @@ TEST(OnlineMetrics, UsesConstantMemory) {
   EXPECT_DOUBLE_EQ(m.finish().settling_time_s, 0.0);
 }
 
+// The controller's output before the clip: its peak and its peak rate between samples
+// at distinct times; a jump at one instant (an event's two samples) has no rate.
+TEST(OnlineMetrics, PeakCommandAndCommandRateBeforeTheClip) {
+  OnlineMetrics m(1e-6, 30e-9);
+  // t (s), command (m): 0 → 2 µm over 1 ms, a jump to 5 µm at 1 ms, then 5 → 4 µm over 2 ms.
+  // The plant input u is the command clipped at 3 µm.
+  const double t[] = {0.0, 1e-3, 1e-3, 3e-3};
+  const double c[] = {0.0, 2e-6, 5e-6, 4e-6};
+  for (int k = 0; k < 4; ++k) m.add(t[k], 0.0, 1e-6, std::min(c[k], 3e-6), Limits{c[k] > 3e-6}, c[k]);
+  const Metrics r = m.finish();
+  EXPECT_EQ(r.peak_abs_u, 3e-6);
+  EXPECT_EQ(r.peak_abs_command, 5e-6);
+  // Rates: 2 µm / 1 ms = 2e-3 m/s, the jump left out, 1 µm / 2 ms = 5e-4 m/s.
+  EXPECT_DOUBLE_EQ(r.peak_command_rate, 2e-3);
+  // Without a command the plant input stands for it.
+  OnlineMetrics n(1e-6, 30e-9);
+  n.add(0.0, 0.0, 1e-6, -1e-6, Limits{});
+  n.add(1e-3, 0.0, 1e-6, 2e-6, Limits{});
+  EXPECT_EQ(n.finish().peak_abs_command, 2e-6);
+  EXPECT_DOUBLE_EQ(n.finish().peak_command_rate, 3e-3);
+}
+
 }  // namespace
 }  // namespace pztsim::output
