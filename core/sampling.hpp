@@ -10,7 +10,8 @@
 ///   RandomStream(seed, sample, design_stream(purpose, j)),
 ///   design_stream(purpose, j) = 2³¹ + purpose·2²⁴ + j,
 /// so that designs use streams of their own (the upper half of the 32-bit stream index
-/// of core/random.hpp, purposes 1–4 below, j < 2²⁴) and a
+/// of core/random.hpp, purposes 1–4 below, and 5 for the bootstrap of
+/// core/sensitivity.hpp, j < 2²⁴) and a
 /// study may use the same seed for its per-run streams with small stream numbers without
 /// any correlation. A 64-bit word b becomes a uniform by
 ///   to_unit(b) = (⌊b / 2¹²⌋ + 1/2) · 2⁻⁵²,
@@ -89,7 +90,13 @@ enum class DesignMethod { random, latin_hypercube, sobol, grid };
 const char* design_method_name(DesignMethod method);
 
 /// Purposes of the design streams (see the file comment).
-enum class DesignStreamPurpose : std::uint64_t { random = 1, lhs_jitter = 2, lhs_permutation = 3, sobol_shift = 4 };
+enum class DesignStreamPurpose : std::uint64_t {
+  random = 1,
+  lhs_jitter = 2,
+  lhs_permutation = 3,
+  sobol_shift = 4,
+  sensitivity_bootstrap = 5,  ///< the resamples of core/sensitivity.hpp
+};
 
 inline constexpr std::uint64_t kDesignStreamTag = 1ull << 31;
 
