@@ -459,8 +459,11 @@ int cmd_montecarlo(const Args& a) {
   ro.progress = [&](const scenario::StudyProgress& p) { report(p); };
   const unsigned threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   if (!a.quiet) {
-    std::cerr << "pztsim: " << s.name << ": " << plan->samples << " samples x " << s.controllers.size()
-              << " controllers x " << nk << " cases, method " << s.montecarlo.method << ", seed " << plan->seed << ", ";
+    std::cerr << "pztsim: " << s.name << ": " << plan->samples << " samples";
+    if (plan->saltelli)
+      std::cerr << " (" << plan->base_samples << " base points x " << plan->parameters.size() + 2 << ")";
+    std::cerr << " x " << s.controllers.size() << " controllers x " << nk << " cases, method " << s.montecarlo.method
+              << ", seed " << plan->seed << ", ";
     if (mpi) {
       char init[64];
       std::snprintf(init, sizeof init, "%.2g", mpi->init_seconds());

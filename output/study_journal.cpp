@@ -187,10 +187,11 @@ JournalScan read_journal(const std::filesystem::path& journal, const std::string
   if (crc != crc32(scan.identity.data(), scan.identity.size()))
     throw not_a_journal("its header fails its CRC-32 check");
   if (!expected_identity.empty() && expected_identity != scan.identity)
-    throw OutputError("'" + journal.string() +
-                      "' is the journal of another study (another scenario, seed, sample count for lhs or grid, "
-                      "--set, or pztsim version): " +
-                      identity_difference(expected_identity, scan.identity));
+    throw OutputError(
+        "'" + journal.string() +
+        "' is the journal of another study (another scenario, seed, sample count for lhs, grid or saltelli, "
+        "--set, or pztsim version): " +
+        identity_difference(expected_identity, scan.identity));
   scan.valid_bytes = c.at();
 
   std::vector<StudyRow> rows;

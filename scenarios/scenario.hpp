@@ -560,8 +560,8 @@ struct StudySpecSpec {
 
 /// The `montecarlo:` section. A scenario is a study when it lists parameters.
 struct MonteCarloSpec {
-  std::string method = "random";   ///< random | lhs | sobol | grid
-  long samples = 1000;             ///< >= 1; not for grid (its sample count is the factorial's)
+  std::string method = "random";   ///< random | lhs | sobol | grid | saltelli
+  long samples = 1000;             ///< >= 1; not for grid; saltelli: N base points (N (k + 2) samples)
   std::uint64_t seed = 0;          ///< keys the draws and the sensor noise of every sample
   std::string design = "nominal";  ///< nominal | per_sample
   std::vector<StudyParameterSpec> parameters;
@@ -1230,22 +1230,29 @@ void visit(V& v, StudySpecSpec& c) {
 
 template <class V>
 void visit(V& v, MonteCarloSpec& m) {
-  v.choice("method", m.method, {"random", "lhs", "sobol", "grid"},
-           "random, lhs (Latin hypercube), sobol (quasi-random, digitally shifted by the seed), or grid (the full "
-           "factorial of each parameter's levels)");
+  v.choice("method", m.method, {"random", "lhs", "sobol", "grid", "saltelli"},
+           "random, lhs (Latin hypercube), sobol (quasi-random, digitally shifted by the seed), grid (the full "
+           "factorial of each parameter's levels), or saltelli (Sobol sensitivity indices: N base points of k + 2 "
+           "samples each)");
   const bool grid = m.method == "grid";
+  const bool saltelli = m.method == "saltelli";
   if (grid)
     v.excluded("samples", "a grid study has one sample per combination of the levels");
   else
-    v.integer("samples", m.samples, Constraint::at_least(1), "number of samples (draws of the parameters)");
+    v.integer("samples", m.samples, Constraint::at_least(1),
+              saltelli ? "number of base points N (the study runs N (k + 2) samples; a power of two)"
+                       : "number of samples (draws of the parameters)");
   v.integer("seed", m.seed, Constraint::non_negative(), "seed of the draws and of each sample's sensor noise");
   v.choice("design", m.design, {"nominal", "per_sample"},
            "nominal: every controller is designed once on the nominal scenario; per_sample: on each sample");
   v.list("parameters", m.parameters, ListRule{0, nullptr},
          "the perturbed parameters; a scenario with none is no study");
   v.list("specs", m.specs, ListRule{0, nullptr}, "named specifications tested per run");
-  if (grid || m.method == "lhs")
-    v.excluded("stop", grid ? "a grid study runs every combination" : "the strata of a Latin hypercube depend on N");
+  if (grid || m.method == "lhs" || saltelli)
+    v.excluded("stop", grid       ? "a grid study runs every combination"
+                       : saltelli ? "the samples of a Saltelli design are not independent draws (A_B^i shares all "
+                                    "columns but one with A), so the stop rule's interval does not hold for them"
+                                  : "the strata of a Latin hypercube depend on N");
   else
     v.section(
         "stop",

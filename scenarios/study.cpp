@@ -235,7 +235,7 @@ StudySpec resolve_spec(const StudySpecSpec& c, std::size_t i) {
 
 DesignMethod method_of(const std::string& m) {
   if (m == "lhs") return DesignMethod::latin_hypercube;
-  if (m == "sobol") return DesignMethod::sobol;
+  if (m == "sobol" || m == "saltelli") return DesignMethod::sobol;
   if (m == "grid") return DesignMethod::grid;
   return DesignMethod::random;
 }
@@ -263,7 +263,10 @@ void StudyPlan::draw(std::uint64_t i, std::span<double> values) const {
     for (std::size_t j = 0; j < k.size(); ++j) values[j] = parameters[j].levels[k[j]];
     return;
   }
-  design->point(i, values);
+  if (saltelli)
+    saltelli_point(*design, i, values);
+  else
+    design->point(i, values);
   for (std::size_t j = 0; j < parameters.size(); ++j) values[j] = parameters[j].distribution->quantile(values[j]);
 }
 
@@ -281,6 +284,7 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
                                                     "failure probability of each spec (docs/montecarlo.md)");
   StudyPlan plan;
   plan.method = method_of(m.method);
+  plan.saltelli = m.method == "saltelli";
   plan.seed = overrides.seed.value_or(m.seed);
   plan.per_sample_design = m.design == "per_sample";
   plan.stop_width = m.stop_width;
@@ -317,7 +321,14 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
       const auto n = static_cast<std::int64_t>(overrides.samples.value_or(static_cast<std::uint64_t>(m.samples)));
       if (plan.method == DesignMethod::latin_hypercube)
         plan.design = SampleDesign::latin_hypercube(plan.seed, n, d);
-      else if (plan.method == DesignMethod::sobol)
+      else if (plan.saltelli) {
+        if (2 * d > kSobolMaxDimension)
+          throw ConfigIssue(kSection + ".parameters",
+                            kSection + ".parameters has " + std::to_string(d) +
+                                " parameters: a saltelli study of k parameters draws from a Sobol sequence of 2k "
+                                "dimensions, at most 3667 (Boost.Random's table), so k <= 1833");
+        plan.design = SampleDesign::sobol(plan.seed, n, 2 * d);
+      } else if (plan.method == DesignMethod::sobol)
         plan.design = SampleDesign::sobol(plan.seed, n, d);
       else
         plan.design = SampleDesign::random(plan.seed, n, d);
@@ -326,15 +337,25 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
     throw ConfigIssue(kSection + (plan.method == DesignMethod::grid ? ".parameters" : ".samples"),
                       kSection + ": " + e.what());
   }
-  plan.samples = plan.design->samples();
+  plan.base_samples = plan.samples = plan.design->samples();
+  if (plan.saltelli) {
+    const std::uint64_t group = plan.parameters.size() + 2;
+    if (plan.base_samples > static_cast<std::uint64_t>(kMaxDesignSamples) / group)
+      throw ConfigIssue(kSection + ".samples", kSection + ".samples = " + std::to_string(plan.base_samples) +
+                                                   " violates N (k + 2) <= 2^52 (a saltelli study of k = " +
+                                                   std::to_string(plan.parameters.size()) +
+                                                   " parameters runs N (k + 2) samples)");
+    plan.samples = plan.base_samples * group;
+  }
   return plan;
 }
 
 std::string study_identity(const Scenario& s, const StudyPlan& plan) {
   Scenario k = s;
   k.montecarlo.seed = plan.seed;
-  const bool n_matters = plan.method == DesignMethod::latin_hypercube || plan.method == DesignMethod::grid;
-  k.montecarlo.samples = n_matters ? static_cast<long>(plan.samples) : 0;
+  const bool n_matters =
+      plan.method == DesignMethod::latin_hypercube || plan.method == DesignMethod::grid || plan.saltelli;
+  k.montecarlo.samples = n_matters ? static_cast<long>(plan.base_samples) : 0;
   // The kept traces are replays at the end: the rows do not depend on them.
   k.montecarlo.traces_first = k.montecarlo.traces_worst = 0;
   return std::string("pztsim ") + kVersion + "\n" + resolved_yaml(k);

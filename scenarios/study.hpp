@@ -18,9 +18,17 @@
 /// `%` is legal only there and in a specification on overshoot ("5 %" = 0.05): the keys
 /// of a scenario, dimensionless or not, never take it.
 ///
-/// Sample i. The design gives u_i ∈ (0, 1)^d (random, lhs, sobol) or level indices
-/// (grid); parameter j takes quantile_j(u_ij) or levels_j[k_ij]. draw(i) is a pure
-/// function of (seed, N, i): the same on any thread, in any order.
+/// Sample i. The design gives u_i ∈ (0, 1)^d (random, lhs, sobol, saltelli) or level
+/// indices (grid); parameter j takes quantile_j(u_ij) or levels_j[k_ij]. draw(i) is a
+/// pure function of (seed, N, i): the same on any thread, in any order.
+///
+/// Saltelli (montecarlo.method: saltelli, core/sensitivity.hpp). N = montecarlo.samples
+/// (or -n) base points, d = k parameters: the design is SampleDesign::sobol(seed, N, 2k)
+/// and the study runs N·(k + 2) samples, sample i = j·(k + 2) + b being block b of base
+/// point j (b = 0: A_j, the first k coordinates of Sobol point j; b = 1: B_j, the last
+/// k; b = 2 + m: A_j with column m from B_j); saltelli_point() makes u_i. A prefix of
+/// whole groups is the design of fewer base points. Such a study takes no stop.width
+/// (its samples are not independent draws) and N enters its identity, as for lhs.
 ///
 /// Specifications: a run passes a spec when its metric is finite and within the bound;
 /// a run that did not settle, or failed, fails every spec (StudySpec::passes takes
@@ -34,6 +42,7 @@
 
 #include "core/distributions.hpp"
 #include "core/sampling.hpp"
+#include "core/sensitivity.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -64,8 +73,12 @@ struct StudySpec {
 std::string_view metric_unit(std::string_view metric);
 
 struct StudyPlan {
+  /// The design the points come from (sobol for a saltelli study).
   DesignMethod method = DesignMethod::random;
-  std::uint64_t samples = 0;  ///< N (a grid: the product of the level counts)
+  /// montecarlo.method: saltelli (design: sobol of dimension 2k, see the file comment).
+  bool saltelli = false;
+  std::uint64_t samples = 0;       ///< N (a grid: the product of the level counts; saltelli: N·(k + 2))
+  std::uint64_t base_samples = 0;  ///< N, the base points of a saltelli study (= samples otherwise)
   std::uint64_t seed = 0;
   bool per_sample_design = false;
   std::vector<StudyParameter> parameters;
@@ -78,6 +91,8 @@ struct StudyPlan {
 
   /// The parameter values of sample i (SI), one per parameter.
   void draw(std::uint64_t i, std::span<double> values) const;
+  /// The layout of a saltelli study's samples: {base_samples, parameters.size()}.
+  SaltelliLayout saltelli_layout() const { return {base_samples, parameters.size()}; }
 };
 
 /// True when the scenario lists study parameters (montecarlo.parameters).
@@ -91,14 +106,15 @@ struct StudyOverrides {
 /// Compiles the section. Throws ConfigIssue (scenarios/preflight.hpp) naming the key
 /// path ("montecarlo.parameters[1].sigma") for an unknown path, an argument that is not
 /// a quantity of the key's unit, σ < 0, low ≥ high, a spec bound of the wrong unit, a
-/// scenario without parameters, and an override that the method does not take (N for
-/// a grid).
+/// scenario without parameters, an override that the method does not take (N for
+/// a grid), and a saltelli study of more than 2⁵² samples.
 StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides = {});
 
 /// The identity of a study's rows, as text: the pztsim version, then the resolved
 /// scenario (loader.hpp: resolved_yaml, after --set) with the plan's seed, and with
 /// the plan's sample count where the rows depend on it (lhs, whose strata are 1/N
-/// wide; grid, whose N is fixed) and 0 otherwise (random and Sobol point i do not
+/// wide; grid, whose N is fixed; saltelli, whose indices need all N base points: its
+/// N base points) and 0 otherwise (random and Sobol point i do not
 /// depend on N, so a study of N samples continues to a larger N), and without
 /// montecarlo.traces (replays at the end, which the rows do not depend on). Two studies whose
 /// identities are equal give the same rows for the same sample index: `--resume`

@@ -53,6 +53,32 @@ TEST(CliMonteCarlo, TheTableIsTheSameWithOneOrTwoThreads) {
   EXPECT_TRUE(contains(plot.err, "--replay K")) << plot.err;
 }
 
+// method saltelli: -n N base points give N (k + 2) samples, the file's method reads
+// saltelli, the rows follow the design's layout, and N is part of the identity.
+TEST(CliMonteCarlo, ASaltelliStudyRunsNTimesKPlusTwoSamplesInItsLayout) {
+  TempDir dir("mc");
+  const std::string scen = example("paper_robustness.yaml") + " --set montecarlo.method=saltelli";
+  const std::string out = (dir / "s.h5").string();
+  const auto r = run_pztsim("montecarlo " + scen + " -n 4 --threads 2 -o " + out, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "20 samples (4 base points x 5) x 3 controllers")) << r.err;
+  const auto t = pztsim::output::read_study(dir / "s.h5");
+  EXPECT_EQ(t.method, "saltelli");
+  EXPECT_EQ(t.samples, 20u);
+  EXPECT_EQ(t.samples_done, 20u);
+  ASSERT_EQ(t.rows.size(), 60u);
+  const std::size_t k = 3;
+  const auto row = [&](std::uint64_t sample) -> const std::vector<double>& { return t.rows[3 * sample].parameters; };
+  for (std::uint64_t j = 0; j < 4; ++j)
+    for (std::size_t m = 0; m < k; ++m)
+      for (std::size_t c = 0; c < k; ++c)
+        EXPECT_EQ(row(j * 5 + 2 + m)[c], row(j * 5 + (c == m ? 1 : 0))[c]) << j << " " << m << " " << c;
+  const auto more = run_pztsim("montecarlo " + scen + " -n 8 --resume -o " + out, dir);
+  EXPECT_EQ(more.code, 2);
+  EXPECT_TRUE(contains(more.err, "cannot resume: the file holds another study")) << more.err;
+  EXPECT_TRUE(contains(more.err, "samples: 4")) << more.err;
+}
+
 TEST(CliMonteCarlo, ReplayWritesTheSampleAsARunFileWithTheRowsMetrics) {
   TempDir dir("mc");
   const std::string scen = example("paper_robustness.yaml");
