@@ -4,26 +4,30 @@
 /// a Saltelli design (the study method `saltelli`, docs/montecarlo.md), with bootstrap
 /// percentile intervals.
 ///
-/// Indices (Sobol' 1993; Homma and Saltelli 1996). For Y = f(X_1, …, X_k) with
-/// independent inputs and V = Var Y,
+/// Indices (Sobol' 1993, "Sensitivity estimates for nonlinear mathematical models",
+/// Math. Model. Comput. Exp. 1, 407–414; Homma and Saltelli 1996, "Importance measures
+/// in global sensitivity analysis of nonlinear models", Reliab. Eng. Syst. Saf. 52,
+/// 1–17). For Y = f(X_1, …, X_k) with independent inputs and V = Var Y,
 ///   S_i  = Var(E[Y | X_i]) / V                  (first order: the share of X_i alone),
 ///   ST_i = E[Var(Y | X_~i)] / V                 (total: X_i with all its interactions),
 /// X_~i being every input but X_i. 0 ≤ S_i ≤ ST_i ≤ 1, Σ S_i ≤ 1, equal to 1 for an
 /// additive f; ST_i − S_i is the share of the interactions of X_i.
 ///
-/// Design (Saltelli 2002; Saltelli et al. 2010, "Variance based sensitivity analysis of
-/// model output. Design and estimator for the total sensitivity index", Comput. Phys.
-/// Commun. 181, 259–270). Two independent N × k matrices of inputs A and B (row j: base
-/// point j) and, for each parameter i, A_B^i: A with its column i taken from B. The
-/// model is run on every row: N·(k + 2) runs. A study lays them out as groups of k + 2
-/// consecutive samples, one group per base point (SaltelliLayout below):
+/// Design (Saltelli 2002, "Making best use of model evaluations to compute sensitivity
+/// indices", Comput. Phys. Commun. 145, 280–297; Saltelli et al. 2010, "Variance
+/// based sensitivity analysis of model output. Design and estimator for the total
+/// sensitivity index", Comput. Phys. Commun. 181, 259–270). Two independent N × k
+/// matrices of inputs A and B (row j: base point j) and, for each parameter i, A_B^i:
+/// A with its column i taken from B. The model is run on every row: N·(k + 2) runs. A
+/// study lays them out as groups of k + 2 consecutive samples, one group per base
+/// point (SaltelliLayout below):
 ///   sample s = j·(k + 2) + b,  j = ⌊s / (k + 2)⌋ the base point, b = s mod (k + 2):
 ///   b = 0: A_j,   b = 1: B_j,   b = 2 + m: (A_B^m)_j,
 /// so that a prefix of whole groups (a partial or resumed file) is the design of fewer
 /// base points. A_j and B_j are the first k and the last k coordinates of point j of the
 /// digitally shifted Sobol sequence of dimension 2k (core/sampling.hpp,
-/// SampleDesign::sobol(seed, N, 2k)), the usual construction of a quasi-random Saltelli
-/// design (Saltelli 2002, §3): the two halves of one low-discrepancy point set.
+/// SampleDesign::sobol(seed, N, 2k)): the two halves of one low-discrepancy point set,
+/// the quasi-random construction of Saltelli et al. 2010.
 ///
 /// Estimators. With f_A,j = f(A_j), f_B,j = f(B_j), f_i,j = f((A_B^i)_j), j = 0 … N − 1:
 ///   f̄    = (1/(2N)) Σ_j (f_A,j + f_B,j),
