@@ -245,6 +245,35 @@ std::string json_report(const StudyReport& r, const std::string& file) {
     j.end_object();
   }
   j.end_array();
+  j.key("sobol");
+  j.begin_array();
+  for (const auto& s : r.sobol) {
+    j.begin_object();
+    j.member("controller", s.controller);
+    j.member("case", s.run_case);
+    j.member("metric", s.metric);
+    j.member("base_points", static_cast<double>(s.base_points));
+    j.member("dropped", static_cast<double>(s.dropped));
+    j.member("variance", s.variance);
+    j.member("why", s.why);
+    j.key("indices");
+    j.begin_array();
+    for (std::size_t p = 0; p < s.index.size(); ++p) {
+      const SobolIndex& x = s.index[p];
+      j.begin_object();
+      j.member("parameter", L.parameter_columns[p]);
+      j.member("first", x.first);
+      j.member("first_lower", x.first_interval.lower);
+      j.member("first_upper", x.first_interval.upper);
+      j.member("total", x.total);
+      j.member("total_lower", x.total_interval.lower);
+      j.member("total_upper", x.total_interval.upper);
+      j.end_object();
+    }
+    j.end_array();
+    j.end_object();
+  }
+  j.end_array();
   j.key("convergence");
   j.begin_array();
   for (std::size_t g = 0; g < r.convergence.size(); ++g) {
@@ -421,6 +450,34 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
                           : correlation_text(s->prcc[p]) + " (" + correlation_text(s->spearman[p]) + ")");
         }
         o << row(c);
+      }
+      o << "\n";
+    }
+  }
+
+  if (!r.sobol.empty()) {
+    o << "## Variance-based sensitivity (Sobol indices)\n\n"
+      << "First-order S (Saltelli et al. 2010) and total ST (Jansen 1999) indices from the Saltelli design of "
+         "the study, with 95 % percentile-bootstrap intervals (1000 resamples of the base points). S is the share "
+         "of the metric's variance that the parameter explains alone, ST the share it takes part in (with its "
+         "interactions); ST − S large means interactions, ST ≈ 0 a parameter that can be fixed. A run that did not "
+         "settle enters the settling time at "
+      << T << "; a base point with a run that failed is left out.\n\n";
+    for (const auto& s : r.sobol) {
+      o << "**" << s.controller << ", " << s.run_case << ", `" << s.metric << "`** (" << s.base_points << " base points"
+        << (s.dropped ? ", " + std::to_string(s.dropped) + " left out" : std::string()) << ")\n\n";
+      if (s.index.empty()) {
+        o << s.why << "\n\n";
+        continue;
+      }
+      o << row({"parameter", "S [95 % CI]", "ST [95 % CI]"}) << rule(3);
+      for (std::size_t p = 0; p < s.index.size(); ++p) {
+        const SobolIndex& x = s.index[p];
+        o << row({"`" + L.parameter_columns[p] + "`",
+                  fmt("%.3f", x.first) + " [" + fmt("%.3f", x.first_interval.lower) + ", " +
+                      fmt("%.3f", x.first_interval.upper) + "]",
+                  fmt("%.3f", x.total) + " [" + fmt("%.3f", x.total_interval.lower) + ", " +
+                      fmt("%.3f", x.total_interval.upper) + "]"});
       }
       o << "\n";
     }

@@ -50,7 +50,7 @@ double estimate(std::span<const double> f_a, std::span<const double> f_b,
     for (std::uint64_t t = 0; t < n; ++t) {
       const std::uint64_t j = index(t);
       const double d = f_i[j] - f_a[j];
-      first_sum += f_b[j] * d;
+      first_sum += (f_b[j] - mean) * d;
       total_sum += d * d;
     }
     first[i] = first_sum / static_cast<double>(n) / variance;

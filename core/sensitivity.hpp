@@ -33,10 +33,15 @@
 ///   f̄    = (1/(2N)) Σ_j (f_A,j + f_B,j),
 ///   V    = (1/(2N − 1)) Σ_j ((f_A,j − f̄)² + (f_B,j − f̄)²)
 ///          (the unbiased sample variance of the 2N values of A and B pooled),
-///   S_i  = (1/N) Σ_j f_B,j (f_i,j − f_A,j) / V
-///          (Saltelli et al. 2010, table 2 (b); its numerator is unbiased for
-///          Var(E[Y | X_i]): E[f_B f_i] − E[f_B] E[f_A] = Cov(f_B, f_i), as f_B and f_A
-///          are independent and f_B and f_i share X_i only),
+///   S_i  = (1/N) Σ_j (f_B,j − f̄)(f_i,j − f_A,j) / V
+///          (Saltelli et al. 2010, table 2 (b), with f_B centred by f̄; its numerator is
+///          unbiased for Var(E[Y | X_i]): E[f_B f_i] − E[f_B] E[f_A] = Cov(f_B, f_i), as
+///          f_B and f_A are independent and f_B and f_i share X_i only. The centring
+///          leaves the expectation alone, since E[f_i − f_A] = 0, up to the O(1/N) of f̄
+///          being estimated, but removes a variance that grows with the square of the
+///          mean of Y: uncentred, the index of a settling time of 3 ms ± 0.1 ms had
+///          bootstrap intervals wider than [−1, 2] at N = 256. SALib standardises the
+///          output before the same estimator for this reason),
 ///   ST_i = (1/(2N)) Σ_j (f_A,j − f_i,j)² / V
 ///          (Jansen 1999, "Analysis of variance designs for model output", Comput.
 ///          Phys. Commun. 117, 35–43; Saltelli et al. 2010, table 2 (f), the estimator

@@ -253,6 +253,56 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
           rep.sensitivity.push_back(std::move(sv));
         }
 
+  // Sobol indices of a saltelli study.
+  if (t.method == "saltelli" && np > 0) {
+    const SaltelliLayout lay{t.samples / (np + 2), np};
+    const std::uint64_t groups = lay.complete_groups(ranges.size());
+    for (std::size_t c = 0; c < nc; ++c)
+      for (std::size_t k = 0; k < nk; ++k)
+        for (const char* m : {"settling_time_s", "iae"}) {
+          SobolReport sr;
+          sr.controller = L.controllers[c];
+          sr.run_case = L.cases[k];
+          sr.metric = m;
+          std::vector<double> fa, fb;
+          std::vector<std::vector<double>> fab(np);
+          for (std::uint64_t j = 0; j < groups; ++j) {
+            // A study table holds samples 0, 1, 2, ... in order: range index = sample.
+            std::vector<double> v(np + 2);
+            bool ok = true;
+            for (std::size_t b = 0; b < np + 2 && ok; ++b) {
+              const std::uint64_t s = lay.sample(j, static_cast<int>(b));
+              const std::size_t r = s < ranges.size() ? at[s][c * nk + k] : kNone;
+              ok = r != kNone && t.rows[r].sample == s && t.rows[r].status == StudyStatus::ok;
+              if (ok) v[b] = metric_of(t.rows[r], m, T);
+              ok = ok && std::isfinite(v[b]);
+            }
+            if (!ok) {
+              ++sr.dropped;
+              continue;
+            }
+            fa.push_back(v[0]);
+            fb.push_back(v[1]);
+            for (std::size_t q = 0; q < np; ++q) fab[q].push_back(v[2 + q]);
+          }
+          sr.base_points = fa.size();
+          if (fa.size() < 2) {
+            sr.why = "fewer than 2 whole base points";
+          } else {
+            std::vector<std::span<const double>> spans;
+            for (const auto& f : fab) spans.emplace_back(f);
+            try {
+              const SobolIndices si = sobol_indices(fa, fb, spans, 1000, t.seed, o.confidence);
+              sr.index = si.index;
+              sr.variance = si.variance;
+            } catch (const std::invalid_argument& e) {
+              sr.why = std::string("undefined: ") + e.what();
+            }
+          }
+          rep.sobol.push_back(std::move(sr));
+        }
+  }
+
   // Convergence.
   rep.convergence.resize(nc * nk);
   std::vector<std::uint64_t> marks;

@@ -42,6 +42,12 @@
 /// A metric that is not finite in some ok row (overshoot of a zero step) leaves that
 /// row out. Fewer than k + 2 rows, or a constant column, gives NaN ("-").
 ///
+/// Sobol indices (a saltelli study, core/sensitivity.hpp): per controller × case, of
+/// the settling time (unsettled runs at T) and of the IAE, over the whole base points
+/// of the samples done whose k + 2 rows all ran (status ok); a base point with a row
+/// that failed is left out, and counted. The bootstrap (1000 resamples) is keyed by
+/// the study's seed, so a report is reproducible.
+///
 /// Convergence: at n = 16, 32, 64, … and at the last sample, p95 with its interval and
 /// each spec's pass rate with its Wilson interval over samples 0 … n − 1.
 
@@ -52,6 +58,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/sensitivity.hpp"
 #include "core/statistics.hpp"
 #include "output/study_writer.hpp"
 
@@ -130,6 +137,15 @@ class WorstSamples {
   std::vector<std::vector<std::pair<double, std::uint64_t>>> per_;
 };
 
+struct SobolReport {
+  std::string controller, run_case, metric;
+  std::uint64_t base_points = 0;  ///< used
+  std::uint64_t dropped = 0;      ///< base points left out (a row not ok, or a non-finite metric)
+  std::vector<SobolIndex> index;  ///< per parameter; empty when undefined (see why)
+  double variance = 0;
+  std::string why;  ///< why there are no indices
+};
+
 struct ConvergencePoint {
   std::uint64_t samples = 0;
   PercentileSummary p95;
@@ -145,6 +161,7 @@ struct StudyReport {
   std::vector<std::vector<WorstSample>> worst;             ///< per controller, worst first
   std::vector<std::vector<ConvergencePoint>> convergence;  ///< per group
   std::vector<std::string> metrics;                        ///< of the sensitivity, in order
+  std::vector<SobolReport> sobol;                          ///< a saltelli study only
 };
 
 struct ReportOptions {

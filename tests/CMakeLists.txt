@@ -37,6 +37,10 @@ endforeach()
 add_test(NAME report_vs_scipy.paper_robustness
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_report_scipy.py
           $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/paper_robustness.yaml 400)
+add_test(NAME report_vs_scipy.paper_robustness_saltelli
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_report_scipy.py
+          $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/paper_robustness.yaml 128
+          --set montecarlo.method=saltelli)
 add_test(NAME report_vs_scipy.omega_sweep
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_report_scipy.py
           $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/omega_sweep.yaml)

@@ -55,6 +55,24 @@ TEST(CliReport, WritesTheMarkdownAndThePlotsOrOneHtmlPage) {
   EXPECT_FALSE(contains(bare.out, "## Plots"));
 }
 
+// A saltelli study: first-order and total indices per controller, and their plot.
+TEST(CliReport, ASaltelliStudyGetsItsSobolIndices) {
+  TempDir dir("report");
+  const std::string study = (dir / "s.h5").string();
+  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") +
+                           " --set montecarlo.method=saltelli -n 32 -q -o " + study,
+                       dir)
+                .code,
+            0);
+  const auto md = run_pztsim("report " + study + " -o " + (dir / "r").string(), dir);
+  ASSERT_EQ(md.code, 0) << md.err;
+  for (const char* w :
+       {"## Variance-based sensitivity (Sobol indices)", "**nsc, step_5000nm, `settling_time_s`** (32 base points)",
+        "| parameter | S [95 % CI] | ST [95 % CI] |", "method saltelli", "160 of 160 samples"})
+    EXPECT_TRUE(contains(md.out, w)) << w << " not in:\n" << md.out;
+  EXPECT_TRUE(is_png(dir / "r" / "sobol.png"));
+}
+
 // Each worst sample's command reruns it: its runs carry the row's settling time.
 TEST(CliReport, TheReplayCommandOfAWorstSampleReproducesItsRow) {
   TempDir dir("report");

@@ -196,7 +196,7 @@ TEST(SobolIndices, ALinearModelHasEqualFirstAndTotalIndicesOfItsVarianceShares) 
 }
 
 // Two base points by hand: f_A = (0, 2), f_B = (1, 3), f_AB = (1, 1). f̄ = 3/2,
-// V = (9/4 + 1/4 + 1/4 + 9/4)/3 = 5/3, S = (1·1 + 3·(−1))/2 / V = −3/5,
+// V = (9/4 + 1/4 + 1/4 + 9/4)/3 = 5/3, S = ((1 − 3/2)·1 + (3 − 3/2)·(−1))/2 / V = −3/5,
 // ST = (1 + 1)/4 / V = 3/10.
 TEST(SobolIndices, TheEstimatorsAreTheFormulasOfTheHeader) {
   const std::vector<double> a{0, 2}, b{1, 3}, ab{1, 1};

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """`pztsim report --json` against NumPy and SciPy, computed here from the study file.
 
-    /usr/bin/python3 tests/reference/check_report_scipy.py PZTSIM SCENARIO [N]
+    /usr/bin/python3 tests/reference/check_report_scipy.py PZTSIM SCENARIO [N [--set KEY=VALUE ...]]
 
 Runs `pztsim montecarlo SCENARIO [-n N]` (N: the scenario's) into a temporary directory,
 then `pztsim report FILE --json`, and recomputes from /montecarlo/samples (h5py)
@@ -22,7 +22,10 @@ every number the report gives, each independently of core/statistics.cpp:
   - the PRCC and its p-value: residuals of the ranks (scipy.stats.rankdata) of x_j and
     of y after a least-squares fit (numpy.linalg.lstsq) on the other ranks and an
     intercept, their Pearson r (scipy.stats.pearsonr), p from scipy.stats.t with
-    n - 2 - (k - 1) degrees of freedom.
+    n - 2 - (k - 1) degrees of freedom;
+  - for a saltelli study, the first-order and total Sobol indices (point estimates):
+    numpy over the base points whose k + 2 rows all ran, f_B centred by the pooled
+    mean of f_A and f_B, V with divisor 2N - 1 (docs/montecarlo.md).
 
 Values agree to 1e-9 relative (p-values to 1e-7 relative or 1e-12 absolute).
 Exit status 0 when every check holds, 1 when one fails, 2 on a usage error.
@@ -76,11 +79,12 @@ def json_num(v, inf_sign=1):
 def main():
     warnings.simplefilter("ignore")  # SciPy's warning for a constant input: its NaN is checked
     np.seterr(invalid="ignore")  # inf - inf of two unsettled runs, left out by `both`
-    if len(sys.argv) not in (3, 4):
+    if len(sys.argv) < 3:
         print(__doc__, file=sys.stderr)
         return 2
     pztsim, scenario = sys.argv[1], sys.argv[2]
-    n = ["-n", sys.argv[3]] if len(sys.argv) == 4 else []  # a grid has its own N
+    n = ["-n", sys.argv[3]] if len(sys.argv) >= 4 else []  # a grid has its own N
+    n += sys.argv[4:]
     with tempfile.TemporaryDirectory() as tmp:
         h5 = os.path.join(tmp, "study.h5")
         subprocess.run([pztsim, "montecarlo", scenario, *n, "-o", h5, "-q"], check=True,
@@ -185,6 +189,35 @@ def main():
             tt = r * np.sqrt(dof / (1 - r * r))
             close(s["prcc"][j]["p_value"], 2 * stats.t.sf(abs(tt), dof), who + " prcc p " + p, rel=1e-7, abs_=1e-12)
             checked += 4
+
+    if rep["method"] == "saltelli":
+        k = len(params)
+        g = k + 2
+        for s in rep["sobol"]:
+            sel = (ctrl == s["controller"]) & (case == s["case"])
+            st = status[sel]
+            if s["metric"] == "settling_time_s":
+                y = np.where(ds["settled"][sel] == 1, ds["settling_time_s"][sel], T)
+            else:
+                y = ds[s["metric"]][sel].astype(float)
+            y = np.where(st == 0, y, np.nan)
+            groups = len(y) // g
+            Y = y[:groups * g].reshape(groups, g)
+            Y = Y[np.isfinite(Y).all(axis=1)]
+            who = "sobol %s/%s %s" % (s["controller"], s["case"], s["metric"])
+            check(s["base_points"] == len(Y), who + " base points")
+            fa, fb = Y[:, 0], Y[:, 1]
+            pooled = np.concatenate([fa, fb])
+            V = np.var(pooled, ddof=1)
+            close(s["variance"], V, who + " variance")
+            for m, idx in enumerate(s["indices"]):
+                fm = Y[:, 2 + m]
+                close(idx["first"], np.mean((fb - pooled.mean()) * (fm - fa)) / V, who + " S " + idx["parameter"],
+                      abs_=1e-12)
+                close(idx["total"], np.mean((fa - fm) ** 2) / 2 / V, who + " ST " + idx["parameter"], abs_=1e-12)
+                check(idx["first_lower"] <= idx["first_upper"] and idx["total_lower"] <= idx["total_upper"],
+                      who + " intervals ordered")
+                checked += 2
 
     if failures:
         for f in failures[:40]:
