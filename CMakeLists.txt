@@ -33,6 +33,15 @@ if(PZTSIM_MPI AND NOT MPI_C_FOUND)
 endif()
 
 # SUNDIALS 6.4: CVODE with the serial N_Vector and the dense matrix / solver.
+# NLopt (Debian libnlopt-dev) for pztsim tune: its C API, whose CMake config is
+# NLopt::nlopt (libnlopt-cxx-dev ships a second config of the same package name,
+# NLopt::nlopt_cxx, for the C++ wrapper; either library holds the C API).
+find_package(NLopt 2.7 CONFIG REQUIRED)
+if(TARGET NLopt::nlopt)
+  set(PZTSIM_NLOPT NLopt::nlopt)
+else()
+  set(PZTSIM_NLOPT NLopt::nlopt_cxx)
+endif()
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
 
 # SLICOT ships no CMake or pkg-config file: find the library by hand.

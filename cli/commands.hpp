@@ -33,6 +33,9 @@ struct Args {
   bool resume = false;                   ///< --resume
   // report:
   std::string format = "md";  ///< --format md|html
+  // tune:
+  std::string controller;  ///< --controller NAME
+  std::string objective;   ///< --objective (overrides tune.objective)
 };
 
 int cmd_run(const Args& a);
@@ -42,6 +45,7 @@ int cmd_validate(const Args& a);
 int cmd_plot(const Args& a);
 int cmd_montecarlo(const Args& a);
 int cmd_report(const Args& a);
+int cmd_tune(const Args& a);
 int cmd_list();
 
 }  // namespace pztsim::cli

@@ -123,13 +123,25 @@ int dispatch(int argc, char** argv) {
   report->add_flag("--no-plots", a.no_png, "write the tables only (no Python needed)");
   report->add_flag("-q,--quiet", a.quiet, "no progress output");
 
+  auto* tune = app.add_subcommand(
+      "tune",
+      "tune one controller's free parameters (NLopt) under the scenario's tune section; write the tuned scenario");
+  tune->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
+  tune->add_option("--controller", a.controller, "the controller to tune (default tune.controller)");
+  tune->add_option("--objective", a.objective, "total, mean, worst, iae or p95 (default tune.objective)");
+  tune->add_option("-o,--output", a.output, "write the tuned scenario (.yaml): the file's text with the new values");
+  tune->add_option("--threads", a.threads, "worker threads (default: all cores); the result does not depend on it");
+  tune->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. tune.search.evaluations=300");
+  tune->add_flag("-q,--quiet", a.quiet, "no progress output");
+
   auto* validate = app.add_subcommand("validate", "check a scenario as run would, and run nothing");
   validate->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
   validate->add_option("--set", a.sets, "override a scenario key: PATH=VALUE");
 
   auto* list = app.add_subcommand("list", "list plant and controller types with their parameters, units and defaults");
 
-  const std::vector<std::string> names = {"run", "design", "bode", "plot", "montecarlo", "report", "validate", "list"};
+  const std::vector<std::string> names = {"run",    "design", "bode",     "plot", "montecarlo",
+                                          "report", "tune",   "validate", "list"};
   if (argc > 1) {
     const std::string first = argv[1];
     if (!first.empty() && first[0] != '-' && std::find(names.begin(), names.end(), first) == names.end())
@@ -145,13 +157,14 @@ int dispatch(int argc, char** argv) {
   try {
     // The commands that compute for long and write files stop at a safe point on
     // SIGINT or SIGTERM and leave no partial file (core/interrupt.hpp).
-    if (run->parsed() || bode->parsed() || mc->parsed()) install_interrupt_handlers();
+    if (run->parsed() || bode->parsed() || mc->parsed() || tune->parsed()) install_interrupt_handlers();
     if (run->parsed()) return cmd_run(a);
     if (design->parsed()) return cmd_design(a);
     if (bode->parsed()) return cmd_bode(a);
     if (plot->parsed()) return cmd_plot(a);
     if (mc->parsed()) return cmd_montecarlo(a);
     if (report->parsed()) return cmd_report(a);
+    if (tune->parsed()) return cmd_tune(a);
     if (validate->parsed()) return cmd_validate(a);
     if (list->parsed()) return cmd_list();
   } catch (const Interrupted& e) {

@@ -99,6 +99,7 @@ Metrics OnlineMetrics::finish() const {
   }  // else: every y was NaN, overshoot stays NaN
   m.iae = iae_;
   m.peak_abs_u = peak_u_;
+  m.final_error_m = e_prev_;
   m.peak_abs_command = peak_command_;
   m.peak_command_rate = n_ > 1 ? (std::isnan(peak_rate_) ? 0.0 : peak_rate_) : NaN;
   m.saturated_time_s = sat_time_;

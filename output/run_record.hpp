@@ -97,6 +97,9 @@ struct Metrics {
   double saturated_amp_slew_s = NaN;   ///< the amplifier slew-rate (current) limit (stage_chain)
   int switches = 0;                    ///< number of level switches
   double band_m = NaN;                 ///< settling band δ used for settling_time_s, m
+  /// y − r at the last sample, m: how far from the band a run that did not settle
+  /// ends (pztsim tune's penalty). Not written to the files.
+  double final_error_m = NaN;
 };
 
 /// Why a run failed: the closed list of numerical and physical reasons a scenario

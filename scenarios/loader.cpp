@@ -20,6 +20,7 @@
 #include "scenarios/preflight.hpp"
 #include "scenarios/set_option.hpp"
 #include "scenarios/study.hpp"
+#include "scenarios/tune.hpp"
 #include "scenarios/yaml_messages.hpp"
 #include "scenarios/yaml_reader.hpp"
 #include "scenarios/yaml_writer.hpp"
@@ -63,6 +64,8 @@ Scenario load_text(const std::string& text, const std::string& where, const std:
       check_buildable(s);
       // A study's paths, arguments and specs are checked before anything runs too.
       if (is_study(s)) (void)compile_study(s);
+      // So is the tune section of the controller it names.
+      if (!s.tune.controller.empty()) (void)compile_tune(s);
     } catch (const ConfigIssue& e) {
       reader.fail_at(e.key_path(), e.what());
     }

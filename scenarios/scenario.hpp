@@ -572,6 +572,33 @@ struct MonteCarloSpec {
   double position_limit = 0;  ///< m, >= 0: a run whose |y| exceeds it fails as unstable; 0: none
 };
 
+/// One free parameter of `pztsim tune` (tune.parameters[i]): a key of the tuned
+/// controller (kp, omega) and its box, quantities in the key's unit. scale: log
+/// searches log(x) (low > 0), linear x; auto is log when low > 0 and high/low ≥ 10.
+struct TuneParameterSpec {
+  std::string key;
+  std::string low, high;
+  std::string scale = "auto";  ///< auto | log | linear
+};
+
+/// The `tune:` section: what `pztsim tune` minimises, under which constraints, with
+/// which search (scenarios/tune.hpp).
+struct TuneSpec {
+  std::string controller;                     ///< the controller's name (--controller overrides)
+  std::string objective = "total";            ///< total | mean | worst | iae | p95
+  std::vector<TuneParameterSpec> parameters;  ///< empty: the type's free parameters in their default box
+  bool no_saturation = false;                 ///< constraints.no_saturation
+  std::string overshoot;                      ///< constraints.overshoot: the largest overshoot ("5 %"); "" none
+  bool stable = true;                         ///< constraints.stable: the loop on the linearised plant
+  std::string command_rate;                   ///< constraints.command_rate: the largest peak command rate; "" none
+  std::string global = "crs";                 ///< search.global: crs | direct | none
+  std::string local = "sbplx";                ///< search.local: sbplx | neldermead | cobyla | none
+  long evaluations = 6000;                    ///< search.evaluations: the global search's budget
+  long local_evaluations = 1500;              ///< search.local_evaluations
+  std::uint64_t seed = 0;                     ///< search.seed (crs draws)
+  long samples = 64;                          ///< objective p95: Monte Carlo samples per evaluation
+};
+
 struct Scenario {
   std::string name;         ///< required, [A-Za-z0-9_-]+
   std::string description;  ///< optional
@@ -587,6 +614,7 @@ struct Scenario {
   std::uint64_t seed = 0;
   BodeSpec bode;              ///< key bode: used by `pztsim bode` only
   MonteCarloSpec montecarlo;  ///< key montecarlo: used by `pztsim montecarlo` only
+  TuneSpec tune;              ///< key tune: used by `pztsim tune` only
   // filled by the loader:
   std::string source_file;  ///< the path as given (not a YAML key)
   // set by a Monte Carlo study (not a YAML key):
@@ -1297,6 +1325,53 @@ void visit(V& v, MonteCarloSpec& m) {
 }
 
 template <class V>
+void visit(V& v, TuneParameterSpec& p) {
+  v.text("key", p.key, Charset::nonempty, "a key of the tuned controller (kp, ki, omega, zeta, ...)", Need::required);
+  v.text("low", p.low, Charset::nonempty, "lower end of the box (a quantity in the key's unit)", Need::required);
+  v.text("high", p.high, Charset::nonempty, "upper end of the box", Need::required);
+  v.choice("scale", p.scale, {"auto", "log", "linear"},
+           "search log(x) or x; auto: log when low > 0 and high/low >= 10");
+}
+
+template <class V>
+void visit(V& v, TuneSpec& t) {
+  v.text("controller", t.controller, Charset::identifier,
+         "the controller to tune (pztsim tune --controller overrides)");
+  v.choice("objective", t.objective, {"total", "mean", "worst", "iae", "p95"},
+           "minimised: total, mean or worst settling time over the cases, iae (sum of IAE/|step|), or p95 (the "
+           "sum over the cases of the 95th percentile over montecarlo samples)");
+  v.list("parameters", t.parameters, ListRule{0, nullptr},
+         "the free parameters and their boxes; default: the type's free parameters in their documented box");
+  v.section(
+      "constraints",
+      [&] {
+        v.boolean("no_saturation", t.no_saturation,
+                  "the command never exceeds u_bar in any case (peak_abs_command <= u_bar)");
+        v.text("overshoot", t.overshoot, Charset::nonempty, "the largest overshoot allowed (\"5 %\" or 0.05)");
+        v.boolean("stable", t.stable, "the loop on the plant linearised at rest is stable (no saturation)");
+        v.text("command_rate", t.command_rate, Charset::nonempty,
+               "the largest peak command rate allowed (a quantity in m/s)");
+      },
+      "what every tuned point must satisfy");
+  v.section(
+      "search",
+      [&] {
+        v.choice("global", t.global, {"crs", "direct", "none"},
+                 "global search: crs (controlled random search with local mutation, seeded), direct (DIRECT-L), or "
+                 "none");
+        v.choice("local", t.local, {"sbplx", "neldermead", "cobyla", "none"},
+                 "local refinement from the best (up to 3 distinct) feasible points of the global search");
+        v.integer("evaluations", t.evaluations, Constraint::at_least(0), "evaluations of the global search");
+        v.integer("local_evaluations", t.local_evaluations, Constraint::at_least(0),
+                  "evaluations of the local refinement");
+        v.integer("seed", t.seed, Constraint::non_negative(), "seed of the random draws of crs");
+      },
+      "the NLopt search");
+  v.integer("samples", t.samples, Constraint::at_least(2),
+            "objective p95: Monte Carlo samples of the montecarlo section per evaluation");
+}
+
+template <class V>
 void visit(V& v, Scenario& s) {
   v.text("name", s.name, Charset::name, "scenario name", Need::required);
   v.text("description", s.description, Charset::any, "free text");
@@ -1368,6 +1443,8 @@ void visit(V& v, Scenario& s) {
       "the frequency response of pztsim bode");
   v.section(
       "montecarlo", [&] { visit(v, s.montecarlo); }, "a Monte Carlo study (pztsim montecarlo)");
+  v.section(
+      "tune", [&] { visit(v, s.tune); }, "what pztsim tune minimises, under which constraints");
 
   if (s.output.file.empty() && !s.name.empty()) s.output.file = "results/" + s.name + ".h5";
   if (s.baseline.empty() && !s.controllers.empty()) s.baseline = s.controllers.front().name;
