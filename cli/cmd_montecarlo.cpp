@@ -322,6 +322,7 @@ int cmd_montecarlo(const Args& a) {
   info.design = s.montecarlo.design;
   info.identity = identity;
   info.duration_s = s.duration;
+  info.set_options = a.sets;
   output::StudyWriter writer(out, info, study.layout());
 
   const std::size_t nk = s.cases.size();

@@ -35,11 +35,23 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
+/// A leading '-' as the minus sign U+2212.
+std::string minus(std::string t) {
+  if (!t.empty() && t[0] == '-') t.replace(0, 1, "−");
+  return t;
+}
+
 /// A time in ms, 4 significant digits.
 std::string ms(double s) {
   if (s == std::numeric_limits<double>::infinity()) return "∞";
   if (s == -std::numeric_limits<double>::infinity()) return "−∞";
-  return fmt("%.4g", s * 1e3);
+  return minus(fmt("%.4g", s * 1e3));
+}
+
+/// A spec as the report shows it: a dimensionless bound without its unit "1".
+std::string spec_text(const std::string& t) {
+  if (t.size() > 2 && t.compare(t.size() - 2, 2, " 1") == 0) return t.substr(0, t.size() - 2);
+  return t;
 }
 
 std::string estimate_ms(const PercentileEstimate& e) { return e.censored ? "> " + ms(e.value) : ms(e.value); }
@@ -50,7 +62,7 @@ std::string percent(double f) { return fmt("%.2f", 100 * f); }
 
 std::string correlation_text(const Correlation& c) {
   if (std::isnan(c.r)) return "-";
-  std::string s = fmt("%+.3f", c.r);
+  std::string s = minus(fmt("%+.3f", c.r));
   if (!std::isnan(c.p_value) && c.p_value < 0.001)
     s += " ***";
   else if (!std::isnan(c.p_value) && c.p_value < 0.01)
@@ -348,16 +360,17 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
        "failed, counts as settling after the end of the run (censored at "
     << T << "): a percentile that reaches such runs reads \"> " << T << "\". The mean counts them at " << T
     << " and is then a lower bound (≥).\n\n";
-  o << row({"controller", "case", "runs", "settled", "not settled", "failed", "p5 [95 % CI]", "p50 [95 % CI]",
-            "p95 [95 % CI]", "max", "mean"})
+  o << row({"controller", "case", "runs", "settled", "not settled", "failed / invalid / unstable", "p5 [95 % CI]",
+            "p50 [95 % CI]", "p95 [95 % CI]", "max", "mean"})
     << rule(11);
   for (const auto& g : r.groups) {
-    std::vector<std::string> c = {g.controller,
-                                  g.run_case,
-                                  std::to_string(g.runs),
-                                  std::to_string(g.settled),
-                                  std::to_string(g.not_settled),
-                                  std::to_string(g.failed + g.invalid + g.unstable)};
+    std::vector<std::string> c = {
+        g.controller,
+        g.run_case,
+        std::to_string(g.runs),
+        std::to_string(g.settled),
+        std::to_string(g.not_settled),
+        std::to_string(g.failed) + " / " + std::to_string(g.invalid) + " / " + std::to_string(g.unstable)};
     if (g.percentiles.empty()) {
       c.insert(c.end(), 5, "-");
     } else {
@@ -384,7 +397,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
       << row({"controller", "case", "spec", "passed", "P(pass) %", "95 % Wilson %"}) << rule(6);
     for (const auto& g : r.groups)
       for (std::size_t s = 0; s < g.specs.size(); ++s)
-        o << row({g.controller, g.run_case, "`" + L.spec_texts[s] + "`",
+        o << row({g.controller, g.run_case, "`" + spec_text(L.spec_texts[s]) + "`",
                   std::to_string(g.specs[s].passed) + " / " + std::to_string(g.runs),
                   g.runs ? percent(static_cast<double>(g.specs[s].passed) / static_cast<double>(g.runs)) : "-",
                   "[" + percent(g.specs[s].wilson.lower) + ", " + percent(g.specs[s].wilson.upper) + "]"});
@@ -408,7 +421,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
       };
       o << row({d.run_case, d.a, d.b, std::to_string(d.pairs), frac(d.a_faster), frac(d.b_faster), frac(d.ties),
                 std::to_string(d.both_settled),
-                d.both_settled ? fmt("%+.4g", d.median * 1e3) + " " + interval_ms(d.interval) : "-"});
+                d.both_settled ? minus(fmt("%+.4g", d.median * 1e3)) + " " + interval_ms(d.interval) : "-"});
     }
     o << "\n";
   }
@@ -437,7 +450,13 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
          "|PRCC| with the settling time.\n\n";
     const std::vector<std::size_t> order = parameter_ranking(r);
     for (const auto& g : r.groups) {
-      o << "**" << g.controller << ", " << g.run_case << "**\n\n";
+      o << "**" << g.controller << ", " << g.run_case << "**";
+      const std::uint64_t censored = g.runs - g.settled;
+      if (g.runs > 0 && 2 * censored > g.runs)
+        o << " (" << percent(static_cast<double>(censored) / static_cast<double>(g.runs))
+          << " % of the runs did not settle: their settling times tie at the end of the run, and its correlations "
+             "mostly tell settled runs from unsettled ones)";
+      o << "\n\n";
       std::vector<std::string> head = {"parameter"};
       for (const auto& m : r.metrics) head.push_back("`" + m + "`");
       o << row(head) << rule(head.size());
@@ -724,6 +743,8 @@ int cmd_report(const Args& a) {
       return kExitUsage;
     }
     for (const auto& p : kPlots) fs::remove(dir / p, ec);  // none left from an earlier report
+    fs::remove(dir / "report.md", ec);
+    fs::remove(dir / "report.html", ec);
     const int rc = run_plot_script("plot_report.py", {in.string(), data.string(), dir.string()});
     fs::remove(data, ec);
     if (rc != 0) {

@@ -65,14 +65,22 @@ def panels(n):
     return cols, int(math.ceil(n / cols))
 
 
+def width(cols):
+    """Figure width (in) for `cols` panels: room for the overall title with one panel too."""
+    return max(8.0, 5.2 * cols)
+
+
+STYLES = ["-", "--", ":", "-."]  # controllers that coincide (nsc and lq) stay visible
+
+
 def plot_cdf(rows, d, out):
     T = d["duration_s"]
     cases = d["cases"]
     cols, nrows = panels(len(cases))
-    fig, axes = plt.subplots(nrows, cols, figsize=(5.2 * cols, 3.6 * nrows), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(nrows, cols, figsize=(width(cols), 3.6 * nrows), squeeze=False, constrained_layout=True)
     for k, case in enumerate(cases):
         ax = axes[k // cols][k % cols]
-        for c in d["controllers"]:
+        for j, c in enumerate(d["controllers"]):
             sel = (rows["controller"] == c) & (rows["case"] == case)
             t, cens = settling_ms(rows[sel], T)
             if len(t) == 0:
@@ -81,8 +89,9 @@ def plot_cdf(rows, d, out):
             y = np.arange(1, len(x) + 1) / len(t)
             label = c if not cens.any() else "%s (%.1f %% not settled)" % (c, 100 * cens.mean())
             ax.step(np.concatenate([[x[0] if len(x) else T * 1e3], x, [T * 1e3]]),
-                    np.concatenate([[0], y, [y[-1] if len(y) else 0]]), where="post", label=label)
-        ax.axvline(T * 1e3, color="0.6", ls=":", lw=1)
+                    np.concatenate([[0], y, [y[-1] if len(y) else 0]]), where="post", label=label,
+                    ls=STYLES[j % len(STYLES)])
+        ax.axvline(T * 1e3, color="0.6", lw=3, alpha=0.5)
         ax.set_xlabel("settling time (ms)")
         ax.set_ylabel("fraction of runs settled")
         ax.set_ylim(0, 1.02)
@@ -91,7 +100,7 @@ def plot_cdf(rows, d, out):
         ax.legend(fontsize=8, loc="lower right")
     for k in range(len(cases), nrows * cols):
         axes[k // cols][k % cols].set_visible(False)
-    fig.suptitle("Settling time: empirical CDF (%d samples; the dotted line is the end of the run)"
+    fig.suptitle("Settling time: empirical CDF (%d samples; the grey bar is the end of the run)"
                  % d["samples_done"])
     save(fig, out)
 
@@ -102,7 +111,7 @@ def plot_tornado(d, out):
         return
     cols, nrows = panels(len(sens))
     npar = len(d["parameters"])
-    fig, axes = plt.subplots(nrows, cols, figsize=(5.2 * cols, 0.45 * npar * nrows + 1.6 * nrows), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(nrows, cols, figsize=(width(cols), 0.45 * npar * nrows + 1.6 * nrows), squeeze=False, constrained_layout=True)
     for k, s in enumerate(sens):
         ax = axes[k // cols][k % cols]
         prcc = np.array([np.nan if p["r"] is None else p["r"] for p in s["prcc"]], dtype=float)
@@ -110,8 +119,8 @@ def plot_tornado(d, out):
         names = [p["parameter"] for p in s["prcc"]]
         order = np.argsort(-np.nan_to_num(np.abs(prcc), nan=-1))[::-1]
         yy = np.arange(len(order))
-        ax.barh(yy, np.nan_to_num(prcc[order]), color=["C3" if v > 0 else "C0" for v in np.nan_to_num(prcc[order])],
-                label="PRCC")
+        ax.barh(yy, np.nan_to_num(prcc[order]), color=["C3" if v > 0 else "C0" for v in np.nan_to_num(prcc[order])])
+        ax.barh([], [], color="0.6", label="PRCC (red +, blue -)")
         ax.plot(rho[order], yy, "kD", ms=4, label="Spearman")
         ax.set_yticks(yy)
         ax.set_yticklabels([names[i] for i in order], fontsize=8)
@@ -135,14 +144,14 @@ def plot_scatter(rows, d, out):
     T = d["duration_s"]
     cases = d["cases"]
     cols, nrows = panels(len(cases))
-    fig, axes = plt.subplots(nrows, cols, figsize=(5.2 * cols, 3.6 * nrows), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(nrows, cols, figsize=(width(cols), 3.6 * nrows), squeeze=False, constrained_layout=True)
     for k, case in enumerate(cases):
         ax = axes[k // cols][k % cols]
         for j, c in enumerate(d["controllers"]):
             sel = (rows["controller"] == c) & (rows["case"] == case)
             t, cens = settling_ms(rows[sel], T)
             x = rows[sel][top]
-            ax.plot(x[~cens], t[~cens], ".", ms=3, color="C%d" % j, alpha=0.6, label=c)
+            ax.plot(x[~cens], t[~cens], ".os^"[j % 4], ms=3, color="C%d" % j, alpha=0.6, label=c, ls="none")
             if cens.any():
                 ax.plot(x[cens], t[cens], "x", ms=4, color="C%d" % j, alpha=0.6)
         ax.set_xlabel("%s (%s)" % (top, unit))
@@ -172,18 +181,21 @@ def plot_convergence(d, out):
         hi = np.array([T if p["upper"] is None else p["upper"] for p in pts], dtype=float) * 1e3
         hi = np.minimum(hi, T)
         ax = axes[0][0]
-        ax.plot(n, p95, "-o", ms=3, color="C%d" % (j % 10), label=label)
+        cens = np.array([p["p95_censored"] for p in pts], dtype=bool)
+        ax.plot(n, p95, ls=STYLES[j % len(STYLES)], color="C%d" % (j % 10), label=label)
+        ax.plot(n[~cens], p95[~cens], "o", ms=3, color="C%d" % (j % 10))
+        ax.plot(n[cens], p95[cens], "^", ms=5, mfc="none", color="C%d" % (j % 10))
         ax.fill_between(n, lo, hi, color="C%d" % (j % 10), alpha=0.15)
         if has_spec:
             ax = axes[0][1]
             rate = np.array([p["pass"][0]["rate"] for p in pts]) * 100
-            ax.plot(n, rate, "-o", ms=3, color="C%d" % (j % 10), label=label)
+            ax.plot(n, rate, marker="o", ms=3, ls=STYLES[j % len(STYLES)], color="C%d" % (j % 10), label=label)
             ax.fill_between(n, [p["pass"][0]["lower"] * 100 for p in pts], [p["pass"][0]["upper"] * 100 for p in pts],
                             color="C%d" % (j % 10), alpha=0.15)
     axes[0][0].set_xscale("log", base=2)
     axes[0][0].set_xlabel("samples")
     axes[0][0].set_ylabel("p95 of settling time (ms)")
-    axes[0][0].set_title("running p95, 95 % interval (capped at the end of the run)", fontsize=9)
+    axes[0][0].set_title("running p95, 95 % interval (open triangles: censored, p95 > end of run)", fontsize=9)
     axes[0][0].grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
     if has_spec:
@@ -258,7 +270,7 @@ def plot_sobol(d, out):
     if not sob:
         return
     cols, nrows = panels(len(sob))
-    fig, axes = plt.subplots(nrows, cols, figsize=(5.2 * cols, 3.6 * nrows), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(nrows, cols, figsize=(width(cols), 3.6 * nrows), squeeze=False, constrained_layout=True)
     for k, s in enumerate(sob):
         ax = axes[k // cols][k % cols]
         names = [i["parameter"] for i in s["indices"]]

@@ -126,8 +126,13 @@ void WorstSamples::add(std::span<const StudyRow> rows) {
 
 std::string replay_command(const StudyTable& t, std::uint64_t sample) {
   std::string cmd = "pztsim montecarlo " + shell_word(t.file.scenario_file.empty() ? "SCENARIO" : t.file.scenario_file);
+  for (const auto& o : t.set_options) cmd += " --set " + shell_word(o);
   cmd += " --seed " + std::to_string(t.seed);
-  if (t.method != "grid") cmd += " -n " + std::to_string(t.samples);
+  // -n: N of the study (a saltelli study's N base points: samples / (k + 2)); a grid has none.
+  if (t.method == "saltelli")
+    cmd += " -n " + std::to_string(t.samples / (t.layout.parameter_columns.size() + 2));
+  else if (t.method != "grid")
+    cmd += " -n " + std::to_string(t.samples);
   cmd += " --replay " + std::to_string(sample);
   return cmd;
 }

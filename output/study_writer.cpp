@@ -330,6 +330,7 @@ struct StudyWriter::Impl {
     root.write_string("design", info.design);
     if (!info.identity.empty()) root.write_string("study_identity", info.identity);
     if (!std::isnan(info.duration_s)) root.write_double("duration_s", info.duration_s);
+    if (!info.set_options.empty()) root.write_strings("set_options", info.set_options);
 
     group = root.create_group("montecarlo");
     const Loc mc = root.at(group, "montecarlo");
@@ -712,6 +713,7 @@ StudyTable read_study_file(const std::string& f) {
   out.design = root.read_string("design");
   if (root.has_attr("study_identity")) out.identity = root.read_string("study_identity");
   if (root.has_attr("duration_s")) out.duration_s = root.read_double("duration_s");
+  if (root.has_attr("set_options")) out.set_options = root.read_strings("set_options");
   out.file.software_version = root.read_string("software_version");
   out.file.scenario_yaml = root.read_string("scenario");
   out.file.scenario_file = root.read_string("scenario_file");

@@ -80,6 +80,9 @@ struct StudyInfo {
   /// The runs' duration (root attribute duration_s): a run that did not settle is
   /// censored there. NaN writes none.
   double duration_s = NaN;
+  /// The --set options the study ran with (root attribute set_options; none: not
+  /// written), so that a replay command can repeat them.
+  std::vector<std::string> set_options;
 };
 
 /// One row of /montecarlo/samples.
@@ -136,9 +139,10 @@ struct StudyTable {
   bool complete = false;
   bool stopped_early = false;  ///< the attribute stopped_early (absent: false)
   std::string method, design;
-  std::string identity;     ///< the attribute study_identity, "" if the file has none
-  double duration_s = NaN;  ///< the attribute duration_s, NaN if the file has none
-  FileInfo file;            ///< software_version, scenario, scenario_file, created_utc
+  std::string identity;                  ///< the attribute study_identity, "" if the file has none
+  double duration_s = NaN;               ///< the attribute duration_s, NaN if the file has none
+  FileInfo file;                         ///< software_version, scenario, scenario_file, created_utc
+  std::vector<std::string> set_options;  ///< the attribute set_options (absent: none)
   std::vector<StudyRow> rows;
 };
 StudyTable read_study(const std::filesystem::path& file);

@@ -1335,8 +1335,7 @@ void visit(V& v, TuneParameterSpec& p) {
 
 template <class V>
 void visit(V& v, TuneSpec& t) {
-  v.text("controller", t.controller, Charset::identifier,
-         "the controller to tune (pztsim tune --controller overrides)");
+  v.text("controller", t.controller, Charset::nonempty, "the controller to tune (pztsim tune --controller overrides)");
   v.choice("objective", t.objective, {"total", "mean", "worst", "iae", "p95"},
            "minimised: total, mean or worst settling time over the cases, iae (sum of IAE/|step|), or p95 (the "
            "sum over the cases of the 95th percentile over montecarlo samples)");

@@ -73,32 +73,41 @@ TEST(CliReport, ASaltelliStudyGetsItsSobolIndices) {
   EXPECT_TRUE(is_png(dir / "r" / "sobol.png"));
 }
 
-// Each worst sample's command reruns it: its runs carry the row's settling time.
+// Each worst sample's command reruns it: its runs carry the row's settling time. The
+// study ran with --set options and the saltelli method, whose -n is the base points'.
 TEST(CliReport, TheReplayCommandOfAWorstSampleReproducesItsRow) {
   TempDir dir("report");
   const std::string study = (dir / "s.h5").string();
-  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") + " -n 48 --seed 7 -q -o " + study, dir).code,
+  ASSERT_EQ(run_pztsim("montecarlo " + example("paper_robustness.yaml") +
+                           " --set montecarlo.method=saltelli --set 'cases[0].step=3 um' -n 16 --seed 7 -q -o " + study,
+                       dir)
+                .code,
             0);
   const auto rep = run_pztsim("report " + study + " --no-plots -q", dir);
   ASSERT_EQ(rep.code, 0) << rep.err;
   std::smatch m;
-  const std::regex cmd("pztsim montecarlo (\\S+) --seed 7 -n 48 --replay ([0-9]+)");
+  const std::regex cmd(
+      "pztsim montecarlo (\\S+ --set montecarlo.method=saltelli --set 'cases\\[0\\].step=3 um' --seed 7 "
+      "-n 16 --replay ([0-9]+))");
   ASSERT_TRUE(std::regex_search(rep.out, m, cmd)) << rep.out;
   const std::uint64_t k = std::stoull(m[2]);
-  const auto replay = run_pztsim(
-      "montecarlo " + m[1].str() + " --seed 7 -n 48 --replay " + m[2].str() + " -q -o " + (dir / "k.h5").string(), dir);
+  const auto replay = run_pztsim("montecarlo " + m[1].str() + " -q -o " + (dir / "k.h5").string(), dir);
   ASSERT_LE(replay.code, 1) << replay.err;
   const auto table = pztsim::output::read_study(study);
   const auto runs = pztsim::output::read_hdf5(dir / "k.h5");
   ASSERT_EQ(runs.size(), table.layout.controllers.size());
+  int compared = 0;
   for (const auto& row : table.rows) {
     if (row.sample != k) continue;
     const auto& run = runs[row.controller];
+    ++compared;
+    EXPECT_EQ(std::memcmp(&run.metrics.iae, &row.iae, sizeof(double)), 0) << run.controller;
     EXPECT_EQ(std::isnan(run.metrics.settling_time_s), std::isnan(row.settling_time_s));
     if (!std::isnan(row.settling_time_s)) {
       EXPECT_EQ(std::memcmp(&run.metrics.settling_time_s, &row.settling_time_s, sizeof(double)), 0);
     }
   }
+  EXPECT_EQ(compared, 3);
 }
 
 // A study cut short (complete = 0) is reported for the samples it holds, and says so.

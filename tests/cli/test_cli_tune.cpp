@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -23,9 +24,10 @@ TEST(CliTune, ThePidAwOfTable1WithoutSaturationSettlesNoSlowerThanTheFilesGains)
 #else
   const std::string budget;  // the defaults: 6000 + 1500 evaluations
 #endif
-  const auto t = run_pztsim("tune " + example("paper_table1.yaml") +
-                                " --controller pid_aw --set tune.constraints.no_saturation=true -q -o " + tuned + budget,
-                            dir);
+  const auto t =
+      run_pztsim("tune " + example("paper_table1.yaml") +
+                     " --controller pid_aw --set tune.constraints.no_saturation=true -q -o " + tuned + budget,
+                 dir);
   ASSERT_EQ(t.code, 0) << t.err << t.out;
   EXPECT_TRUE(contains(t.out, "objective: total settling time")) << t.out;
   EXPECT_TRUE(contains(slurp(tuned), "# Tuned as the paper says of its PID")) << "the file's comments stay";
@@ -52,23 +54,26 @@ TEST(CliTune, ThePidAwOfTable1WithoutSaturationSettlesNoSlowerThanTheFilesGains)
 TEST(CliTune, BadTuneSectionsExitTwoAtTheKeyAndWriteNothing) {
   TempDir dir("tune");
   const std::string base = slurp(example("paper_table1.yaml"));
+  // The section appended starts on line L + 1 of the file.
+  const auto L = static_cast<int>(std::count(base.begin(), base.end(), '\n'));
+  const auto at = [&](int line, int col) { return "t.yaml:" + std::to_string(L + line) + ":" + std::to_string(col); };
   const auto try_section = [&](const std::string& section) {
     write(dir / "t.yaml", base + section);
     return run_pztsim("tune " + (dir / "t.yaml").string() + " -o " + (dir / "out.yaml").string(), dir);
   };
   const auto unknown = try_section("tune:\n  controller: pid_aw\n  parameters:\n    - {key: kq, low: 1, high: 2}\n");
   EXPECT_EQ(unknown.code, 2);
-  EXPECT_TRUE(contains(unknown.err, "t.yaml:105:13: error: tune.parameters[0].key = kq")) << unknown.err;
+  EXPECT_TRUE(contains(unknown.err, at(4, 13) + ": error: tune.parameters[0].key = kq")) << unknown.err;
   const auto order = try_section("tune:\n  controller: pid_aw\n  parameters:\n    - {key: kp, low: 2, high: 1}\n");
   EXPECT_EQ(order.code, 2);
-  EXPECT_TRUE(contains(order.err, "t.yaml:105:22: error: tune.parameters[0].low = \"2\" violates low < high"))
+  EXPECT_TRUE(contains(order.err, at(4, 22) + ": error: tune.parameters[0].low = \"2\" violates low < high"))
       << order.err;
   const auto objective = try_section("tune:\n  controller: pid_aw\n  objective: fastest\n");
   EXPECT_EQ(objective.code, 2);
-  EXPECT_TRUE(contains(objective.err, "t.yaml:104:14: error: tune.objective = fastest")) << objective.err;
+  EXPECT_TRUE(contains(objective.err, at(3, 14) + ": error: tune.objective = fastest")) << objective.err;
   const auto constraint = try_section("tune:\n  controller: pid_aw\n  constraints:\n    no_overshoot: true\n");
   EXPECT_EQ(constraint.code, 2);
-  EXPECT_TRUE(contains(constraint.err, "t.yaml:105:5: error: unknown key 'no_overshoot' in tune.constraints"))
+  EXPECT_TRUE(contains(constraint.err, at(4, 5) + ": error: unknown key 'no_overshoot' in tune.constraints"))
       << constraint.err;
   const auto nobody = try_section("");
   EXPECT_EQ(nobody.code, 2);

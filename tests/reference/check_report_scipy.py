@@ -190,6 +190,26 @@ def main():
             close(s["prcc"][j]["p_value"], 2 * stats.t.sf(abs(tt), dof), who + " prcc p " + p, rel=1e-7, abs_=1e-12)
             checked += 4
 
+    # The running p95 at each convergence point, over the samples before it.
+    for c in rep["convergence"]:
+        sel = (ctrl == c["controller"]) & (case == c["case"])
+        t, cens, smp = t_all[sel], ~ok_settled[sel], ds["sample"][sel]
+        for p in c["points"]:
+            m = smp < p["samples"]
+            order = np.lexsort((t[m], cens[m]))
+            ts, cs = t[m][order], cens[m][order]
+            h = (len(ts) - 1) * 0.95
+            k = int(np.floor(h))
+            censored = bool(cs[k] or (h > k and k + 1 < len(ts) and cs[k + 1]))
+            who = "convergence %s/%s at %d" % (c["controller"], c["case"], p["samples"])
+            check(p["p95_censored"] == censored, who + " censored")
+            if not censored:
+                close(p["p95"], np.percentile(ts, 95, method="linear"), who + " p95")
+            for sp, name in zip(p["pass"], specs):
+                kk = int(ds[name][sel][m].sum())
+                close(sp["rate"], kk / m.sum(), who + " " + name)
+            checked += 1
+
     if rep["method"] == "saltelli":
         k = len(params)
         g = k + 2
