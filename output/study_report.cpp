@@ -247,8 +247,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
           sv.rows = y.size();
           const Correlation none{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(), 0};
           if (y.size() >= np + 2 && y.size() >= 3) {
-            std::vector<std::span<const double>> x;
-            for (const auto& col : cols) x.emplace_back(col);
+            const std::vector<std::span<const double>> x(cols.begin(), cols.end());
             for (std::size_t j = 0; j < np; ++j) sv.spearman.push_back(spearman(x[j], y));
             sv.prcc = partial_rank_correlations(x, y);
           } else {
@@ -294,8 +293,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
           if (fa.size() < 2) {
             sr.why = "fewer than 2 whole base points";
           } else {
-            std::vector<std::span<const double>> spans;
-            for (const auto& f : fab) spans.emplace_back(f);
+            const std::vector<std::span<const double>> spans(fab.begin(), fab.end());
             try {
               const SobolIndices si = sobol_indices(fa, fb, spans, 1000, t.seed, o.confidence);
               sr.index = si.index;

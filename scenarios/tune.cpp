@@ -241,9 +241,8 @@ struct Evaluator {
   double robust_p95(const Scenario& t) const {
     StudyOverrides ov;
     ov.samples = static_cast<std::uint64_t>(p.samples);
-    Scenario mc = t;
-    const StudyPlan plan = compile_study(mc, ov);
-    const Study study(mc, plan);
+    const StudyPlan plan = compile_study(t, ov);
+    const Study study(t, plan);
     std::vector<std::vector<double>> costs(s.cases.size());
     StudyRunOptions ro;
     ro.threads = threads;
