@@ -35,7 +35,9 @@ std::string ms(double s) {
   return b;
 }
 
-std::string value_text(const scenario::TuneParameter& q, double v) { return scenario::tuned_value_text(v, q.unit, 4); }
+std::string value_text(const scenario::TuneParameter& q, double v, int digits = 4) {
+  return scenario::tuned_value_text(v, q.unit, digits);
+}
 
 std::string objective_text(const TuneProblem& p, const Evaluation& e) {
   const std::string unit = " ms";
@@ -47,11 +49,12 @@ std::string objective_text(const TuneProblem& p, const Evaluation& e) {
   return name + " " + ms(e.objective) + unit;
 }
 
-void print_table(const scenario::Scenario& s, const TuneProblem& p, const Evaluation& before, const Evaluation& after) {
+void print_table(const scenario::Scenario& s, const TuneProblem& p, const Evaluation& before, const Evaluation& after,
+                 int digits) {
   std::cout << "tuned " << p.name << " (" << p.type << ") of scenario '" << s.name << "'\n";
   for (std::size_t i = 0; i < p.parameters.size(); ++i)
-    std::cout << "  " << p.parameters[i].key << ": " << value_text(p.parameters[i], before.values[i]) << "  ->  "
-              << value_text(p.parameters[i], after.values[i]) << "\n";
+    std::cout << "  " << p.parameters[i].key << ": " << value_text(p.parameters[i], before.values[i], 6) << "  ->  "
+              << value_text(p.parameters[i], after.values[i], digits) << "\n";
   char line[256];
   std::snprintf(line, sizeof line, "%-16s %12s %12s %14s %14s %12s %12s\n", "case", "t_s before", "t_s after",
                 "|cmd| before", "|cmd| after", "OS before", "OS after");
@@ -157,11 +160,14 @@ int cmd_tune(const Args& a) {
               << " points evaluated meets the constraints; nothing written (widen the box, or relax a constraint)\n";
     return kExitRunFailed;
   }
-  // The values as written: 6 significant digits, more if rounding to 6 breaks a
-  // constraint; the table shows the rounded point, evaluated again.
+  // The values as written: 6 significant digits, more where rounding to fewer breaks a
+  // constraint or costs objective (an optimum often sits where an overshoot just
+  // touches the band, and the settling time jumps there); 17 digits are the point
+  // itself. The table shows the written point, evaluated again.
   Evaluation shown = r.best;
   std::vector<std::pair<std::string, std::string>> patch;
-  for (const int digits : {6, 9, 17}) {
+  int written_digits = 17;
+  for (const int digits : {6, 9, 12, 17}) {
     std::vector<double> rounded;
     patch.clear();
     for (std::size_t i = 0; i < p.parameters.size(); ++i) {
@@ -170,17 +176,21 @@ int cmd_tune(const Args& a) {
       patch.emplace_back(p.parameters[i].key, t);
     }
     shown = scenario::evaluate_point(s, p, rounded, a.threads);
-    if (shown.feasible) break;
+    written_digits = digits;
+    if (shown.feasible && shown.objective <= r.best.objective * (1 + 1e-6)) break;
   }
   if (shown.beyond_checks) patch.emplace_back("checks", "warn");
-  print_table(s, p, r.initial, shown);
+  print_table(s, p, r.initial, shown, written_digits);
   char line[200];
   std::snprintf(line, sizeof line, "%ld evaluations in %.1f s (%.0f ms each)\n", r.evaluations, r.seconds,
                 r.evaluations ? 1e3 * r.seconds / static_cast<double>(r.evaluations) : 0.0);
   std::cout << line;
-  if (r.beyond_checks_explored)
-    std::cout << "the search explored points beyond (39)/(40) (checks: warn)"
-              << (shown.beyond_checks ? "; the tuned point is one of them, written with checks: warn\n" : "\n");
+  if (shown.beyond_checks)
+    std::cout << "the tuned point lies beyond the load-time condition (39) or (40): it is written with checks: warn ("
+              << r.beyond_checks << " of the " << r.evaluations << " points evaluated did)\n";
+  else if (r.beyond_checks > 0)
+    std::cout << r.beyond_checks << " of the " << r.evaluations
+              << " points evaluated lay beyond (39) or (40) (explored with checks: warn); the tuned point meets both\n";
   if (out.empty()) {
     std::cout << "tuned values (give -o TUNED.yaml to write the scenario with them):\n";
     for (const auto& [k, v] : patch) std::cout << "    " << k << ": \"" << v << "\"\n";

@@ -45,6 +45,12 @@ double quantity(const std::string& text, Unit unit, const std::string& key) {
   }
 }
 
+std::string fixed(double v, const char* f) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
 /// Runs f(i) for i = 0 … n − 1 on up to `threads` threads; the first exception (an
 /// Interrupted too) is rethrown on the caller's thread.
 template <class F>
@@ -207,16 +213,18 @@ struct Evaluator {
         if (p.no_saturation) {
           const double sat = std::isnan(r.metrics.saturated_command_s) ? 0.0 : r.metrics.saturated_command_s;
           const double over = std::max(0.0, r.metrics.peak_abs_command / ubar - 1.0) + sat / T;
-          violate(over, "case " + c.run_case + " saturates: peak |command| " +
-                            format_number(r.metrics.peak_abs_command) + " m against u_bar " + format_number(ubar) +
-                            " m, " + format_number(sat) + " s on the clip");
+          char text[200];
+          std::snprintf(text, sizeof text,
+                        "case %s saturates: peak |command| %.5g um against u_bar %.5g um, %.3g ms on the clip",
+                        c.run_case.c_str(), r.metrics.peak_abs_command * 1e6, ubar * 1e6, sat * 1e3);
+          violate(over, text);
         }
         if (std::isfinite(p.overshoot_max))
           violate(std::max(0.0, r.metrics.overshoot - p.overshoot_max) / std::max(p.overshoot_max, 0.01),
-                  "case " + c.run_case + " overshoots " + format_number(100 * r.metrics.overshoot) + " %");
+                  "case " + c.run_case + " overshoots " + fixed(100 * r.metrics.overshoot, "%.3g") + " %");
         if (std::isfinite(p.command_rate_max))
           violate(std::max(0.0, r.metrics.peak_command_rate / p.command_rate_max - 1.0),
-                  "case " + c.run_case + ": peak command rate " + format_number(r.metrics.peak_command_rate) + " m/s");
+                  "case " + c.run_case + ": peak command rate " + fixed(r.metrics.peak_command_rate, "%.4g") + " m/s");
       }
       ev.cases.push_back(std::move(c));
     }
@@ -294,7 +302,7 @@ struct Search {
     const std::vector<double> x = p.values(std::span<const double>(z, n));
     cached = eval(x);
     ++result.evaluations;
-    result.beyond_checks_explored = result.beyond_checks_explored || cached.beyond_checks;
+    result.beyond_checks += cached.beyond_checks ? 1 : 0;
     if (cached.feasible && (!best || cached.objective < best->objective)) best = cached;
     if (cached.feasible && std::string(phase) == "global") feasible_seen.push_back(cached);
     if (!best_any || cached.penalised < best_any->penalised) best_any = cached;

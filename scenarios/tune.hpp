@@ -33,18 +33,21 @@
 ///           first `samples` samples of the scenario's montecarlo section (the same
 ///           samples at every evaluation: common random numbers), an unsettled run
 ///           costing T, a failed one 11·T; the constraints hold on the nominal plant.
-/// Constraints, each a violation v ≥ 0 (0: met):
-///   no_saturation  v = max_k max(0, peak_abs_command_k/ū − 1) + saturated_command_s_k/T
+/// Constraints, each a violation ≥ 0 (0: met); v is their sum over the constraints and
+/// the cases:
+///   no_saturation  Σ_k max(0, peak_abs_command_k/ū − 1) + saturated_command_s_k/T
 ///                  (the command before the clip within ±ū, and no clip active: the
 ///                  NSC's own σ_s included);
-///   overshoot      v = max_k max(0, OS_k − OS_max)/max(OS_max, 0.01);
-///   command_rate   v = max_k max(0, rate_k/rate_max − 1);
+///   overshoot      Σ_k max(0, OS_k − OS_max)/max(OS_max, 0.01);
+///   command_rate   Σ_k max(0, rate_k/rate_max − 1);
 ///   stable         pid and pid_aw: the loop of the plant linearised at rest (the
 ///                  saturation ignored) with the continuous PID has every eigenvalue in
-///                  Re < 0, else v = 1 (a sampled PID is checked in continuous time: the
+///                  Re < 0, else 1 (a sampled PID is checked in continuous time: the
 ///                  sampling's delay is not part of the check); nsc and lq are stable on
 ///                  their design model by construction, and the check passes;
-///   a run that failed, or a broken rule of the scenario: v = 1.
+///   a run that failed, or a broken rule of the scenario: 1.
+/// The budgets are NLopt's maxeval: CRS may evaluate its population beyond it by a
+/// few points.
 /// The optimiser sees objective + (v > 0 ? P·(1 + v) : 0), P = 100·T·K. The result is
 /// the feasible point of least objective among all evaluated (the first of equal
 /// ones), never an infeasible one.
@@ -152,7 +155,7 @@ struct TuneResult {
   bool found = false;
   long evaluations = 0;
   double seconds = 0;
-  bool beyond_checks_explored = false;  ///< some evaluated point broke (39) or (40)
+  long beyond_checks = 0;  ///< evaluated points that broke (39) or (40) (nsc, lq)
 };
 
 /// Evaluates one point (see the file comment).
