@@ -57,9 +57,13 @@ controllers:
     type: pid_aw
     anti_windup: back_calculation   # back_calculation | conditional | clamping
     # Tuned as the paper says of its PID: the least total settling time over
-    # these eight steps with a command that never saturates (tools/tune_pid_aw.py
-    # --unsaturated, docs/reproduction.md). The anti-windup only acts if a
-    # disturbance or a different scenario drives it into the limit.
+    # the eight steps of paper_table1.yaml with a command that never saturates.
+    # These gains come from the retired random search tools/tune_pid_aw.py
+    # --unsaturated (sum 33.2 ms on model (35) with u_bar = 12.5 um) and are kept
+    # as they are (tests depend on them); `pztsim tune` now does this search
+    # (docs/tuning.md): see scenarios/examples/paper_table1_tuned.yaml. The
+    # anti-windup only acts if a disturbance or a different scenario drives it
+    # into the limit.
     kp: 0.5184
     ki: "483.4 1/s"
     kd: "1.091e-5 s"
