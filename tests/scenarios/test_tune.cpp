@@ -5,12 +5,16 @@
 // out by hand, and patches that keep the file's text.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "scenarios/loader.hpp"
 #include "scenarios/params.hpp"
+#include "scenarios/runner.hpp"
+#include "scenarios/study.hpp"
 #include "scenarios/tune.hpp"
 #include "scenarios/yaml_patch.hpp"
 #include "tests/scenarios/scenario_test_util.hpp"
@@ -124,6 +128,49 @@ TEST(Tune, TheObjectiveIsTheSettlingTimeOfTheRunAndAnUnsettledRunCostsAtLeastT) 
   EXPECT_FALSE(e.cases[0].settled);
   EXPECT_GE(e.objective, 2e-3);
   EXPECT_LE(e.objective, 20e-3);
+}
+
+// Objective p95: Σ over the cases of the 95th percentile (definition 7) of the run
+// costs over the study's first `samples` samples. Recomputed here by drawing each
+// sample's a1 from the plan, running it alone, and interpolating by hand.
+TEST(Tune, TheP95ObjectiveIsThePercentileOfTheSamplesRunOneByOne) {
+  const std::string text = kPi +
+                           "  objective: p95\n"
+                           "  samples: 9\n"
+                           "metrics: {settle_band: 300 nm}\n"
+                           "montecarlo:\n"
+                           "  samples: 9\n"
+                           "  seed: 5\n"
+                           "  parameters:\n"
+                           "    - {path: plant.a1, distribution: normal, sigma: \"20 %\"}\n";
+  const Scenario s = load_scenario_text(
+      with(with(text, "  - 1 um\n", "  - 1 um\n  - 2 um\n"), "duration: 2 ms", "duration: 10 ms"), "t.yaml");
+  const TuneProblem p = compile_tune(s);
+  const std::vector<double> x = {2.0, 3000.0};
+  const Evaluation e = evaluate_point(s, p, x);
+  const StudyPlan plan = compile_study(s);
+  double expected = 0;
+  for (std::size_t k = 0; k < s.cases.size(); ++k) {
+    std::vector<double> cost;
+    for (std::uint64_t i = 0; i < 9; ++i) {
+      Scenario one = s;
+      set_parameter(one, "controllers[0].kp", x[0]);
+      set_parameter(one, "controllers[0].ki", x[1]);
+      double a1 = 0;
+      plan.draw(i, std::span<double>(&a1, 1));
+      set_parameter(one, "plant.a1", a1);
+      RunOptions ro;
+      ro.keep_traces = false;
+      const auto r = run_one(one, one.controllers[0], one.cases[k], ro);
+      cost.push_back(r.status != "ok" ? 11 * s.duration : r.metrics.settled ? r.metrics.settling_time_s : s.duration);
+    }
+    std::sort(cost.begin(), cost.end());
+    const double h = 8 * 0.95;  // (n − 1) p/100
+    const auto lo = static_cast<std::size_t>(h);
+    expected += cost[lo] + (h - static_cast<double>(lo)) * (cost[lo + 1] - cost[lo]);
+  }
+  EXPECT_NEAR(e.objective, expected, 1e-15);
+  EXPECT_LT(expected, 2 * s.duration) << "some samples settle: the percentile is not the censored T alone";
 }
 
 TEST(YamlPatch, ReplacesValuesInPlaceAndKeepsCommentsAndQuotes) {
