@@ -81,9 +81,9 @@ struct LevelDesign {
 struct Metrics {
   double settling_time_s = NaN;  ///< s; NaN when not settled
   bool settled = false;
-  double overshoot = NaN;   ///< fraction of the step (0.1 = 10 %)
-  double iae = NaN;         ///< ∫|y − r| dt, m·s
-  double peak_abs_u = NaN;  ///< max |u|, m (after the command clip)
+  double overshoot = NaN;          ///< fraction of the step (0.1 = 10 %)
+  double iae = NaN;                ///< ∫|y − r| dt, m·s
+  double peak_abs_u = NaN;         ///< max |u|, m (after the command clip)
   double peak_abs_command = NaN;   ///< max |c| of the controller's output before the clip, m
   double peak_command_rate = NaN;  ///< max |dc/dt| between samples, m/s (jumps at one instant left out)
   /// Total time with any limit of the loop active, s (the union of the limits

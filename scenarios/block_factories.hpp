@@ -29,7 +29,7 @@ namespace pztsim::scenario {
 /// Where the signals a run records live in the context.
 struct LoopLayout {
   SignalRef y, y_meas, r, u, clipped, plant_x;
-  SignalRef command{-1, 0};  ///< the controller's output before the clip (= u where there is none)
+  SignalRef command{-1, 0};        ///< the controller's output before the clip (= u where there is none)
   SignalRef v_amp{-1, 0};          ///< stage_chain: amplifier output (V)
   std::string command_unit = "m";  ///< unit of r and u
   double drive_period = 0;         ///< open_loop: period of the sine drive, s
