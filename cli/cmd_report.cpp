@@ -103,7 +103,8 @@ std::string json_report(const StudyReport& r, const std::string& file) {
   j.member("software_version", t.file.software_version);
   j.member("method", t.method);
   j.member("design", t.design);
-  j.member("seed", static_cast<double>(t.seed));
+  j.key("seed");
+  j.raw(std::to_string(t.seed));  // exact: a seed may exceed 2^53
   j.member("samples", static_cast<double>(t.samples));
   j.member("samples_done", static_cast<double>(t.samples_done));
   j.member("complete", t.complete);

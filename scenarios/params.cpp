@@ -443,7 +443,12 @@ std::vector<Row> explore(const std::map<std::string, std::string>& base, Keep ke
   std::deque<Overrides> queue{base};
   std::set<Overrides> done{base};
   const auto short_key = [](const std::string& path) { return path.substr(path.find_last_of('.') + 1); };
-  const auto explorable = [&](const std::string& path) { return keep(path) && short_key(path) != "type"; };
+  // The choices of the tune section change no key of it: exploring their values (5
+  // objectives × 3 global × 4 local methods × 3 scales) would multiply the runs for no
+  // new row.
+  const auto explorable = [&](const std::string& path) {
+    return keep(path) && short_key(path) != "type" && path.rfind("tune.", 0) != 0;
+  };
   while (!queue.empty()) {
     const Overrides overrides = queue.front();
     queue.pop_front();
@@ -452,6 +457,7 @@ std::vector<Row> explore(const std::map<std::string, std::string>& base, Keep ke
     s.cases.resize(1);
     s.montecarlo.parameters.resize(1);
     s.montecarlo.specs.resize(1);
+    s.tune.parameters.resize(1);
     Describer d(overrides);
     visit(d, s);
     std::string condition;
