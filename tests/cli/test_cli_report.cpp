@@ -6,7 +6,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -85,13 +84,17 @@ TEST(CliReport, TheReplayCommandOfAWorstSampleReproducesItsRow) {
             0);
   const auto rep = run_pztsim("report " + study + " --no-plots -q", dir);
   ASSERT_EQ(rep.code, 0) << rep.err;
-  std::smatch m;
-  const std::regex cmd(
-      "pztsim montecarlo (\\S+ --set montecarlo.method=saltelli --set 'cases\\[0\\].step=3 um' --seed 7 "
-      "-n 16 --replay ([0-9]+))");
-  ASSERT_TRUE(std::regex_search(rep.out, m, cmd)) << rep.out;
-  const std::uint64_t k = std::stoull(m[2]);
-  const auto replay = run_pztsim("montecarlo " + m[1].str() + " -q -o " + (dir / "k.h5").string(), dir);
+  // The first replay command: "pztsim montecarlo SCENARIO <options> --replay K" on one line
+  // (found by hand: std::regex trips GCC 12's maybe-uninitialized under the sanitizers).
+  const std::string options = " --set montecarlo.method=saltelli --set 'cases[0].step=3 um' --seed 7 -n 16 --replay ";
+  const std::size_t at = rep.out.find(options);
+  ASSERT_NE(at, std::string::npos) << rep.out;
+  const std::size_t start = rep.out.rfind("pztsim montecarlo ", at);
+  ASSERT_NE(start, std::string::npos) << rep.out;
+  const std::size_t end = rep.out.find('\n', at);
+  const std::string args = rep.out.substr(start + 18, end - start - 18);  // after "pztsim montecarlo "
+  const std::uint64_t k = std::stoull(rep.out.substr(at + options.size(), end - at - options.size()));
+  const auto replay = run_pztsim("montecarlo " + args + " -q -o " + (dir / "k.h5").string(), dir);
   ASSERT_LE(replay.code, 1) << replay.err;
   const auto table = pztsim::output::read_study(study);
   const auto runs = pztsim::output::read_hdf5(dir / "k.h5");
