@@ -69,7 +69,7 @@ int cmd_bound(const Args& a) {
   if (!a.quiet && !a.json)
     o.progress = [&](const scenario::CaseBound& b) {
       std::cerr << "bound: " << ++done << "/" << s.cases.size() << " " << b.case_name << " "
-                << microseconds(b.result.t_star) << "\n";
+                << microseconds(b.result.t_star) << (b.cached ? " (cached)" : "") << "\n";
     };
   const scenario::ScenarioBounds sb = scenario::scenario_bounds(s, o);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -102,6 +102,7 @@ int cmd_bound(const Args& a) {
       j.member("converged", c.result.converged);
       j.member("reachable", c.result.reachable);
       j.member("lp_solves", c.result.lp_solves);
+      j.member("cached", c.cached);
       j.end_object();
     }
     j.end_array();
@@ -118,12 +119,18 @@ int cmd_bound(const Args& a) {
       const auto& r = c.result;
       std::printf("%-16s %10s %14s %11s %11s %5d%s\n", c.case_name.c_str(), micrometres(c.step).c_str(),
                   microseconds(r.t_star).c_str(), microseconds(r.h).c_str(), microseconds(r.change).c_str(),
-                  r.lp_solves, r.reachable && !r.converged ? "  (not converged)" : "");
+                  r.lp_solves,
+                  r.reachable && !r.converged ? "  (not converged)"
+                  : c.cached                  ? "  (cached)"
+                                              : "");
     }
     std::printf(
         "\ntolerance %s: the grid is halved until T* changes by less and the grid is finer;\n"
-        "%zu cases in %.2f s\n",
-        microseconds(o.tolerance).c_str(), sb.cases.size(), seconds);
+        "%zu cases in %.2f s%s\n",
+        microseconds(o.tolerance).c_str(), sb.cases.size(), seconds,
+        scenario::bound_cache_directory().empty()
+            ? ""
+            : (" (cache: " + (scenario::bound_cache_directory() / "bounds").string() + ")").c_str());
   }
   if (!a.output.empty()) {
     // The optimal inputs played back open loop through the plant, written as runs

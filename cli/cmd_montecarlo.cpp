@@ -132,6 +132,9 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
         std::cout << "    of the failed: " << g.invalid << " invalid_parameters, " << g.unstable << " unstable, "
                   << g.failed << " failed\n";
     }
+  if (s.bound)
+    std::cout << "comparison.bound: the time-optimal bound at the nominal point is in pztsim report (the study "
+                 "runs no bound per sample)\n";
 }
 
 /// Which samples' traces a study keeps (montecarlo.traces): the first K, and the K

@@ -12,14 +12,18 @@
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 #include "cli/commands.hpp"
 #include "cli/json_writer.hpp"
 #include "cli/python_script.hpp"
+#include "core/error.hpp"
 #include "output/result_kind.hpp"
 #include "output/study_report.hpp"
 #include "output/study_writer.hpp"
+#include "scenarios/bound.hpp"
+#include "scenarios/loader.hpp"
 
 namespace fs = std::filesystem;
 
@@ -28,6 +32,19 @@ namespace pztsim::cli {
 namespace {
 
 using output::StudyReport;
+
+/// The time-optimal bound of the study's scenario as written (its nominal point).
+struct NominalBound {
+  bool present = false;
+  scenario::ScenarioBounds bounds;
+  double tolerance = 0;  ///< s, the grid tolerance asked for
+
+  const scenario::CaseBound* find(const std::string& run_case) const {
+    for (const auto& c : bounds.cases)
+      if (c.case_name == run_case) return &c;
+    return nullptr;
+  }
+};
 
 std::string fmt(const char* f, double v) {
   char b[64];
@@ -93,7 +110,7 @@ std::vector<std::size_t> parameter_ranking(const StudyReport& r) {
   return order;
 }
 
-std::string json_report(const StudyReport& r, const std::string& file) {
+std::string json_report(const StudyReport& r, const std::string& file, const NominalBound& nb) {
   const output::StudyTable& t = *r.table;
   const output::StudyLayout& L = t.layout;
   Json j;
@@ -141,6 +158,36 @@ std::string json_report(const StudyReport& r, const std::string& file) {
     j.member("lower", i.lower);
     j.member("upper", i.upper);
   };
+  j.key("bound");
+  if (!nb.present) {
+    j.null();
+  } else {
+    j.begin_object();
+    j.member("basis", nb.bounds.basis);
+    j.member("certified", nb.bounds.certified);
+    j.member("u_bar", nb.bounds.u_bar);
+    j.member("band", nb.bounds.band);
+    j.member("duration", nb.bounds.duration);
+    j.key("bounds");
+    j.begin_array();
+    for (const auto& c : nb.bounds.cases) {
+      j.begin_object();
+      j.member("case", c.case_name);
+      j.member("step", c.step);
+      j.key("t_star");
+      if (c.result.reachable)
+        j.value(c.result.t_star);
+      else
+        j.null();
+      j.member("tolerance", c.result.tolerance);
+      j.member("grid", c.result.h);
+      j.member("converged", c.result.converged);
+      j.member("reachable", c.result.reachable);
+      j.end_object();
+    }
+    j.end_array();
+    j.end_object();
+  }
   j.key("groups");
   j.begin_array();
   for (const auto& g : r.groups) {
@@ -333,7 +380,46 @@ std::string rule(std::size_t n) {
   return s + "\n";
 }
 
-std::string markdown_report(const StudyReport& r, const std::string& file, const std::vector<std::string>& pngs) {
+/// The section of the bound at the nominal point: T* per case and each group's
+/// percentiles as multiples of it.
+std::string bound_section(const StudyReport& r, const NominalBound& nb) {
+  std::ostringstream o;
+  const scenario::ScenarioBounds& b = nb.bounds;
+  o << "## The time-optimal bound at the nominal point\n\n"
+    << "T* is the least settling time into the ±" << fmt("%.4g", b.band * 1e9) << " nm band that any controller "
+    << "could reach on the " << b.basis << " of the scenario as written (before the perturbations) with |u| ≤ "
+    << fmt("%.4g", b.u_bar * 1e6) << " µm, staying in the band to the end of the run (pztsim bound, docs/bound.md). "
+    << (b.certified ? ""
+                    : "The plant is the nonlinear stage chain, which has no certified bound: this is the bound of "
+                      "that design model, NOT of the stage itself. ")
+    << "A perturbed plant has its own bound, lower or higher, so a sample may settle faster than the nominal T*; "
+       "the ratios say how far each controller's distribution stays from the physical limit of the nominal "
+       "stage. A ratio of a censored percentile is a lower bound (>).\n\n";
+  o << row({"case", "step", "T* (ms)", "grid (µs)", "tolerance (µs)"}) << rule(5);
+  for (const auto& c : b.cases)
+    o << row({c.case_name, fmt("%.4g", c.step * 1e6) + " µm",
+              c.result.reachable ? ms(c.result.t_star) + (c.result.converged ? "" : " (not converged)") : "unreachable",
+              fmt("%.3g", c.result.h * 1e6), fmt("%.3g", c.result.tolerance * 1e6)});
+  o << "\n" << row({"controller", "case", "p5 / T*", "p50 / T*", "p95 / T*"}) << rule(5);
+  for (const auto& g : r.groups) {
+    const scenario::CaseBound* c = nb.find(g.run_case);
+    std::vector<std::string> cells = {g.controller, g.run_case};
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (c == nullptr || !c->result.reachable || !(c->result.t_star > 0) || i >= g.percentiles.size()) {
+        cells.push_back("-");
+        continue;
+      }
+      const PercentileEstimate& e = g.percentiles[i].estimate;
+      cells.push_back((e.censored ? "> " : "") + fmt("%.3g", e.value / c->result.t_star) + "×");
+    }
+    o << row(cells);
+  }
+  o << "\n";
+  return o.str();
+}
+
+std::string markdown_report(const StudyReport& r, const std::string& file, const std::vector<std::string>& pngs,
+                            const NominalBound& nb) {
   const output::StudyTable& t = *r.table;
   const output::StudyLayout& L = t.layout;
   std::ostringstream o;
@@ -382,6 +468,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
     o << row(c);
   }
   o << "\n";
+  if (nb.present) o << bound_section(r, nb);
   bool any_failure = false;
   for (const auto& g : r.groups) any_failure |= !g.reasons.empty();
   if (any_failure) {
@@ -672,6 +759,49 @@ std::string write_atomically(const fs::path& p, const std::string& text) {
 const std::vector<std::string> kPlots = {"settling_cdf.png", "tornado.png", "scatter.png",
                                          "convergence.png",  "grid.png",    "sobol.png"};
 
+/// The bound of the study's scenario as written, when it asks for it
+/// (comparison.bound: true) or --bound does; kExitOk, or the exit status of an error
+/// already printed.
+int nominal_bound(const Args& a, const output::StudyTable& table, NominalBound& nb) {
+  scenario::Scenario s;
+  try {
+    s = scenario::load_scenario_text(table.file.scenario_yaml, a.file + " (its scenario)");
+  } catch (const ScenarioError& e) {
+    // A study of another version of pztsim may not load here: the report does not
+    // need the scenario, only the bound does.
+    if (a.bound) {
+      std::cerr << "pztsim report: error: --bound: the study's scenario does not load: " << e.what() << "\n";
+      return kExitUsage;
+    }
+    std::cerr << "pztsim report: warning: the study's scenario does not load, so no bound is computed even if "
+                 "it asks for one: "
+              << e.what() << "\n";
+    return kExitOk;
+  }
+  if (!a.bound && !s.bound) return kExitOk;
+  scenario::BoundOptions o;
+  o.threads = a.threads != 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  nb.tolerance = o.tolerance;
+  std::size_t done = 0;
+  if (!a.quiet && !a.json) {
+    std::cerr << "pztsim report: the time-optimal bound at the nominal point, " << s.cases.size() << " case"
+              << (s.cases.size() == 1 ? "" : "s") << " (cached across runs; pztsim bound, docs/bound.md)\n";
+    o.progress = [&](const scenario::CaseBound& b) {
+      std::cerr << "bound: " << ++done << "/" << s.cases.size() << " " << b.case_name << " "
+                << (b.result.reachable ? ms(b.result.t_star) + " ms" : "unreachable") << (b.cached ? " (cached)" : "")
+                << "\n";
+    };
+  }
+  try {
+    nb.bounds = scenario::scenario_bounds(s, o);
+  } catch (const ScenarioError& e) {
+    std::cerr << a.file << ": error: " << (a.bound ? "--bound" : "comparison.bound: true") << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  nb.present = true;
+  return kExitOk;
+}
+
 }  // namespace
 
 int cmd_report(const Args& a) {
@@ -714,7 +844,9 @@ int cmd_report(const Args& a) {
     std::cerr << a.file << ": error: the study holds no sample yet (samples_done = 0): nothing to report\n";
     return kExitUsage;
   }
-  const std::string json = json_report(rep, a.file);
+  NominalBound nb;
+  if (const int rc = nominal_bound(a, table, nb); rc != kExitOk) return rc;
+  const std::string json = json_report(rep, a.file, nb);
   if (a.json) {
     std::cout << json;
     return kExitOk;
@@ -757,7 +889,7 @@ int cmd_report(const Args& a) {
     for (const auto& p : kPlots)
       if (fs::exists(dir / p, ec)) pngs.push_back(p);
   }
-  const std::string md = markdown_report(rep, a.file, pngs);
+  const std::string md = markdown_report(rep, a.file, pngs, nb);
   std::cout << md;
   const fs::path out = dir / (a.format == "html" ? "report.html" : "report.md");
   if (const std::string why = write_atomically(out, a.format == "html" ? html_report(md, dir) : md); !why.empty()) {

@@ -38,6 +38,8 @@ struct Args {
   std::string objective;   ///< --objective (overrides tune.objective)
   // bound:
   std::string tolerance;  ///< --tolerance (a time)
+  bool no_cache = false;  ///< bound, run, report --no-cache: the bounds are computed again and not cached on disk
+  bool bound = false;     ///< report --bound: the bound at the nominal point (as comparison.bound: true)
 };
 
 int cmd_run(const Args& a);

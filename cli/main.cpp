@@ -17,6 +17,7 @@
 #include <hdf5.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@
 #include "core/error.hpp"
 #include "core/interrupt.hpp"
 #include "pztsim/version.hpp"
+#include "scenarios/bound.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/registry.hpp"
 #include "scenarios/units.hpp"
@@ -46,6 +48,10 @@ int cmd_list() {
 }  // namespace pztsim::cli
 
 namespace {
+
+constexpr const char* kNoCacheHelp =
+    "compute the time-optimal bounds again and keep them out of the cache on disk ($PZTSIM_CACHE_DIR, else "
+    "~/.cache/pztsim; PZTSIM_CACHE_DIR=off turns it off)";
 
 /// The first argument that is not an option, when it names no subcommand: CLI11
 /// would only say "A subcommand is required".
@@ -73,6 +79,7 @@ int dispatch(int argc, char** argv) {
   run->add_option("scenario", a.scenario, "scenario file (YAML)")->required();
   run->add_option("-o,--output", a.output, "output HDF5 file (default: the scenario's output.file)");
   run->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. plant.u_bar=\"10 um\"");
+  run->add_flag("--no-cache", a.no_cache, kNoCacheHelp);
   run->add_flag("-q,--quiet", a.quiet, "no progress output (errors and failed runs are still reported)");
 
   auto* design =
@@ -123,6 +130,9 @@ int dispatch(int argc, char** argv) {
       ->check(CLI::IsMember({"md", "html"}));
   report->add_flag("--json", a.json, "print every number of the report as one JSON object, and write nothing");
   report->add_flag("--no-plots", a.no_png, "write the tables only (no Python needed)");
+  report->add_flag("--bound", a.bound,
+                   "add the time-optimal bound at the nominal point (as comparison.bound: true in the scenario)");
+  report->add_flag("--no-cache", a.no_cache, kNoCacheHelp);
   report->add_flag("-q,--quiet", a.quiet, "no progress output");
 
   auto* tune = app.add_subcommand(
@@ -146,6 +156,7 @@ int dispatch(int argc, char** argv) {
                     "also write the optimal inputs played back through the plant as runs (.h5, controller 'bound')");
   bound->add_option("--threads", a.threads, "cases in parallel (default: all cores); the result does not depend on it");
   bound->add_option("--set", a.sets, "override a scenario key: PATH=VALUE");
+  bound->add_flag("--no-cache", a.no_cache, kNoCacheHelp);
   bound->add_flag("-q,--quiet", a.quiet, "no progress output");
 
   auto* validate = app.add_subcommand("validate", "check a scenario as run would, and run nothing");
@@ -168,6 +179,8 @@ int dispatch(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;
   }
+  // The bounds (pztsim bound, comparison.bound, report) are cached across processes.
+  scenario::set_bound_cache_directory(a.no_cache ? std::filesystem::path() : scenario::default_bound_cache_directory());
   try {
     // The commands that compute for long and write files stop at a safe point on
     // SIGINT or SIGTERM and leave no partial file (core/interrupt.hpp).

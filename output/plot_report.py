@@ -10,7 +10,9 @@ indices) is computed by pztsim; this script only reads the raw rows of
 
   settling_cdf.png  the empirical CDF of the settling time per controller, one panel
                     per case; runs that did not settle (or failed) are censored at the
-                    run's end: the curve stops below 1 there, by their share;
+                    run's end: the curve stops below 1 there, by their share; with
+                    the bound (comparison.bound or --bound), its nominal T* as a
+                    dashed line;
   tornado.png       per controller and case, the PRCC of each parameter with the
                     settling time (bars) and Spearman's rho (markers), ranked;
   scatter.png       the settling time against the top-ranked parameter, per case;
@@ -73,6 +75,17 @@ def width(cols):
 STYLES = ["-", "--", ":", "-."]  # controllers that coincide (nsc and lq) stay visible
 
 
+def bound_of(d, case):
+    """The nominal time-optimal bound T* (s) of the case, or None."""
+    b = d.get("bound")
+    if not b:
+        return None
+    for e in b["bounds"]:
+        if e["case"] == case and e["t_star"] is not None:
+            return e["t_star"]
+    return None
+
+
 def plot_cdf(rows, d, out):
     T = d["duration_s"]
     cases = d["cases"]
@@ -92,6 +105,10 @@ def plot_cdf(rows, d, out):
                     np.concatenate([[0], y, [y[-1] if len(y) else 0]]), where="post", label=label,
                     ls=STYLES[j % len(STYLES)])
         ax.axvline(T * 1e3, color="0.6", lw=3, alpha=0.5)
+        bound = bound_of(d, case)
+        if bound is not None:
+            ax.axvline(bound * 1e3, color="k", lw=1, ls="--", label="bound T* = %.4g ms (nominal %s)"
+                       % (bound * 1e3, "plant" if d["bound"]["certified"] else "design model"))
         ax.set_xlabel("settling time (ms)")
         ax.set_ylabel("fraction of runs settled")
         ax.set_ylim(0, 1.02)

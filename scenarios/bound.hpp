@@ -15,6 +15,7 @@
 /// (its A, B̃, C, with the command bound plant.u_bar), and CaseBound::basis says so.
 /// Without such a controller a stage chain has no bound (ScenarioError).
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -29,6 +30,7 @@ struct CaseBound {
   std::string case_name;
   double step = 0;  ///< m
   TimeOptimalResult result;
+  bool cached = false;  ///< taken from the cache (within the process or on disk), not computed now
 };
 
 struct ScenarioBounds {
@@ -52,11 +54,31 @@ struct BoundOptions {
 TimeOptimalProblem bound_problem(const Scenario& s, const CaseSpec& k, std::string* basis = nullptr,
                                  bool* certified = nullptr);
 
-/// time_optimal_bound(p, o) through a cache within the process, keyed by the
-/// problem's and the options' exact values (the bound of a case costs seconds;
-/// pztsim bound -o and comparison.bound ask for the same one again). Thread-safe.
+/// time_optimal_bound(p, o) through two caches, keyed by the problem's and the
+/// options' exact values (the bound of a case costs seconds to a minute; pztsim
+/// bound -o, comparison.bound and pztsim report ask for the same one again):
+/// - within the process, always;
+/// - on disk, in bound_cache_directory() when it is set: DIR/bounds/HASH.bound
+///   holds the key's bytes and the result's (bit for bit: a cached T* equals the
+///   computed one). A file is used only when its key equals the problem's byte for
+///   byte (the 64-bit hash only names the file), and it is written through a
+///   temporary file and a rename, so processes may share the directory. A file
+///   that cannot be read (damaged, another format) is recomputed and replaced; one
+///   that cannot be written is left out (the cache is an optimisation).
+/// A result with the trajectory also answers a request without it. Thread-safe.
+/// *cached (if given) says whether the result came from a cache.
 std::shared_ptr<const TimeOptimalResult> cached_time_optimal_bound(const TimeOptimalProblem& p,
-                                                                   const TimeOptimalOptions& o);
+                                                                   const TimeOptimalOptions& o, bool* cached = nullptr);
+
+/// The directory of the cache on disk; empty (the default) keeps the cache within
+/// the process. Set it before bounds are computed (not synchronised with them).
+void set_bound_cache_directory(const std::filesystem::path& dir);
+const std::filesystem::path& bound_cache_directory();
+
+/// The directory the command-line tool uses: $PZTSIM_CACHE_DIR, none when it is
+/// "off" or empty; else $XDG_CACHE_HOME/pztsim, else $HOME/.cache/pztsim; none
+/// when neither is set.
+std::filesystem::path default_bound_cache_directory();
 
 /// The bound of every case. Throws ScenarioError for a stage chain without an nsc
 /// or lq controller, and what time_optimal_bound throws.

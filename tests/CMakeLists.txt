@@ -23,7 +23,10 @@ foreach(area core models controllers scenarios output cli reproduction)
       target_compile_definitions(test_${area} PRIVATE PZTSIM_INSTRUMENTED=1)
     endif()
     add_dependencies(test_${area} pztsim)
-    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+    # PZTSIM_CACHE_DIR=off: every test computes its bounds (no answer from an earlier
+    # run's cache on disk); the tests of that cache set their own directory.
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
+      ENVIRONMENT PZTSIM_CACHE_DIR=off)
   endif()
 endforeach()
 
@@ -104,3 +107,9 @@ foreach(check hysteresis_loop:hysteresis_loop hifi_table1:hifi_table1 bode:hifi_
             $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/${_scenario}.yaml)
   set_tests_properties(acceptance.${_name} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The scripts run pztsim without the bound's cache on disk, as the gtests do.
+get_property(_script_tests DIRECTORY PROPERTY TESTS)
+if(_script_tests)
+  set_tests_properties(${_script_tests} PROPERTIES ENVIRONMENT PZTSIM_CACHE_DIR=off)
+endif()

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "output/hdf5_reader.hpp"
 #include "output/study_writer.hpp"
 #include "tests/cli/cli_test_util.hpp"
+#include "tests/double_integrator_bound.hpp"
 
 using namespace pztsim::cli_test;
 
@@ -139,6 +141,75 @@ TEST(CliReport, APartialStudyIsReportedAsPartial) {
   ASSERT_EQ(rep.code, 0) << rep.err;
   EXPECT_TRUE(contains(rep.out, "12 of 30 samples (**partial**")) << rep.out;
   EXPECT_TRUE(contains(rep.out, "| nsc | step_5000nm | 12 |")) << rep.out;
+}
+
+/// The numbers of every `"KEY":NUMBER` in a JSON text, in order.
+std::vector<double> numbers_of(const std::string& json, const std::string& key) {
+  std::vector<double> v;
+  const std::string k = "\"" + key + "\":";
+  for (std::size_t at = json.find(k); at != std::string::npos; at = json.find(k, at + 1))
+    v.push_back(std::strtod(json.c_str() + at + k.size(), nullptr));
+  return v;
+}
+
+// The bound at the nominal point: the double integrator's T* of the scenario as
+// written (u_bar = 12.5 um, not a perturbed one) against the closed form, when the
+// scenario asks for it (comparison.bound) or --bound does, and not otherwise.
+TEST(CliReport, TheBoundAtTheNominalPointMatchesTheClosedForm) {
+  TempDir dir("report_bound");
+  write(dir / "di.yaml", R"(name: di_study
+plant:
+  type: state_space
+  A: [[0, 1], [0, 0]]
+  B: [0, 1e6]
+  C: [1, 0]
+  u_bar: "12.5 um"
+controllers:
+  - {name: lq, type: lq, design_model: {a1: 0, a2: 0, b_tilde: "1e6 1/s^2"}, omega: "300 Hz", zeta: 0.785}
+cases: ["1 um", "5 um"]
+duration: "10 ms"
+metrics: {settle_band: "30 nm"}
+comparison: {bound: true}
+montecarlo:
+  samples: 8
+  seed: 3
+  parameters:
+    - {path: plant.u_bar, distribution: normal, sigma: "10 %"}
+)");
+  const std::string study = (dir / "s.h5").string();
+  const auto mc = run_pztsim("montecarlo " + (dir / "di.yaml").string() + " -q -o " + study, dir);
+  ASSERT_EQ(mc.code, 0) << mc.err;
+  const auto json = run_pztsim("report " + study + " --json", dir);
+  ASSERT_EQ(json.code, 0) << json.err;
+  EXPECT_TRUE(contains(json.out, "\"basis\":\"plant\",\"certified\":true")) << json.out;
+  const std::vector<double> t_star = numbers_of(json.out, "t_star"), grid = numbers_of(json.out, "grid"),
+                            tolerance = numbers_of(json.out, "tolerance");
+  ASSERT_EQ(t_star.size(), 2u) << json.out;
+  ASSERT_EQ(grid.size(), 2u);
+  ASSERT_EQ(tolerance.size(), 2u);
+  const double steps[] = {1e-6, 5e-6};
+  for (int i = 0; i < 2; ++i) {
+    const double exact = pztsim::test_util::double_integrator_t_star(1e6 * 12.5e-6, steps[i], 30e-9, 10e-3);
+    EXPECT_NEAR(t_star[i], exact, tolerance[i] + grid[i]) << "case " << i;
+  }
+
+  const auto md = run_pztsim("report " + study + " --no-plots -o " + (dir / "md").string(), dir);
+  ASSERT_EQ(md.code, 0) << md.err;
+  for (const char* w : {"## The time-optimal bound at the nominal point", "| step_1000nm | 1 µm |", "p50 / T*",
+                        "| lq | step_5000nm |"})
+    EXPECT_TRUE(contains(md.out, w)) << w << " not in:\n" << md.out;
+
+  // A study whose scenario does not ask: no bound, unless --bound.
+  const std::string quiet = (dir / "q.h5").string();
+  ASSERT_EQ(run_pztsim("montecarlo " + (dir / "di.yaml").string() + " -q --set comparison.bound=false -o " + quiet, dir)
+                .code,
+            0);
+  const auto none = run_pztsim("report " + quiet + " --json", dir);
+  ASSERT_EQ(none.code, 0) << none.err;
+  EXPECT_TRUE(contains(none.out, "\"bound\":null")) << none.out;
+  const auto asked = run_pztsim("report " + quiet + " --json --bound", dir);
+  ASSERT_EQ(asked.code, 0) << asked.err;
+  EXPECT_EQ(numbers_of(asked.out, "t_star"), t_star);
 }
 
 TEST(CliReport, AFileThatIsNoStudyOrIsDamagedExitsTwoNamingIt) {
