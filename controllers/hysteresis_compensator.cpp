@@ -15,6 +15,7 @@ void validate(const HysteresisCompensatorParams& p, const std::string& who) {
     throw_violation(who, "amp_gain", p.amp_gain, "V/V", "amp_gain > 0 (finite)");
   if (!(p.h_typical > 0.0) || !std::isfinite(p.h_typical))
     throw_violation(who, "h_typical", p.h_typical, "m", "h_typical > 0 (finite)");
+  if (!std::isfinite(p.h_ref)) throw_violation(who, "h_ref", p.h_ref, "m", "h_ref finite");
   const double hb = BoucWenPzt::h_bound(p.model);
   if (!std::isfinite(p.h0) || !(std::abs(p.h0) <= hb))
     throw_violation(who, "h0", p.h0, "m",
@@ -43,6 +44,7 @@ HysteresisCompensator::HysteresisCompensator(std::string name, HysteresisCompens
   declare_parameter({"n", p_.model.n, "1", "model Bouc-Wen smoothness exponent"});
   declare_parameter({"amp_gain", p_.amp_gain, "V/V", "amplifier gain assumed by the inverse"});
   declare_parameter({"h0", p_.h0, "m", "initial model hysteresis state"});
+  declare_parameter({"h_ref", p_.h_ref, "m", "model hysteresis state at rest, subtracted in u"});
 }
 
 void HysteresisCompensator::outputs(double, ConstVec x, ConstVec, const Inputs& u, MutVec y) const {

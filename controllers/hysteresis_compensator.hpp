@@ -12,7 +12,10 @@
 /// equation, never a numerical derivative):
 ///
 ///   dĥ/dt = α̂ d̂ V̇ − β̂ |V̇| |ĥ|^(n̂−1) ĥ − γ̂ V̇ |ĥ|^n̂            [m/s]
-///   u     = u_lin + ĥ / (g_amp · d̂)                                 [V]
+///   u     = u_lin + (ĥ − h_ref) / (g_amp · d̂)                       [V]
+/// h_ref (m) is the hysteretic state at the stage's rest (docs/models.md, "Operating
+/// point"; 0 for a stage that rests at 0 V on the virgin curve), so that u = u_lin at
+/// rest and the compensator does not move the operating point.
 ///
 /// Symbols (SI units)
 ///   u_lin  V     linear-equivalent command at the amplifier input (input "u_lin"),
@@ -77,6 +80,7 @@ struct HysteresisCompensatorParams {
   BoucWenParams model;      ///< the compensator's copy of the PZT model (d̂, α̂, β̂, γ̂, n̂)
   double amp_gain = 10.0;   ///< g_amp, V/V, > 0: amplifier gain assumed by the inverse
   double h0 = 0.0;          ///< ĥ(0), m, |h0| ≤ BoucWenPzt::h_bound(model)
+  double h_ref = 0.0;       ///< m, finite: ĥ at rest, subtracted in u (normally h0)
   double h_typical = 1e-6;  ///< m, > 0: typical magnitude of ĥ (sets its tolerance)
 };
 
@@ -107,7 +111,7 @@ class HysteresisCompensator : public Block {
 
   const HysteresisCompensatorParams& params() const { return p_; }
   /// ĥ/(g_amp d̂), V: the command added to u_lin for the state ĥ (m).
-  double compensation(double h) const { return h / (p_.amp_gain * p_.model.d); }
+  double compensation(double h) const { return (h - p_.h_ref) / (p_.amp_gain * p_.model.d); }
   /// d̂ · g_amp, m/V: the stroke per volt of u_lin of the compensated, lag-free stage.
   double linear_gain() const { return p_.model.d * p_.amp_gain; }
 

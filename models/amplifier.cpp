@@ -33,10 +33,14 @@ Amplifier::Amplifier(std::string name, AmplifierParams p) : Block(std::move(name
   check_finite(n, "v_min", p.v_min, "V");
   check_finite(n, "v_max", p.v_max, "V");
   check_finite(n, "v0", p.v0, "V");
+  check_finite(n, "offset", p.offset, "V");
   require(p.v_min < p.v_max, who_of(n), "v_min", p.v_min, "V",
           "v_min < v_max (v_max = " + value_text(p.v_max, "V") + ")");
   require(p.v0 >= p.v_min && p.v0 <= p.v_max, who_of(n), "v0", p.v0, "V",
           "v_min <= v0 <= v_max (v_min = " + value_text(p.v_min, "V") + ", v_max = " + value_text(p.v_max, "V") + ")");
+  require(
+      p.offset >= p.v_min && p.offset <= p.v_max, who_of(n), "offset", p.offset, "V",
+      "v_min <= offset <= v_max (v_min = " + value_text(p.v_min, "V") + ", v_max = " + value_text(p.v_max, "V") + ")");
   tau_ = 1.0 / (2.0 * std::numbers::pi * p.f_bw);
   slew_ = p.i_max / p.c_p;
   if (!(std::isfinite(tau_) && tau_ > 0.0 && std::isfinite(slew_) && slew_ > 0.0 && std::isfinite(tau_ * slew_) &&
@@ -64,6 +68,7 @@ Amplifier::Amplifier(std::string name, AmplifierParams p) : Block(std::move(name
   declare_parameter({"v_min", p.v_min, "V", "lower output limit"});
   declare_parameter({"v_max", p.v_max, "V", "upper output limit"});
   declare_parameter({"v0", p.v0, "V", "initial output"});
+  declare_parameter({"offset", p.offset, "V", "DC offset: the output at u = 0"});
 }
 
 int Amplifier::select_mode(double v, double e, int current) const {
@@ -120,17 +125,17 @@ void Amplifier::guards_for(double v, double e, int m, MutVec g) const {
 void Amplifier::outputs(double, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const {
   const int m = mode_of(d);
   y[0] = m == RangeHigh ? p_.v_max : (m == RangeLow ? p_.v_min : x[0]);
-  y[1] = rate(p_.gain * u.scalar(0) - x[0], m);
+  y[1] = rate(drive(u.scalar(0), x[0]), m);
   y[2] = m != Linear ? 1.0 : 0.0;
   y[3] = m > 0 ? 1.0 : (m < 0 ? -1.0 : 0.0);
 }
 
 void Amplifier::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const {
-  xdot[0] = rate(p_.gain * u.scalar(0) - x[0], mode_of(d));
+  xdot[0] = rate(drive(u.scalar(0), x[0]), mode_of(d));
 }
 
 void Amplifier::guard_values(double, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const {
-  guards_for(x[0], p_.gain * u.scalar(0) - x[0], mode_of(d), g);
+  guards_for(x[0], drive(u.scalar(0), x[0]), mode_of(d), g);
 }
 
 EventEffect Amplifier::on_guard(int guard, int, double, MutVec x, MutVec d, const Inputs&) const {
@@ -165,7 +170,7 @@ EventEffect Amplifier::on_guard(int guard, int, double, MutVec x, MutVec d, cons
 
 EventEffect Amplifier::refresh_modes(double, ConstVec x, MutVec d, const Inputs& u) const {
   const int m = static_cast<int>(d[0]);
-  const int next = select_mode(x[0], p_.gain * u.scalar(0) - x[0], m);
+  const int next = select_mode(x[0], drive(u.scalar(0), x[0]), m);
   if (next == m) return {};
   d[0] = next;
   return {true, false};

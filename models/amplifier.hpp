@@ -13,11 +13,14 @@
 ///   τ      s     small-signal time constant, τ = 1/(2π f_bw) (f_bw = 4.97 kHz → τ ≈ 32 µs)
 ///   S      V/s   slew limit, S = I_max / C_p (0.3 A / 3 µF = 1e5 V/s = 0.1 V/µs)
 ///   V_min, V_max  V  output range (−20 … 120 V)
-///   e      V     drive, e = G u − v; the unclamped small-signal rate is e/τ
+///   V_off  V     DC offset (the E-617's offset setting; 0 by default): with u = 0 the
+///                output settles at V_off, the stage's rest voltage (docs/models.md,
+///                "Operating point")
+///   e      V     drive, e = G u + V_off − v; the unclamped small-signal rate is e/τ
 ///   s      V     slew threshold on the drive, s = τ S (≈ 3.2 V by default)
 ///
 /// Equations by mode m (discrete state "mode"):
-///   m =  0  linear       v̇ = e/τ = (G u − v)/τ
+///   m =  0  linear       v̇ = e/τ = (G u + V_off − v)/τ
 ///   m = +1  slew high    v̇ = +S
 ///   m = −1  slew low     v̇ = −S
 ///   m = +2  range high   v̇ = 0, v = V_max (held exactly)
@@ -88,6 +91,7 @@ struct AmplifierParams {
   double v_min = -20.0;  ///< lower output limit, V, < v_max
   double v_max = 120.0;  ///< upper output limit, V
   double v0 = 0.0;       ///< initial output, V, in [v_min, v_max]
+  double offset = 0.0;   ///< V_off, V, in [v_min, v_max]: the output at u = 0 (the rest voltage)
 };
 
 /// Block kind "amplifier".
@@ -101,7 +105,7 @@ struct AmplifierParams {
 ///   state:    "v" (V, typical 10 V), initially v0
 ///   discrete: "mode" (−2 … +2 as above), initially 0 and re-selected at t = 0
 ///   guards:   "slew_high", "slew_low", "range_high", "range_low" as above
-///   parameters: gain, f_bw, i_max, c_p, v_min, v_max, v0 (SimulationError naming the
+///   parameters: gain, f_bw, i_max, c_p, v_min, v_max, v0, offset (SimulationError naming the
 ///   block, the parameter, its value and the rule when one is not finite or breaks
 ///   its rule)
 class Amplifier : public Block {
@@ -125,7 +129,9 @@ class Amplifier : public Block {
   double slew_rate() const { return slew_; }              ///< S, V/s
   double slew_threshold() const { return tau_ * slew_; }  ///< s = τ S, V (on the drive)
 
-  /// The sticky mode selection above for output v, drive e = G u − v and current mode.
+  /// The drive e = G u + V_off − v (V).
+  double drive(double u, double v) const { return p_.gain * u + p_.offset - v; }
+  /// The sticky mode selection above for output v, drive e and current mode.
   int select_mode(double v, double e, int current) const;
   /// v̇ in mode m for drive e (V/s).
   double rate(double e, int m) const;

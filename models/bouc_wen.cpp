@@ -1,5 +1,6 @@
 #include "models/bouc_wen.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/checks.hpp"
@@ -26,9 +27,13 @@ void validate_bouc_wen(const BoucWenParams& p, const std::string& who, const std
           "beta >= |gamma| (gamma = " + value_text(p.gamma, "1/V") + ")");
 }
 
-BoucWenPzt::BoucWenPzt(std::string name, BoucWenParams p) : Block(std::move(name)), p_(p) {
-  validate_bouc_wen(p_, "bouc_wen_pzt block '" + this->name() + "'");
-  declare_state({"h", "m", 1e-6, 0.0});
+BoucWenPzt::BoucWenPzt(std::string name, BoucWenParams p, double h0) : Block(std::move(name)), p_(p), h0_(h0) {
+  const std::string who = "bouc_wen_pzt block '" + this->name() + "'";
+  validate_bouc_wen(p_, who);
+  const double hb = h_bound(p_);
+  require(std::isfinite(h0) && std::abs(h0) <= hb, who, "h0", h0, "m",
+          "|h0| <= (alpha d/(beta + gamma))^(1/n) = " + value_text(hb, "m") + " (finite)");
+  declare_state({"h", "m", 1e-6, h0});
   declare_discrete({"dir", "", 1.0});
   declare_input({"v", 1, "V"});
   declare_input({"vdot", 1, "V/s"});
@@ -40,6 +45,23 @@ BoucWenPzt::BoucWenPzt(std::string name, BoucWenParams p) : Block(std::move(name
   declare_parameter({"beta", p_.beta, "1/V", "Bouc-Wen shape beta, 1/(V m^(n-1)) (beta >= |gamma|)"});
   declare_parameter({"gamma", p_.gamma, "1/V", "Bouc-Wen shape gamma, 1/(V m^(n-1)) (beta + gamma > 0)"});
   declare_parameter({"n", p_.n, "1", "Bouc-Wen smoothness exponent (>= 1)"});
+  declare_parameter({"h0", h0_, "m", "initial hysteretic state"});
+}
+
+double bouc_wen_h_after(const BoucWenParams& p, double h_start, double v_from, double v_to) {
+  const double span = v_to - v_from;
+  if (span == 0.0) return h_start;
+  const int s = span > 0 ? 1 : -1;
+  const int steps = std::max(1, static_cast<int>(std::ceil(std::abs(span) / 0.01)));
+  const double dv = span / steps;
+  // dh/dV = ḣ / V̇ with V̇ = s (any positive speed: the path equation is rate independent).
+  const auto f = [&](double h) { return BoucWenPzt::h_rate(p, h, static_cast<double>(s), s) * s; };
+  double h = h_start;
+  for (int i = 0; i < steps; ++i) {
+    const double k1 = f(h), k2 = f(h + 0.5 * dv * k1), k3 = f(h + 0.5 * dv * k2), k4 = f(h + dv * k3);
+    h += dv / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  return h;
 }
 
 double BoucWenPzt::h_bound(const BoucWenParams& p) { return std::pow(p.alpha * p.d / (p.beta + p.gamma), 1.0 / p.n); }

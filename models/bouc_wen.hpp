@@ -68,7 +68,7 @@ void validate_bouc_wen(const BoucWenParams& p, const std::string& who, const std
 /// Block kind "bouc_wen_pzt".
 ///   inputs:   "v" (V) drive voltage; "vdot" (V/s) its exact time derivative
 ///   outputs:  "x" (m) free stroke x_p = d·V − h; "h" (m) hysteretic state
-///   state:    "h" (m), typical 1e-6 m, initially 0
+///   state:    "h" (m), typical 1e-6 m, initially h0 (|h0| ≤ h_bound)
 ///   discrete: "dir" (1) the mode s = ±1 = sgn V̇, initially +1 and re-selected at t = 0
 ///   guard:    "vdot_reversal" (Rising), g = −s·V̇, as above
 ///   parameters d (m/V), alpha (1), beta (1/V), gamma (1/V), n (1)
@@ -78,7 +78,9 @@ class BoucWenPzt : public Block {
   /// Throws SimulationError naming the parameter, its value and the violated rule
   /// unless all parameters are finite, d > 0, α > 0, n ≥ 1, β + γ > 0 and β ≥ |γ|
   /// (validate_bouc_wen with who = "bouc_wen_pzt block 'NAME'").
-  BoucWenPzt(std::string name, BoucWenParams p);
+  /// h0 (m): the initial hysteretic state, |h0| ≤ h_bound(p) (e.g. the end of a
+  /// history before t = 0, bouc_wen_h_after).
+  BoucWenPzt(std::string name, BoucWenParams p, double h0 = 0.0);
 
   std::string kind() const override { return "bouc_wen_pzt"; }
   bool direct_feedthrough(int port) const override { return port == 0; }
@@ -91,6 +93,7 @@ class BoucWenPzt : public Block {
 
   const BoucWenParams& params() const { return p_; }
 
+  double h0() const { return h0_; }
   /// (α d/(β+γ))^(1/n), m: the bound of |h|.
   static double h_bound(const BoucWenParams& p);
   /// ḣ (m/s) for state h, input rate vdot and mode s = ±1 (|V̇| taken as s·vdot).
@@ -100,6 +103,16 @@ class BoucWenPzt : public Block {
 
  private:
   BoucWenParams p_;
+  double h0_ = 0.0;
 };
+
+/// h after V moves monotonically from v_from to v_to, starting from h_start: the
+/// rate-independent path equation dh/dV = α d − β s |h|^(n−1) h − γ |h|^n with
+/// s = sgn(v_to − v_from), integrated by the classical Runge-Kutta method in steps
+/// of at most 0.01 V (the solution is smooth on a monotone path; the error is below
+/// 1e-12 m for the default stage). A history before t = 0 (a ramp from 0 V to the
+/// rest voltage, a previous step, a conditioning sine) is a sequence of such calls,
+/// one per monotone segment.
+double bouc_wen_h_after(const BoucWenParams& p, double h_start, double v_from, double v_to);
 
 }  // namespace pztsim

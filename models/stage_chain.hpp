@@ -9,6 +9,14 @@
 /// linear operator on the PZT's output, before the mechanics). Block names are
 /// PREFIX + "amp", "pzt", "creep", "flexure", "sensor". The inner loop and the DSP
 /// are added around this chain by the caller.
+///
+/// Operating point (docs/models.md, "Operating point"). The stage rests at the
+/// amplifier's offset V_rest = amplifier.offset with the hysteretic state h0, so its
+/// rest stroke is x_rest = d V_rest − h0. Everything after the PZT is linear and
+/// starts from rest, so it is fed the stroke relative to rest, x_p − x_rest (block
+/// PREFIX + "rest", added when x_rest ≠ 0): the position y and the sensor's outputs
+/// are relative to rest, while v and h stay absolute. The amplifier starts at
+/// amplifier.v0, which is V_rest for a stage at rest.
 
 #include <optional>
 #include <string>
@@ -28,6 +36,10 @@ struct StageChainParams {
   std::optional<CreepParams> creep;  ///< none by default
   FlexureParams flexure;
   SensorParams sensor;
+  double h0 = 0.0;  ///< m: the PZT's hysteretic state at t = 0 and at rest (|h0| ≤ h_bound)
+
+  /// x_rest = d V_rest − h0 (m): the stroke at rest.
+  double rest_stroke() const { return pzt.d * amplifier.offset - h0; }
 };
 
 /// Where the chain is fed and read: connect the command to (input_block, "u").

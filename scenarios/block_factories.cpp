@@ -48,6 +48,9 @@ InnerLoopDesign design_inner_loop(const StageChainSpec& c) {
   if (d.inverse_bouc_wen) {
     d.hysteresis.model = c.pzt;
     d.hysteresis.amp_gain = c.amplifier.gain;
+    // The copy starts where the PZT rests, and leaves the rest where it is.
+    d.hysteresis.h0 = rest_h0(c);
+    d.hysteresis.h_ref = d.hysteresis.h0;
   }
   d.precompensator.k_p_hat = il.k_p_hat.value_or(k_default);
   d.enabled = il.type != "none";
@@ -61,7 +64,10 @@ CompensatedStageParams chain_params(const Scenario& s, const InnerLoopDesign& il
   const StageChainSpec& c = s.plant.chain;
   CompensatedStageParams p;
   p.chain.amplifier = c.amplifier;
+  p.chain.amplifier.offset = c.rest;
+  p.chain.amplifier.v0 = c.rest;
   p.chain.pzt = c.pzt;
+  p.chain.h0 = rest_h0(c);
   if (c.creep.enabled) {
     CreepParams cp;
     cp.elements = log_law_elements(c.creep.rate_per_decade, c.creep.t_min, c.creep.t_max, c.creep.per_decade);

@@ -366,6 +366,12 @@ struct InnerLoopSpec {
 /// The physical stage chain with its inner loop (models/stage_chain.hpp,
 /// controllers/compensated_stage.hpp); the outer command enters through the DAC.
 struct StageChainSpec {
+  /// V, in [v_min, v_max]: the PZT voltage at rest, set by the amplifier's DC offset.
+  /// Position commands, steps and the position are relative to the rest position.
+  double rest = 0.0;
+  /// m, |h0| <= the Bouc-Wen bound: the hysteretic state at rest and t = 0; default
+  /// that of the virgin curve from 0 V to rest (rest_h0()).
+  std::optional<double> h0;
   AmplifierParams amplifier;
   BoucWenParams pzt;
   CreepSpec creep;
@@ -787,6 +793,9 @@ void visit(V& v, FlexureMode& m) {
 
 template <class V>
 void visit(V& v, StageChainSpec& c) {
+  v.number("rest", c.rest, Unit::Voltage, Constraint::any(),
+           "PZT voltage at rest (the amplifier's DC offset); commands, steps and the position are relative to the "
+           "rest position");
   v.section(
       "amplifier",
       [&] {
@@ -810,6 +819,10 @@ void visit(V& v, StageChainSpec& c) {
             });
       },
       "the PZT drive amplifier");
+  v.check(c.rest >= c.amplifier.v_min && c.rest <= c.amplifier.v_max, "rest", [&] {
+    return "= " + format_number(c.rest) + " V violates amplifier.v_min <= rest <= amplifier.v_max (" +
+           format_number(c.amplifier.v_min) + " V ... " + format_number(c.amplifier.v_max) + " V)";
+  });
   v.section(
       "pzt",
       [&] {
@@ -820,6 +833,8 @@ void visit(V& v, StageChainSpec& c) {
         v.number("gamma", z.gamma, Unit::InverseVoltage, Constraint::any(),
                  "Bouc-Wen loop shape gamma (1/V for n = 1)");
         v.number("n", z.n, Unit::Dimensionless, Constraint::at_least(1), "Bouc-Wen smoothness exponent");
+        v.optional_number("h0", c.h0, Unit::Length, Constraint::any(),
+                          "hysteretic state h at rest and t = 0; default that of the virgin curve from 0 V to rest");
         v.check_pair(
             z.beta + z.gamma > 0, "beta",
             [&] {
@@ -961,7 +976,18 @@ void visit(V& v, StageChainSpec& c) {
            "(the Bouc-Wen small-signal slope) must be > 0; give inner_loop.k_p_hat, or use "
            "inner_loop.feedforward: inverse_bouc_wen";
   });
+  if (c.h0) {
+    const bool shape_ok = c.pzt.d > 0 && c.pzt.alpha > 0 && c.pzt.beta + c.pzt.gamma > 0 && c.pzt.n >= 1;
+    const double hb = shape_ok ? BoucWenPzt::h_bound(c.pzt) : 0.0;
+    v.check(!shape_ok || std::abs(*c.h0) <= hb, "pzt.h0", [&] {
+      return "= " + format_number(*c.h0) + " m violates |h0| <= (alpha d/(beta + gamma))^(1/n) = " + format_number(hb) +
+             " m (the bound of the Bouc-Wen state)";
+    });
+  }
 }
+
+/// The hysteretic state at rest: pzt.h0, or that of the virgin curve from 0 V to rest.
+inline double rest_h0(const StageChainSpec& c) { return c.h0.value_or(bouc_wen_h_after(c.pzt, 0.0, 0.0, c.rest)); }
 
 /// Keys of plant.type plant1: (1).
 template <class V>

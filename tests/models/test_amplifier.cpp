@@ -442,10 +442,28 @@ TEST(Amplifier, ModeSelectionAndGuardConvention) {
     for (int k = 0; k < 4; ++k) EXPECT_LT(g[static_cast<std::size_t>(k)], 0.0) << "mode " << c.m << " guard " << k;
   }
   EXPECT_EQ(a.kind(), "amplifier");
-  EXPECT_EQ(a.parameters().size(), 7u);
+  EXPECT_EQ(a.parameters().size(), 8u);  // gain … v0, offset
   EXPECT_EQ(a.parameters()[0].name, "gain");
   EXPECT_EQ(a.parameters()[0].unit, "V/V");
   EXPECT_EQ(a.states()[0].typical, 10.0);
+}
+
+// The DC offset moves the rest: with v0 = V_off a small command step is the same
+// first-order response about V_off, v = V_off + G u (1 − e^{−t/τ}).
+TEST_P(AmplifierSolvers, OffsetMovesTheRestAndNotTheResponse) {
+  AmplifierParams p;
+  p.offset = 50.0;
+  p.v0 = 50.0;
+  const double u = -0.1, tau = 1.0 / (2 * std::numbers::pi * p.f_bw);
+  auto r = run(constant(u), p, 10 * tau, tau / 4, GetParam());
+  EXPECT_EQ(r->res.stats.guard_events, 0);
+  for (std::size_t i = 0; i < r->tr.t.size(); ++i) {
+    const double t = r->tr.t[i];
+    EXPECT_NEAR(r->tr.sig[i][r->v.offset], 50.0 + p.gain * u * (1 - std::exp(-t / tau)), 1e-7) << "t = " << t;
+  }
+  // At rest (u = 0) it stays at V_off exactly.
+  auto rest = run(constant(0.0), p, 10 * tau, tau, GetParam());
+  for (std::size_t i = 0; i < rest->tr.t.size(); ++i) EXPECT_EQ(rest->tr.sig[i][rest->v.offset], 50.0);
 }
 
 TEST(Amplifier, ParameterValidationNamesParameter) {
@@ -472,6 +490,8 @@ TEST(Amplifier, ParameterValidationNamesParameter) {
                  {"'amp7'", "v_min = 130 V", "v_max = 120 V", "v_min < v_max"});
   expect_message([&] { Amplifier("amp7", with([](AmplifierParams& p) { p.v0 = 121.0; })); },
                  {"v0 = 121 V", "v_min <= v0 <= v_max"});
+  expect_message([&] { Amplifier("amp7", with([](AmplifierParams& p) { p.offset = -25.0; })); },
+                 {"offset = -25 V", "v_min <= offset <= v_max"});
   EXPECT_NO_THROW(Amplifier("amp7", AmplifierParams{}));
 }
 

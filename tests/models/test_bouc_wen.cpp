@@ -489,7 +489,7 @@ TEST(BoucWen, DeclarationsAndConventions) {
   ASSERT_EQ(b.guards().size(), 1u);
   EXPECT_EQ(b.guards()[0].direction, Direction::Rising);
   const std::vector<std::pair<std::string, std::string>> params{
-      {"d", "m/V"}, {"alpha", "1"}, {"beta", "1/V"}, {"gamma", "1/V"}, {"n", "1"}};
+      {"d", "m/V"}, {"alpha", "1"}, {"beta", "1/V"}, {"gamma", "1/V"}, {"n", "1"}, {"h0", "m"}};
   ASSERT_EQ(b.parameters().size(), params.size());
   for (std::size_t i = 0; i < params.size(); ++i) {
     EXPECT_EQ(b.parameters()[i].name, params[i].first);
@@ -513,6 +513,39 @@ TEST(BoucWen, DeclarationsAndConventions) {
   EXPECT_LE(BoucWenPzt::h_rate(kDefaults, hb, -10.0, -1), 0.0);
   EXPECT_GE(BoucWenPzt::h_rate(kDefaults, -hb, -10.0, -1), -1e-20);
   EXPECT_GE(BoucWenPzt::h_rate(kDefaults, -hb, 10.0, 1), 0.0);
+}
+
+// The path function of a history before t = 0 (bouc_wen_h_after, Runge-Kutta)
+// against the exact solution of each monotone piece (segment above), rising and
+// falling, from either sign of h, through h = 0, and over a chain of segments.
+TEST(BoucWen, PathFunctionMatchesTheExactSolution) {
+  const BoucWenParams p;
+  const double hb = BoucWenPzt::h_bound(p);
+  const struct {
+    double h, v0, v1;
+  } cases[] = {{0.0, 0.0, 50.0},     {0.0, 0.0, 120.0}, {0.5 * hb, 50.0, -20.0}, {-0.8 * hb, 10.0, 90.0},
+               {0.9 * hb, 120.0, 0.0}, {0.3 * hb, 40.0, 40.0}, {-0.2 * hb, -20.0, -5.0}};
+  for (const auto& c : cases)
+    EXPECT_NEAR(bouc_wen_h_after(p, c.h, c.v0, c.v1), segment(p, c.h, c.v0, c.v1), 1e-13)
+        << "h = " << c.h << ", " << c.v0 << " V -> " << c.v1 << " V";
+  // A conditioning history: 0 -> 120 -> -20 -> 90 -> 10 -> 50 V.
+  const double path[] = {0.0, 120.0, -20.0, 90.0, 10.0, 50.0};
+  double h = 0.0, exact = 0.0;
+  for (int i = 0; i + 1 < 6; ++i) {
+    h = bouc_wen_h_after(p, h, path[i], path[i + 1]);
+    exact = segment(p, exact, path[i], path[i + 1]);
+  }
+  EXPECT_NEAR(h, exact, 1e-12);
+}
+
+// The initial state h0 is the block's initial h, and is checked against the bound.
+TEST(BoucWen, InitialStateH0) {
+  const BoucWenParams p;
+  const double hb = BoucWenPzt::h_bound(p);
+  const BoucWenPzt b("bw", p, -0.4 * hb);
+  EXPECT_EQ(b.states().at(0).initial, -0.4 * hb);
+  expect_message([&] { BoucWenPzt("bw9", p, 1.01 * hb); }, {"'bw9'", "h0 = ", "|h0| <= ", "(finite)"});
+  expect_message([&] { BoucWenPzt("bw9", p, std::nan("")); }, {"h0 = nan"});
 }
 
 TEST(BoucWen, ParameterValidation) {

@@ -59,6 +59,40 @@ TEST(StageChain, OpenLoopHysteresisOfAFullRangeSine) {
   EXPECT_LE(res.stats.guard_events, 6);
 }
 
+// The operating point: a stage resting at 50 V with h = h0 stays there with no
+// command (the position, relative to rest, is 0 exactly), and a small command step
+// moves it by the stroke of the Bouc-Wen path from rest, d G du − (h(50 V + G du) − h0).
+TEST(StageChain, RestsAtTheOperatingPointAndMovesRelativeToIt) {
+  for (const double du : {0.0, 0.4, -0.4}) {
+    Diagram dg;
+    dg.add(std::make_shared<Sine>("cmd", SineParams{du, 0.0, 1.0, 0.0, "V"}));
+    StageChainParams p;
+    p.sensor.sigma = 0;
+    p.amplifier.offset = 50.0;
+    p.amplifier.v0 = 50.0;
+    p.h0 = 0.3 * BoucWenPzt::h_bound(p.pzt);
+    const auto ports = add_stage_chain(dg, p);
+    dg.connect("cmd", "y", ports.input_block, "u");
+    dg.finalize();
+    LoopRecorder rec(dg.signal(ports.amplifier, "v"), dg.signal(ports.position_block, "y"));
+    SolverOptions opt;
+    opt.rtol = 1e-10;
+    opt.atol_scale = 1e-9;
+    simulate(dg, dg.make_context(), 0.05, 1e-3, opt, &rec);
+    const double expected =
+        p.pzt.d * p.amplifier.gain * du - (bouc_wen_h_after(p.pzt, p.h0, 50.0, 50.0 + p.amplifier.gain * du) - p.h0);
+    if (du == 0.0) {
+      for (std::size_t i = 0; i < rec.t.size(); ++i) {
+        EXPECT_EQ(rec.ys[i], 0.0) << "t = " << rec.t[i];
+        EXPECT_EQ(rec.vs[i], 50.0);
+      }
+    } else {
+      // 50 ms: the amplifier (32 us) and the flexure (2.5 kHz, zeta 0.02) have settled.
+      EXPECT_NEAR(rec.ys.back(), expected, 1e-6 * std::abs(expected)) << "du = " << du;
+    }
+  }
+}
+
 TEST(StageChain, CreepIsInsertedBetweenThePztAndTheFlexure) {
   Diagram dg;
   dg.add(std::make_shared<Sine>("cmd", SineParams{1.0, 0.0, 1.0, 0.0, "V"}));
