@@ -60,6 +60,7 @@
 #include "controllers/state_observer.hpp"
 #include "core/enum_names.hpp"
 #include "core/simulator.hpp"
+#include "core/text.hpp"
 #include "models/amplifier.hpp"
 #include "models/bouc_wen.hpp"
 #include "models/flexure.hpp"
@@ -365,6 +366,42 @@ struct InnerLoopSpec {
 
 /// The physical stage chain with its inner loop (models/stage_chain.hpp,
 /// controllers/compensated_stage.hpp); the outer command enters through the DAC.
+/// The PZT's voltage history before t = 0 (key plant.preload), whose end state is
+/// the hysteretic state at rest (rest_h0). The stage is switched on at 0 V on the
+/// virgin curve (h = 0); the history runs from there and ends at plant.rest. The
+/// Bouc-Wen model is rate independent, so only the sequence of turning points
+/// matters, not the timing.
+///   none:  0 V → rest (the virgin curve)
+///   sine:  0 V → rest, then `cycles` cycles rest ± amplitude (up first), each
+///          cycle's amplitude falling linearly to amplitude/cycles with decay, and
+///          back to rest: a conditioning cycle
+///   path:  0 V → voltages[0] → voltages[1] → … → rest (e.g. a previous step:
+///          [80 V], the stage came down from 80 V)
+struct PreloadSpec {
+  std::string type = "none";     ///< none | sine | path
+  double amplitude = 0.0;        ///< V, > 0 (sine)
+  int cycles = 1;                ///< >= 1 (sine)
+  bool decay = false;            ///< sine: amplitudes falling linearly
+  std::vector<double> voltages;  ///< V (path), each in [v_min, v_max]
+};
+
+/// The turning points of the history, from 0 V to rest (V).
+inline std::vector<double> preload_path(const PreloadSpec& p, double rest) {
+  std::vector<double> v = {0.0};
+  if (p.type == "sine") {
+    v.push_back(rest);
+    for (int k = 0; k < p.cycles; ++k) {
+      const double a = p.decay ? p.amplitude * (p.cycles - k) / p.cycles : p.amplitude;
+      v.push_back(rest + a);
+      v.push_back(rest - a);
+    }
+  } else if (p.type == "path") {
+    v.insert(v.end(), p.voltages.begin(), p.voltages.end());
+  }
+  v.push_back(rest);
+  return v;
+}
+
 struct StageChainSpec {
   /// V, in [v_min, v_max]: the PZT voltage at rest, set by the amplifier's DC offset.
   /// Position commands, steps and the position are relative to the rest position.
@@ -372,6 +409,7 @@ struct StageChainSpec {
   /// m, |h0| <= the Bouc-Wen bound: the hysteretic state at rest and t = 0; default
   /// that of the virgin curve from 0 V to rest (rest_h0()).
   std::optional<double> h0;
+  PreloadSpec preload;  ///< the history that leaves h0 (exclusive with pzt.h0)
   AmplifierParams amplifier;
   BoucWenParams pzt;
   CreepSpec creep;
@@ -834,7 +872,8 @@ void visit(V& v, StageChainSpec& c) {
                  "Bouc-Wen loop shape gamma (1/V for n = 1)");
         v.number("n", z.n, Unit::Dimensionless, Constraint::at_least(1), "Bouc-Wen smoothness exponent");
         v.optional_number("h0", c.h0, Unit::Length, Constraint::any(),
-                          "hysteretic state h at rest and t = 0; default that of the virgin curve from 0 V to rest");
+                          "hysteretic state h at rest and t = 0; default the end of plant.preload (the virgin curve "
+                          "from 0 V to rest)");
         v.check_pair(
             z.beta + z.gamma > 0, "beta",
             [&] {
@@ -976,6 +1015,48 @@ void visit(V& v, StageChainSpec& c) {
            "(the Bouc-Wen small-signal slope) must be > 0; give inner_loop.k_p_hat, or use "
            "inner_loop.feedforward: inverse_bouc_wen";
   });
+  v.section(
+      "preload",
+      [&] {
+        auto& p = c.preload;
+        v.choice("type", p.type, {"none", "sine", "path"},
+                 "the PZT's voltage history before t = 0, from 0 V (virgin) to rest: none (straight to rest), sine "
+                 "(conditioning cycles about rest) or path (turning points)");
+        if (p.type == "sine") {
+          v.number("amplitude", p.amplitude, Unit::Voltage, Constraint::positive(),
+                   "amplitude of the cycles about rest", Need::required);
+          v.integer("cycles", p.cycles, Constraint::closed(1, 1000), "number of cycles");
+          v.boolean("decay", p.decay, "amplitudes falling linearly to amplitude/cycles (a demagnetising cycle)");
+          v.check(c.rest + p.amplitude <= c.amplifier.v_max && c.rest - p.amplitude >= c.amplifier.v_min, "amplitude",
+                  [&] {
+                    return "= " + format_number(p.amplitude) +
+                           " V violates amplifier.v_min <= rest +- amplitude <= amplifier.v_max (rest = " +
+                           format_number(c.rest) + " V, " + format_number(c.amplifier.v_min) + " V ... " +
+                           format_number(c.amplifier.v_max) + " V)";
+                  });
+        } else {
+          for (const char* k : {"amplitude", "cycles", "decay"}) v.excluded(k, "it applies only with type: sine");
+        }
+        if (p.type == "path") {
+          v.numbers("voltages", p.voltages, Unit::Voltage, Constraint::any(),
+                    "the turning points after 0 V and before rest");
+          for (std::size_t i = 0; i < p.voltages.size(); ++i)
+            v.check(p.voltages[i] >= c.amplifier.v_min && p.voltages[i] <= c.amplifier.v_max,
+                    "voltages[" + std::to_string(i) + "]", [&, i] {
+                      return "= " + format_number(p.voltages[i]) +
+                             " V violates amplifier.v_min <= voltage <= amplifier.v_max (" +
+                             format_number(c.amplifier.v_min) + " V ... " + format_number(c.amplifier.v_max) + " V)";
+                    });
+          v.check(!p.voltages.empty(), "voltages", [] { return "is empty: a path needs turning points"; });
+        } else {
+          v.excluded("voltages", "it applies only with type: path");
+        }
+      },
+      "the history before t = 0 that sets the hysteretic state at rest");
+  v.check(!(c.h0 && c.preload.type != "none"), "pzt.h0", [&] {
+    return "= " + format_number(*c.h0) + " m and preload.type = " + c.preload.type +
+           " both set the hysteretic state at rest: give one";
+  });
   if (c.h0) {
     const bool shape_ok = c.pzt.d > 0 && c.pzt.alpha > 0 && c.pzt.beta + c.pzt.gamma > 0 && c.pzt.n >= 1;
     const double hb = shape_ok ? BoucWenPzt::h_bound(c.pzt) : 0.0;
@@ -987,7 +1068,47 @@ void visit(V& v, StageChainSpec& c) {
 }
 
 /// The hysteretic state at rest: pzt.h0, or that of the virgin curve from 0 V to rest.
-inline double rest_h0(const StageChainSpec& c) { return c.h0.value_or(bouc_wen_h_after(c.pzt, 0.0, 0.0, c.rest)); }
+inline double rest_h0(const StageChainSpec& c) {
+  if (c.h0) return *c.h0;
+  const std::vector<double> path = preload_path(c.preload, c.rest);
+  double h = 0.0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) h = bouc_wen_h_after(c.pzt, h, path[i], path[i + 1]);
+  return h;
+}
+
+/// The steady positions the stage chain can hold, relative to rest (m), and what
+/// bounds each end: the stroke at the amplifier's range limits from rest (through
+/// the hysteresis, times the flexure's DC gain), the command bound ±u_bar, the DAC's
+/// and the ADC's ranges.
+struct StageTravel {
+  double lo = 0, hi = 0;           ///< m
+  std::string lo_limit, hi_limit;  ///< e.g. "amplifier.v_min = -20 V"
+};
+inline StageTravel stage_travel(const StageChainSpec& c, double u_bar) {
+  double g = 0;
+  for (const auto& m : c.flexure.modes) g += m.gain;
+  const double h0 = rest_h0(c);
+  const auto stroke = [&](double v) {
+    return g * (c.pzt.d * (v - c.rest) - (bouc_wen_h_after(c.pzt, h0, c.rest, v) - h0));
+  };
+  StageTravel t;
+  t.hi = stroke(c.amplifier.v_max);
+  t.hi_limit = "amplifier.v_max = " + format_number(c.amplifier.v_max) + " V (the stroke there from rest)";
+  t.lo = stroke(c.amplifier.v_min);
+  t.lo_limit = "amplifier.v_min = " + format_number(c.amplifier.v_min) + " V (the stroke there from rest)";
+  const auto tighter = [&](double hi, double lo, const std::string& what_hi, const std::string& what_lo) {
+    if (hi < t.hi) t.hi = hi, t.hi_limit = what_hi;
+    if (lo > t.lo) t.lo = lo, t.lo_limit = what_lo;
+  };
+  tighter(u_bar, -u_bar, "u_bar = " + format_number(u_bar) + " m (the command bound)",
+          "u_bar = " + format_number(u_bar) + " m (the command bound)");
+  tighter(c.dac.max, c.dac.min, "dac.max = " + format_number(c.dac.max) + " m (the DAC's range)",
+          "dac.min = " + format_number(c.dac.min) + " m (the DAC's range)");
+  tighter(c.sensor.range_max, c.sensor.range_min,
+          "sensor.adc_max = " + format_number(c.sensor.range_max) + " m (the ADC's range)",
+          "sensor.adc_min = " + format_number(c.sensor.range_min) + " m (the ADC's range)");
+  return t;
+}
 
 /// Keys of plant.type plant1: (1).
 template <class V>
@@ -1605,6 +1726,8 @@ void visit(V& v, Scenario& s) {
       }
     names.push_back(n);
   }
+  std::optional<StageTravel> travel;
+  if (s.plant.type == "stage_chain" && !s.cases.empty()) travel = stage_travel(s.plant.chain, s.plant.u_bar);
   for (std::size_t i = 0; i < s.cases.size(); ++i) {
     const CaseSpec& k = s.cases[i];
     const std::string at = "cases[" + std::to_string(i) + "]";
@@ -1624,6 +1747,16 @@ void visit(V& v, Scenario& s) {
       }
     }
     v.check(!k.name.empty(), at + ".name", [] { return "is missing: a case without a step needs a name"; });
+    if (travel && k.step != 0) {
+      const StageTravel& t = *travel;
+      v.check(k.step <= t.hi && k.step >= t.lo, at + ".step", [&] {
+        return "= " + format_number(k.step) +
+               " m is beyond the stage's reach: from rest (plant.rest = " + format_number(s.plant.chain.rest) +
+               " V) it holds " + format_value(t.lo * 1e6, 4) + " um ... " + format_value(t.hi * 1e6, 4) +
+               " um, and the " + (k.step > t.hi ? "upper" : "lower") + " end is set by plant." +
+               (k.step > t.hi ? t.hi_limit : t.lo_limit);
+      });
+    }
   }
   {
     KeyVisitorFor<V> k(v);

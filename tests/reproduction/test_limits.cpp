@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/error.hpp"
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
 
@@ -21,11 +22,25 @@ const std::string kChain =
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
+std::string with_case(std::string text, const std::string& step) {
+  text.replace(text.find("[-5 um]"), 7, "[" + step + "]");
+  return text;
+}
+
 TEST(Limits, AStepBeyondTheLowerTravelEndsOnTheAmplifierLimitAndIsTimed) {
-  // Today's chain rests at 0 V: -5 um needs less than v_min = -20 V. The run stays
-  // "ok" (it is physics, not a failure) but names the limit, and the time on it is
-  // counted: checked against the recorded amplifier voltage itself.
-  const auto s = scenario::load_scenario_text(kChain, "t.yaml");
+  // Today's chain rests at 0 V: -5 um needs less than v_min = -20 V. The loader
+  // refuses that step (tests/scenarios/test_operating_point.cpp); a scenario built in
+  // code can still ask for it, and then the run stays "ok" (it is physics, not a
+  // failure) but names the limit, and the time on it is counted: checked against the
+  // recorded amplifier voltage itself.
+  try {
+    scenario::load_scenario_text(kChain, "t.yaml");
+    ADD_FAILURE() << "the loader took a step beyond the stage's reach";
+  } catch (const ScenarioError& e) {
+    EXPECT_TRUE(has(e.what(), "is beyond the stage's reach")) << e.what();
+  }
+  auto s = scenario::load_scenario_text(with_case(kChain, "-1 um"), "t.yaml");
+  s.cases[0].step = -5e-6;
   const auto rec = scenario::run_one(s, s.controllers[0], s.cases[0]);
   ASSERT_EQ(rec.status, "ok") << rec.message;
   EXPECT_FALSE(rec.metrics.settled);

@@ -35,9 +35,63 @@ TEST(OperatingPoint, StepsOfBothSignsSettleAboutAMidTravelRest) {
   std::cout << "  settling: -5 um " << down * 1e3 << " ms, +5 um " << up * 1e3 << " ms\n";
   EXPECT_LT(std::abs(down - up), 0.1 * std::max(down, up)) << down << " s against " << up << " s";
 
-  Scenario at_zero = load_scenario(example_file("hifi_table1.yaml"), {"cases=[-5 um]"});
-  at_zero.controllers.resize(1);
-  EXPECT_FALSE(run_all(at_zero).at(0).metrics.settled) << "the virgin stage at 0 V cannot reach -5 um";
+  // At rest 0 V the virgin stage holds only about -4 um: the step is a scenario error.
+  EXPECT_EQ(file_error_of(example_file("hifi_table1.yaml"), {"cases=[-5 um]"}),
+            "--set cases=[-5 um]: error: cases[0].step = -5e-06 m is beyond the stage's reach: from rest (plant.rest "
+            "= 0 V) it holds -4.052 um ... 12.5 um, and the lower end is set by plant.amplifier.v_min = -20 V (the "
+            "stroke there from rest)");
+}
+
+// The travel at the amplifier's range limits, from the exact Bouc-Wen solution for
+// n = 1 (h >= 0 rising: dh/dV = alpha d - (beta + gamma) h; h <= 0 falling from 0:
+// the mirror image), at rest 0 V on the virgin curve: x(V) = d V - h(V).
+TEST(OperatingPoint, TheTravelAtTheRangeLimitsMatchesTheExactSolution) {
+  const Scenario s = load_scenario_text(
+      "name: t\nplant: {type: stage_chain, u_bar: 40 um, dac: {min: -40 um, max: 40 um}, "
+      "sensor: {adc_min: -40 um, adc_max: 40 um}}\n"
+      "controllers:\n  - {name: pid, type: pid, kp: 0.5, ki: 400 1/s, timing: sampled}\ncases: [1 um]\n",
+      "t.yaml");
+  const StageTravel t = stage_travel(s.plant.chain, s.plant.u_bar);
+  const double d = 0.28e-6, k = 0.015, h_inf = 0.32 * d / k;
+  EXPECT_NEAR(t.hi, d * 120 - h_inf * -std::expm1(-k * 120), 1e-12);
+  EXPECT_NEAR(t.lo, -(d * 20 - h_inf * -std::expm1(-k * 20)), 1e-12);
+  EXPECT_EQ(t.hi_limit, "amplifier.v_max = 120 V (the stroke there from rest)");
+}
+
+// A preload's turning points, and the h they leave: each piece of the history by
+// the path function (checked against the exact solution in test_bouc_wen.cpp).
+TEST(OperatingPoint, APreloadSetsTheStateAtRest) {
+  PreloadSpec sine;
+  sine.type = "sine";
+  sine.amplitude = 60;
+  sine.cycles = 3;
+  sine.decay = true;
+  EXPECT_EQ(preload_path(sine, 50), (std::vector<double>{0, 50, 110, -10, 90, 10, 70, 30, 50}));
+  PreloadSpec path;
+  path.type = "path";
+  path.voltages = {80};
+  EXPECT_EQ(preload_path(path, 50), (std::vector<double>{0, 80, 50}));
+  EXPECT_EQ(preload_path(PreloadSpec{}, 50), (std::vector<double>{0, 50}));
+
+  const Scenario s = load_scenario_text(
+      "name: t\nplant: {type: stage_chain, rest: 50 V, preload: {type: path, voltages: [80 V]}}\n"
+      "controllers:\n  - {name: pid, type: pid, kp: 0.5, ki: 400 1/s, timing: sampled}\ncases: [1 um]\n",
+      "t.yaml");
+  const BoucWenParams p;
+  EXPECT_EQ(rest_h0(s.plant.chain), bouc_wen_h_after(p, bouc_wen_h_after(p, 0, 0, 80), 80, 50));
+  // A conditioning sine centres the state: steps of both signs then settle within
+  // 10 % of each other on hifi_table1 (the acceptance, at rest 50 V).
+  Scenario h = load_scenario(example_file("hifi_table1.yaml"),
+                             {"plant.rest=50 V", "plant.preload={type: sine, amplitude: 60 V, cycles: 8, decay: true}",
+                              "cases=[-1 um, 1 um, -5 um, 5 um, -10 um, 10 um]"});
+  h.controllers.resize(1);
+  const auto runs = run_all(h);
+  ASSERT_EQ(runs.size(), 6u);
+  for (std::size_t i = 0; i < runs.size(); i += 2) {
+    ASSERT_TRUE(runs[i].metrics.settled && runs[i + 1].metrics.settled) << runs[i].case_name;
+    const double down = runs[i].metrics.settling_time_s, up = runs[i + 1].metrics.settling_time_s;
+    EXPECT_LT(std::abs(down - up), 0.1 * std::max(down, up)) << runs[i].case_name;
+  }
 }
 
 // With the inverse-Bouc-Wen feedforward the stage is linear about any rest: on the
@@ -83,6 +137,18 @@ TEST(OperatingPoint, TheKeysLoadAndTheirBadValuesAreErrors) {
             "t.yaml:6:9: error: plant.pzt.h0 = -7e-06 m violates |h0| <= (alpha d/(beta + gamma))^(1/n) = "
             "5.973333333333334e-06 m (the bound of the Bouc-Wen state)");
   EXPECT_EQ(error_of(with(kChain, "rest: 50 V", "rest: fifty")).substr(0, 28), "t.yaml:4:9: error: plant.res");
+  EXPECT_EQ(error_of(with(kChain, "    h0: 1 um\n", "    h0: 1 um\n  preload: {type: path, voltages: [80 V]}\n")),
+            "t.yaml:6:9: error: plant.pzt.h0 = 1e-06 m and preload.type = path both set the hysteretic state at "
+            "rest: give one");
+  const std::string pre = with(kChain, "  pzt:\n    h0: 1 um\n", "  preload:\n    type: sine\n    amplitude: 80 V\n");
+  EXPECT_EQ(error_of(pre),
+            "t.yaml:7:16: error: plant.preload.amplitude = 80 V violates amplifier.v_min <= rest +- "
+            "amplitude <= amplifier.v_max (rest = 50 V, -20 V ... 120 V)");
+  EXPECT_EQ(error_of(with(pre, "amplitude: 80 V", "amplitude: 10 V\n    voltages: [1 V]")),
+            "t.yaml:8:5: error: plant.preload.voltages is not allowed here: it applies only with type: path");
+  EXPECT_EQ(error_of(with(with(pre, "amplitude: 80 V", "voltages: [10 V, 130 V]"), "type: sine", "type: path")),
+            "t.yaml:7:22: error: plant.preload.voltages[1] = 130 V violates amplifier.v_min <= voltage <= "
+            "amplifier.v_max (-20 V ... 120 V)");
   // Without h0 the stage rests on its virgin curve: h after 0 -> 50 V.
   const Scenario virgin = load_scenario_text(with(kChain, "  pzt:\n    h0: 1 um\n", ""), "t.yaml");
   EXPECT_FALSE(virgin.plant.chain.h0.has_value());
