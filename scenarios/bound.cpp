@@ -100,7 +100,7 @@ class Writer {
   }
   void put_doubles(const std::vector<double>& v) {
     put(static_cast<std::uint64_t>(v.size()));
-    out.append(reinterpret_cast<const char*>(v.data()), sizeof(double) * v.size());
+    if (!v.empty()) out.append(reinterpret_cast<const char*>(v.data()), sizeof(double) * v.size());
   }
   std::string out;
 };
@@ -127,6 +127,7 @@ class Reader {
   }
   bool take(void* dst, std::size_t n) {
     if (n > in_.size() - at_) return false;
+    if (n == 0) return true;  // an empty vector's data() may be null: no memcpy
     std::memcpy(dst, in_.data() + at_, n);
     at_ += n;
     return true;
