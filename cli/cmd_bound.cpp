@@ -8,9 +8,9 @@
 #include <string>
 #include <thread>
 
+#include "cli/bound_json.hpp"
 #include "cli/commands.hpp"
 #include "cli/file_info.hpp"
-#include "cli/json_writer.hpp"
 #include "cli/output_path.hpp"
 #include "core/error.hpp"
 #include "output/hdf5_writer.hpp"
@@ -80,32 +80,7 @@ int cmd_bound(const Args& a) {
     Json j;
     j.begin_object();
     j.member("scenario", s.name);
-    j.member("basis", sb.basis);
-    j.member("certified", sb.certified);
-    j.member("u_bar", sb.u_bar);
-    j.member("band", sb.band);
-    j.member("duration", sb.duration);
-    j.key("bounds");
-    j.begin_array();
-    for (const auto& c : sb.cases) {
-      j.begin_object();
-      j.member("case", c.case_name);
-      j.member("step", c.step);
-      j.key("t_star");
-      if (c.result.reachable)
-        j.value(c.result.t_star);
-      else
-        j.null();
-      j.member("tolerance", c.result.tolerance);
-      j.member("grid", c.result.h);
-      j.member("change", c.result.change);
-      j.member("converged", c.result.converged);
-      j.member("reachable", c.result.reachable);
-      j.member("lp_solves", c.result.lp_solves);
-      j.member("cached", c.cached);
-      j.end_object();
-    }
-    j.end_array();
+    bound_members(j, sb);
     j.member("seconds", seconds);
     j.end_object();
     std::cout << j.str() << "\n";

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli/bound_json.hpp"
 #include "cli/commands.hpp"
 #include "cli/json_writer.hpp"
 #include "cli/python_script.hpp"
@@ -163,29 +164,7 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
     j.null();
   } else {
     j.begin_object();
-    j.member("basis", nb.bounds.basis);
-    j.member("certified", nb.bounds.certified);
-    j.member("u_bar", nb.bounds.u_bar);
-    j.member("band", nb.bounds.band);
-    j.member("duration", nb.bounds.duration);
-    j.key("bounds");
-    j.begin_array();
-    for (const auto& c : nb.bounds.cases) {
-      j.begin_object();
-      j.member("case", c.case_name);
-      j.member("step", c.step);
-      j.key("t_star");
-      if (c.result.reachable)
-        j.value(c.result.t_star);
-      else
-        j.null();
-      j.member("tolerance", c.result.tolerance);
-      j.member("grid", c.result.h);
-      j.member("converged", c.result.converged);
-      j.member("reachable", c.result.reachable);
-      j.end_object();
-    }
-    j.end_array();
+    bound_members(j, nb.bounds);
     j.end_object();
   }
   j.key("groups");
