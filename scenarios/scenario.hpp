@@ -839,9 +839,28 @@ void visit(V& v, StageChainSpec& c) {
       [&] {
         auto& a = c.amplifier;
         v.number("gain", a.gain, Unit::Dimensionless, Constraint::positive(), "voltage gain (V/V)");
-        v.number("bandwidth", a.f_bw, Unit::Frequency, Constraint::positive(),
-                 "first-order small-signal bandwidth (Hz)");
-        v.number("current_limit", a.i_max, Unit::Current, Constraint::positive(), "output current limit I_max");
+        v.optional_number("output_resistance", a.r_out, Unit::Resistance, Constraint::positive(),
+                          "output resistance R_out; sets the bandwidth 1/(2 pi R_out C_p) instead of bandwidth");
+        if (a.r_out)
+          v.excluded("bandwidth", "output_resistance is given and sets the bandwidth 1/(2 pi R_out C_p)");
+        else
+          v.number("bandwidth", a.f_bw, Unit::Frequency, Constraint::positive(),
+                   "first-order small-signal bandwidth (Hz)");
+        v.number("current_limit", a.i_max, Unit::Current, Constraint::positive(),
+                 "output current limit I_max (the average current when peak_current is given)");
+        v.optional_number("peak_current", a.i_peak, Unit::Current, Constraint::positive(),
+                          "peak output current I_pk > current_limit, for peak_duration from a full budget; default "
+                          "none (one limit, current_limit)");
+        if (a.i_peak) {
+          v.number("peak_duration", a.t_peak, Unit::Time, Constraint::positive(),
+                   "how long peak_current lasts from a full budget (I^2 t budget)");
+          v.check(*a.i_peak > a.i_max, "peak_current", [&] {
+            return "= " + format_number(*a.i_peak) +
+                   " A violates peak_current > current_limit = " + format_number(a.i_max) + " A";
+          });
+        } else {
+          v.excluded("peak_duration", "it applies only with peak_current");
+        }
         v.number("capacitance", a.c_p, Unit::Capacitance, Constraint::positive(),
                  "PZT capacitance C_p; slew limit I_max / C_p");
         v.number("v_min", a.v_min, Unit::Voltage, Constraint::any(), "lower output limit");

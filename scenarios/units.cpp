@@ -108,6 +108,10 @@ std::optional<Scale> unit_scale(std::string_view unit, Unit kind) {
       return std::nullopt;
     case Unit::Velocity:
       return prefixed(unit, "m/s");
+    case Unit::Resistance:
+      if (auto r = prefixed(unit, "Ohm")) return r;
+      if (auto r = prefixed(unit, "\u03a9")) return r;
+      return prefixed(unit, "\u2126");
   }
   return std::nullopt;
 }
@@ -158,6 +162,8 @@ std::string_view si_symbol(Unit unit) {
       return "1/V";
     case Unit::Velocity:
       return "m/s";
+    case Unit::Resistance:
+      return "Ohm";
   }
   return "?";
 }
@@ -190,6 +196,8 @@ std::string_view kind_name(Unit unit) {
       return "an inverse voltage";
     case Unit::Velocity:
       return "a velocity";
+    case Unit::Resistance:
+      return "a resistance";
   }
   return "a quantity";
 }
@@ -225,6 +233,8 @@ std::string accepted_units(Unit unit) {
       return "1/V (e.g. \"0.01 1/V\"), or a plain number in 1/V";
     case Unit::Velocity:
       return "m/s with " + prefixes + " on m (e.g. \"20 mm/s\"), or a plain number in m/s";
+    case Unit::Resistance:
+      return "Ohm, \u03a9 or \u2126 with " + prefixes + " (e.g. \"10 Ohm\", \"2.2 kOhm\"), or a plain number in Ohm";
   }
   return "";
 }
@@ -424,6 +434,11 @@ std::vector<std::string> unit_spellings(Unit unit) {
       break;
     case Unit::Velocity:
       with_prefixes("m/s");
+      break;
+    case Unit::Resistance:
+      with_prefixes("Ohm");
+      with_prefixes("\u03a9");
+      with_prefixes("\u2126");
       break;
   }
   return out;

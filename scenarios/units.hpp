@@ -22,6 +22,7 @@
 /// | LengthPerVoltage   | m/V    | `m/V` with a prefix on m (`"0.28 um/V"`)   |
 /// | InverseVoltage     | 1/V    | `1/V`                                      |
 /// | Velocity           | m/s    | `m/s` with a prefix on m (`"20 mm/s"`)     |
+/// | Resistance         | Ohm    | `Ohm`, `Ω` (U+03A9), `Ω` (U+2126) with a prefix |
 ///
 /// Prefixes: p (1e-12), n (1e-9), u, µ (U+00B5), μ (U+03BC) (1e-6), m (1e-3),
 /// k (1e3), M (1e6), G (1e9).
@@ -62,9 +63,11 @@ enum class Unit {
   LengthPerVoltage,    ///< m/V
   InverseVoltage,      ///< 1/V
   Velocity,            ///< m/s
+  Resistance,          ///< Ohm (Ω)
 };
 
-/// The SI symbol of a kind, as written in resolved files and listings ("m", "rad/s", "1").
+/// The SI symbol of a kind, as written in resolved files and listings ("m", "rad/s", "1";
+/// "Ohm" for a resistance, in ASCII).
 std::string_view si_symbol(Unit unit);
 /// A short noun for messages ("a length", "an angular frequency").
 std::string_view kind_name(Unit unit);

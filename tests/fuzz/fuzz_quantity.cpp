@@ -36,7 +36,8 @@ constexpr Unit kUnits[] = {Unit::Dimensionless,
                            Unit::Capacitance,
                            Unit::LengthPerVoltage,
                            Unit::InverseVoltage,
-                           Unit::Velocity};
+                           Unit::Velocity,
+                           Unit::Resistance};
 
 std::string_view trimmed(std::string_view s) {
   const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };

@@ -367,6 +367,100 @@ TEST(StageChainErrors, WrongUnitNamesTheAcceptedUnits) {
 }
 
 // ---------------------------------------------------------------------------------
+// amplifier: peak current and output resistance
+// ---------------------------------------------------------------------------------
+
+/// kChain with `lines` (each "    key: value\n") written after current_limit (line 7):
+/// the first of them is line 8.
+std::string with_after_current_limit(const std::string& lines) {
+  return with(kChain, "    current_limit: 0.3 A\n", "    current_limit: 0.3 A\n" + lines);
+}
+
+TEST(StageChainErrors, AmplifierPeakCurrentMustExceedTheCurrentLimit) {
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_current: 0.2 A\n")),
+            at(8, 19, "plant.amplifier.peak_current = 0.2 A violates peak_current > current_limit = 0.3 A"));
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_current: 300 mA\n")),
+            at(8, 19, "plant.amplifier.peak_current = 0.3 A violates peak_current > current_limit = 0.3 A"));
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_current: 0\n")),
+            at(8, 19, "plant.amplifier.peak_current = 0 violates peak_current > 0"));
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_current: 2 V\n")),
+            at(8, 19, "plant.amplifier.peak_current = \"2 V\": unit 'V' is not a current; accepted: A with " +
+                          kPrefixes + " (e.g. \"0.3 A\", \"300 mA\"), or a plain number in A"));
+  // Written on the command line: the same rule, at --set.
+  EXPECT_EQ(error_of(kChain, {"plant.amplifier.peak_current=0.1 A"}),
+            "--set plant.amplifier.peak_current=0.1 A: error: plant.amplifier.peak_current = 0.1 A violates "
+            "peak_current > current_limit = 0.3 A");
+}
+
+TEST(StageChainErrors, AmplifierPeakDurationMustBePositiveAndNeedsAPeakCurrent) {
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_current: 2 A\n    peak_duration: 0 ms\n")),
+            at(9, 20, "plant.amplifier.peak_duration = \"0 ms\" (= 0 s) violates peak_duration > 0"));
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_current: 2 A\n    peak_duration: -5e-3\n")),
+            at(9, 20, "plant.amplifier.peak_duration = -5e-3 violates peak_duration > 0"));
+  EXPECT_EQ(error_of(with_after_current_limit("    peak_duration: 5 ms\n")),
+            at(8, 5, "plant.amplifier.peak_duration is not allowed here: it applies only with peak_current"));
+}
+
+TEST(StageChainErrors, AmplifierOutputResistanceMustBePositiveAndExcludesTheBandwidth) {
+  // kChain writes bandwidth (line 6): output_resistance there instead.
+  const auto resistance = [](const std::string& value) {
+    return with(kChain, "    bandwidth: 4.97 kHz\n    current", "    output_resistance: " + value + "\n    current");
+  };
+  EXPECT_EQ(error_of(resistance("-10 Ohm")),
+            at(6, 24, "plant.amplifier.output_resistance = \"-10 Ohm\" (= -10 Ohm) violates output_resistance > 0"));
+  EXPECT_EQ(error_of(resistance("0")), at(6, 24, "plant.amplifier.output_resistance = 0 violates output_resistance > 0"));
+  EXPECT_EQ(error_of(resistance("10 V")),
+            at(6, 24,
+               "plant.amplifier.output_resistance = \"10 V\": unit 'V' is not a resistance; accepted: Ohm, \u03a9 or "
+               "\u2126 with " +
+                   kPrefixes + " (e.g. \"10 Ohm\", \"2.2 kOhm\"), or a plain number in Ohm"));
+  EXPECT_EQ(error_of(resistance("10 ohm")),
+            at(6, 24,
+               "plant.amplifier.output_resistance = \"10 ohm\": unit 'ohm' is not a resistance; accepted: Ohm, \u03a9 "
+               "or \u2126 with " +
+                   kPrefixes + " (e.g. \"10 Ohm\", \"2.2 kOhm\"), or a plain number in Ohm; did you mean 'Ohm'?"));
+  // Both: the bandwidth is the one not allowed.
+  EXPECT_EQ(error_of(with_after_current_limit("    output_resistance: 10 Ohm\n")),
+            at(6, 5,
+               "plant.amplifier.bandwidth is not allowed here: output_resistance is given and sets the bandwidth "
+               "1/(2 pi R_out C_p)"));
+}
+
+TEST(StageChainErrors, AmplifierPeakAndOutputResistanceLoadAndRoundTrip) {
+  const std::string text =
+      with(with_after_current_limit("    peak_current: 2 A\n    peak_duration: 5 ms\n"),
+           "    bandwidth: 4.97 kHz\n    current", "    output_resistance: \"10.5 \u03a9\"\n    current");
+  const Scenario s = load_scenario_text(text, "t.yaml");
+  const auto& a = s.plant.chain.amplifier;
+  ASSERT_TRUE(a.i_peak.has_value());
+  EXPECT_EQ(*a.i_peak, 2.0);
+  EXPECT_EQ(a.t_peak, 5e-3);
+  ASSERT_TRUE(a.r_out.has_value());
+  EXPECT_EQ(*a.r_out, 10.5);
+  const std::string yaml = resolved_yaml(s);
+  EXPECT_TRUE(contains(yaml,
+                       "  amplifier:\n    gain: 10\n    output_resistance: 10.5  # Ohm\n    current_limit: 0.3  # A\n"
+                       "    peak_current: 2  # A\n    peak_duration: 0.005  # s\n    capacitance: 3e-06  # F\n"))
+      << yaml;  // no bandwidth
+  const Scenario back = load_scenario_text(yaml, "resolved.yaml");
+  EXPECT_EQ(back.plant.chain.amplifier.i_peak, a.i_peak);
+  EXPECT_EQ(back.plant.chain.amplifier.t_peak, a.t_peak);
+  EXPECT_EQ(back.plant.chain.amplifier.r_out, a.r_out);
+  // Without them (kChain): none in the resolved file, the defaults kept.
+  const Scenario d = load_scenario_text(kChain, "t.yaml");
+  EXPECT_FALSE(d.plant.chain.amplifier.i_peak.has_value());
+  EXPECT_FALSE(d.plant.chain.amplifier.r_out.has_value());
+  EXPECT_EQ(d.plant.chain.amplifier.t_peak, 5e-3);
+  const std::string plain = resolved_yaml(d);
+  EXPECT_FALSE(contains(plain, "peak_")) << plain;
+  EXPECT_FALSE(contains(plain, "output_resistance")) << plain;
+  EXPECT_TRUE(contains(plain,
+                       "  amplifier:\n    gain: 10\n    bandwidth: 4970  # Hz\n    current_limit: 0.3  # A\n"
+                       "    capacitance: 3e-06  # F\n"))
+      << plain;
+}
+
+// ---------------------------------------------------------------------------------
 // inner_loop
 // ---------------------------------------------------------------------------------
 

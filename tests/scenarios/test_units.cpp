@@ -111,6 +111,39 @@ TEST(Units, EverySpellingOfAKindIsAccepted) {
   EXPECT_EQ(unit_spellings(Unit::AngularFrequency).size(), 21u);
 }
 
+// Resistance (amplifier.output_resistance): Ohm, the Greek capital omega and the ohm
+// sign, each with the prefixes; listed as "Ohm" (ASCII) in resolved files.
+TEST(Units, ResistanceInOhmWithPrefixesAndTheOmegaSymbols) {
+  EXPECT_EQ(parse_quantity("10", Unit::Resistance), 10.0);
+  EXPECT_EQ(parse_quantity("10 Ohm", Unit::Resistance), 10.0);
+  EXPECT_EQ(parse_quantity("2.2 kOhm", Unit::Resistance), 2.2e3);
+  EXPECT_EQ(parse_quantity("4.7MOhm", Unit::Resistance), 4.7e6);
+  EXPECT_EQ(parse_quantity("50 mOhm", Unit::Resistance), 50e-3);
+  EXPECT_EQ(parse_quantity("10 \u03a9", Unit::Resistance), 10.0);    // GREEK CAPITAL LETTER OMEGA
+  EXPECT_EQ(parse_quantity("10 \u2126", Unit::Resistance), 10.0);    // OHM SIGN
+  EXPECT_EQ(parse_quantity("1.5 k\u03a9", Unit::Resistance), 1.5e3);
+  EXPECT_EQ(parse_quantity("3 \u00b5\u2126", Unit::Resistance), 3e-6);
+  EXPECT_EQ(si_symbol(Unit::Resistance), "Ohm");
+  EXPECT_EQ(kind_name(Unit::Resistance), "a resistance");
+  const std::vector<std::string> spellings = unit_spellings(Unit::Resistance);
+  ASSERT_EQ(spellings.size(), 30u);  // three symbols, each bare and with the 9 prefixes
+  EXPECT_EQ(spellings.front(), "Ohm");
+  for (const auto& sp : spellings) EXPECT_NO_THROW(parse_quantity("2 " + sp, Unit::Resistance)) << sp;
+  EXPECT_EQ(unit_error("10 V", Unit::Resistance),
+            "unit 'V' is not a resistance; accepted: Ohm, \u03a9 or \u2126 with prefixes p n u \u00b5 \u03bc m k M G "
+            "(e.g. \"10 Ohm\", \"2.2 kOhm\"), or a plain number in Ohm");
+  const auto hint = [](const std::string& text) {
+    const std::string e = unit_error(text, Unit::Resistance);
+    const auto at = e.find("; did you mean ");
+    return at == std::string::npos ? std::string() : e.substr(at);
+  };
+  EXPECT_EQ(hint("10 ohm"), "; did you mean 'Ohm'?");
+  EXPECT_EQ(hint("2 kohm"), "; did you mean 'kOhm'?");
+  EXPECT_EQ(hint("2 Ohms"), "; did you mean 'Ohm'?");
+  EXPECT_EQ(hint("2 KOhm"), "; did you mean 'kOhm'?");
+  EXPECT_EQ(hint("2 A"), "");
+}
+
 TEST(Units, AUnitInTheWrongCaseSuggestsTheAcceptedSpelling) {
   const auto hint = [](const std::string& text, Unit unit) {
     const std::string e = unit_error(text, unit);
