@@ -68,10 +68,12 @@ CompensatedStagePorts add_compensated_stage(Diagram& dg, const CompensatedStageP
   }
   PrecompensatorParams pp = p.precompensator;
   pp.limit_dir_input = true;
+  pp.excess_input = true;
   dg.add(std::make_shared<Precompensator>(pre, pp));
   dg.connect(ports.chain.sensor, "y_analog", pre, "y");
-  dg.connect(ports.chain.amplifier, "limited", pre, "limited");
+  dg.connect(ports.chain.amplifier, "at_range", pre, "limited");
   dg.connect(ports.chain.amplifier, "limit_dir", pre, "limit_dir");
+  dg.connect(ports.chain.amplifier, "slew_excess", pre, "excess");
   dg.connect(pre, "u", drive_block, drive_port);
   return ports;
 }

@@ -14,8 +14,19 @@
 /// hold and no computation delay (a 20 kHz digital inner loop would: ZOH plus one
 /// sample is 75 µs, 27° at 1 kHz, which (1) has no room for), and the measurement
 /// noise, which the ADC adds when it samples, does not enter it.
-/// The clamp of the precompensator's integrator takes its direction from the
-/// amplifier's "limit_dir" output (so it is also right while slewing).
+/// The clamp of the precompensator's integrator holds while the amplifier is at a
+/// RANGE limit (its output "at_range"), with the direction from "limit_dir". It does
+/// not hold while the amplifier slews: an analog servo cannot see its amplifier's
+/// current limit, and a clamp there makes the loop slide along the slew threshold.
+/// Holding the integrator lowers u̇, so the drive e = G u − v falls back below the
+/// threshold s at once; released, the integrator raises the drive through s again.
+/// The two vector fields point at each other across e = s (a Filippov sliding mode),
+/// which the located events resolve as one switch every ~0.5 µs: 2954 slew events in
+/// one 10 ms run of scenarios/examples/slew_limited.yaml before this choice, against
+/// the handful of a slew that starts and ends. Without the clamp the vector field is
+/// continuous across e = s (v̇ = e/τ = S there), so a slew is entered and left once.
+/// The integrator winds only for the slew's duration, which is bounded by the range
+/// over the slew rate (140 V / S).
 ///
 /// With open_loop = true the precompensator is left out and the input port is the
 /// amplifier's input "u" (V): the open-loop chain, e.g. for hysteresis loops.

@@ -18,6 +18,7 @@ void validate(const PrecompensatorParams& p, const std::string& who) {
   require_finite(p.omega_p > 0.0, who, "omega_p", p.omega_p, "rad/s", "omega_p > 0 (finite)");
   require_finite(p.zeta_p > 0.0, who, "zeta_p", p.zeta_p, "", "zeta_p > 0 (finite)");
   require_finite(p.error_typical > 0.0, who, "error_typical", p.error_typical, "m", "error_typical > 0 (finite)");
+  require_finite(p.t_track > 0.0, who, "t_track", p.t_track, "s", "t_track > 0 (finite)");
 }
 
 std::pair<double, double> notch_poles_from_lags(double tau_1, double tau_f) {
@@ -94,6 +95,10 @@ Precompensator::Precompensator(std::string name, PrecompensatorParams p) : Block
   declare_input({"y", 1, "m"});
   declare_input({"limited", 1, ""});
   if (p_.limit_dir_input) declare_input({"limit_dir", 1, ""});
+  if (p_.excess_input) {
+    excess_port_ = p_.limit_dir_input ? 4 : 3;
+    declare_input({"excess", 1, "V"});
+  }
   declare_output({"u", 1, "V"});
   declare_guard({"windup", Direction::Rising});
 
@@ -107,6 +112,8 @@ Precompensator::Precompensator(std::string name, PrecompensatorParams p) : Block
   declare_parameter({"notch", p_.notch ? 1.0 : 0.0, "", "1: notch enabled"});
   declare_parameter({"limit_dir_input", p_.limit_dir_input ? 1.0 : 0.0, "",
                      "1: saturation direction from input limit_dir, 0: from the sign of u"});
+  if (p_.excess_input)
+    declare_parameter({"t_track", p_.t_track, "s", "tracking anti-windup time constant on input excess"});
 }
 
 double Precompensator::command(ConstVec x) const {
@@ -126,7 +133,8 @@ void Precompensator::outputs(double, ConstVec x, ConstVec, const Inputs&, MutVec
 void Precompensator::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec dx) const {
   const double e = u.scalar(0) - u.scalar(1);
   const double wp = p_.omega_p;
-  dx[0] = d[0] != 0.0 ? 0.0 : e;
+  const double track = excess_port_ >= 0 ? u.scalar(excess_port_) / (k_ * p_.t_track) : 0.0;
+  dx[0] = d[0] != 0.0 ? 0.0 : e - track;
   dx[1] = (x[0] - x[1]) / p_.tau_a;
   if (p_.notch) {
     dx[2] = wp * x[3];

@@ -54,8 +54,10 @@
 /// that K·state is of the size of the command produced by error_typical.
 ///
 /// ## Anti-windup: conditional integration, a mode switched at located events
-/// Input "limited" (1): 1 while the amplifier is at a range or slew limit (the
-/// amplifier's output "limited"), else 0. The saturation direction D is
+/// Input "limited" (1): 1 while the amplifier is at a limit the integrator must not
+/// wind into, else 0. The compensated stage feeds it the amplifier's "at_range" (the
+/// range limits only; controllers/compensated_stage.hpp says why not the slew limit);
+/// the amplifier's "limited" (range or slew) also fits. The saturation direction D is
 ///   - the input "limit_dir" ∈ {−1, 0, +1} when PrecompensatorParams::limit_dir_input
 ///     is true (the block then has a fourth input "limit_dir");
 ///   - otherwise the command itself, D = u (its sign): at a range limit the command is
@@ -73,9 +75,20 @@
 /// drives them): refresh_modes() re-selects "hold" from the values at that instant
 /// (and at t = 0). While holding İ = 0 exactly, so I stays bit-for-bit constant.
 ///
+/// ## Tracking anti-windup at a rate limit (optional: PrecompensatorParams::excess_input)
+/// Input "excess" (V): the part of u the actuator cannot follow, 0 when it follows
+/// (the amplifier's "slew_excess", which is 0 at the slew threshold). Then
+///   İ = e − x_s / (K T_t)        (outside the clamp; İ = 0 while it holds)
+/// the back-calculation (tracking) anti-windup of Åström and Hägglund (Advanced PID
+/// Control, 2006, §3.5) in the units of I: K İ is the command rate, and the excess x_s
+/// pulls it back with the time constant T_t (default τ_a: the loop I → lag → u → x_s
+/// → İ is then τ_a T_t s² + T_t s + 1 with damping 1/2). Because x_s is 0 where a slew
+/// starts and ends, the vector field is continuous there, unlike a clamp, which would
+/// make the loop slide along the slew threshold (controllers/compensated_stage.hpp).
+///
 /// ## Validation (SimulationError naming the block, the parameter, its value, the rule)
 /// k_i > 0, τ_a > 0, k̂_p > 0, ω_n > 0, ζ_z ≥ 0, ω_p > 0, ζ_p > 0, error_typical > 0,
-/// all finite.
+/// T_t > 0, all finite.
 
 #include <complex>
 #include <numbers>
@@ -97,6 +110,8 @@ struct PrecompensatorParams {
   double zeta_p = 1.2519902351032959;                ///< 1, > 0
   bool notch = true;                                 ///< false: N(s) = 1, no notch states
   bool limit_dir_input = false;                      ///< true: direction from input "limit_dir"
+  bool excess_input = false;                         ///< true: tracking anti-windup from input "excess"
+  double t_track = 0.4e-3;                           ///< T_t, s, > 0: its time constant (with excess_input)
   double error_typical = 1e-6;                       ///< m, > 0; sets the states' tolerances
 };
 
@@ -116,6 +131,7 @@ std::complex<double> precompensator_response(const PrecompensatorParams& p, doub
 
 /// Block kind "precompensator".
 ///   inputs:   "r" (m), "y" (m), "limited" (1) [, "limit_dir" (1) with limit_dir_input]
+///             [, "excess" (V) with excess_input]
 ///   output:   "u" (V), the amplifier input command
 ///   states:   "integral", "lag" [, "notch1", "notch2"] (m·s, zero initially)
 ///   discrete: "hold" (1 while the integrator is clamped), initially 0, re-selected at t = 0
@@ -144,6 +160,7 @@ class Precompensator : public Block {
 
   PrecompensatorParams p_;
   double k_;
+  int excess_port_ = -1;  ///< index of input "excess", or −1
 };
 
 }  // namespace pztsim

@@ -84,6 +84,8 @@ Amplifier::Amplifier(std::string name, AmplifierParams p) : Block(std::move(name
   declare_output({"vdot", 1, "V/s"});
   declare_output({"limited", 1, ""});
   declare_output({"limit_dir", 1, ""});
+  declare_output({"at_range", 1, ""});
+  declare_output({"slew_excess", 1, "V"});
   declare_guard({"slew_high", Direction::Rising});
   declare_guard({"slew_low", Direction::Rising});
   declare_guard({"range_high", Direction::Rising});
@@ -224,6 +226,16 @@ void Amplifier::outputs(double, ConstVec x, ConstVec d, const Inputs& u, MutVec 
   y[1] = rate(drive(u.scalar(0), x[0]), m, level_of(d));
   y[2] = m != Linear ? 1.0 : 0.0;
   y[3] = m > 0 ? 1.0 : (m < 0 ? -1.0 : 0.0);
+  y[4] = m == RangeHigh || m == RangeLow ? 1.0 : 0.0;
+  // The drive beyond the slew threshold, referred to the input: 0 at the threshold, so
+  // continuous where a slew starts or ends.
+  if (m == SlewHigh || m == SlewLow) {
+    const double s = slew_threshold(level_of(d));
+    const double e = drive(u.scalar(0), x[0]);
+    y[5] = (m == SlewHigh ? e - s : e + s) / p_.gain;
+  } else {
+    y[5] = 0.0;
+  }
 }
 
 void Amplifier::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const {

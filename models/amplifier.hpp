@@ -29,7 +29,8 @@
 ///   m = −2  range low    v̇ = 0, v = V_min (held exactly)
 /// Together: v̇ = clamp(e/τ, −S, S) inside the range, and v̇ = 0 at a range limit
 /// while the drive pushes outward. The output "vdot" is this v̇ of the state equation
-/// (not a numerical derivative); "limited" is 1 when m ≠ 0 and "limit_dir" = sgn(m).
+/// (not a numerical derivative); "limited" is 1 when m ≠ 0, "limit_dir" = sgn(m), and
+/// "at_range" is 1 when |m| = 2 (a range limit, not a slew).
 ///
 /// Guards (all declared Rising; all in volts; the sign depends on the mode so that
 /// "rising" always means leaving the current region or entering an adjacent one,
@@ -161,7 +162,14 @@ struct AmplifierParams {
 ///             "limited" (1) = 1 while a slew or range limit is active, else 0;
 ///             "limit_dir" (1) = sgn(m): +1 at the upper slew or range limit, −1 at
 ///             the lower one, 0 in the linear mode (the direction an inner-loop
-///             integrator must not wind further into; see controllers/precompensator.hpp)
+///             integrator must not wind further into; see controllers/precompensator.hpp);
+///             "at_range" (1) = 1 at V_min or V_max (|m| = 2), 0 while linear or
+///             slewing: what the inner loop's integrator clamp reads
+///             (controllers/compensated_stage.hpp says why not "limited");
+///             "slew_excess" (V) = (e − s_ℓ)/G while slewing up, (e + s_ℓ)/G while
+///             slewing down, else 0: the input beyond what the slew limit lets the
+///             output follow (0 at the threshold, so continuous where a slew starts
+///             and ends), for a tracking anti-windup (controllers/precompensator.hpp)
 ///   state:    "v" (V, typical 10 V), initially v0; with i_peak also "budget" (s,
 ///             typical t_peak), initially t_peak (full)
 ///   discrete: "mode" (−2 … +2 as above), initially 0 and re-selected at t = 0; with

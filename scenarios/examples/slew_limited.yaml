@@ -8,23 +8,27 @@
 # The time on the limit is saturated_amp_slew_s in each run's metrics (HDF5) and
 # saturated_amp_slew_ms in the CSV beside it. Measured with
 #   pztsim run scenarios/examples/slew_limited.yaml -o /tmp/slew.h5 -q:
-#   nsc    10 um: on the slew limit for 1.081 ms, settles in 5.131 ms
+#   nsc    10 um: on the slew limit for 2.617 ms, settles in 6.482 ms (0.3 % overshoot)
 #          (--set plant.amplifier.capacitance=3uF: never on the limit, 4.001 ms)
-#   pid_aw 10 um: 0.392 ms on the limit, settles in 9.985 ms
+#   pid_aw 10 um: 2.081 ms on the limit, settles in 9.922 ms
 #   1 um (both): never on the limit.
-# The amplifier enters and leaves its slew limit at located events; in these 10 um
-# runs the inner loop holds the drive at the slew threshold, so the slew mode is
-# entered and left about 3000 times (each a located event, at intervals of a few
-# tenths of a microsecond: below the chattering test's 100 events per 1 us).
+# The amplifier enters and leaves its slew limit at located events (54 located
+# events in all in the nsc 10 um run). The inner loop's integrator has a tracking
+# anti-windup on the amplifier's slew excess (docs/models.md, precompensator).
 #
 # An E-617-class amplifier gives a peak current for about 5 ms before it falls to
 # its average current (current_limit): add it with, for example (the peak current
 # is assumed, not a datasheet value),
 #   --set "plant.amplifier.peak_current=0.6 A"
-# (the peak slew 0.6 A / 20 uF = 30 V/ms lasts the whole move: nsc 0.033 ms on the
-# limit, 4.034 ms), or with a peak that runs out during the move,
+# (the peak slew 0.6 A / 20 uF = 30 V/ms lasts the whole move: nsc 0.577 ms on the
+# limit, 4.139 ms), or with a peak that runs out during the move,
 #   --set "plant.amplifier.peak_current=0.6 A" --set "plant.amplifier.peak_duration=0.5 ms"
-# (nsc: 0.776 ms on the limit, 8.704 ms).
+# (nsc: 1.781 ms on the limit, 9.693 ms). That one is slower than with no peak at
+# all: after the move, the NSC's last level rings at about 2.5 kHz on this stage
+# (visible in all three variants, decaying over several ms), and the peak that runs
+# out mid-move leaves it a larger error to ring with at the end of the slew (about
+# 110 nm peak against 60 nm), so the last entry into the +-30 nm band comes later.
+
 name: slew_limited
 description: >-
   The stage chain with a 20 uF PZT: the amplifier's slew (current) limit binds

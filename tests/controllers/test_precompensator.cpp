@@ -424,6 +424,46 @@ TEST(Precompensator, NoWindupBehindSaturatingAmplifier) {
   EXPECT_LT(KI, 30.0);  // unclamped it would be ~ K·(r − y)·t ≈ 2e4 V
 }
 
+// Tracking anti-windup: with a constant error e and an excess x_s = 0 before t0 and
+// X from t0 on, İ = e − X/(K T_t), so I(t) is the piecewise-linear
+//   I = e t (t < t0),   I = e t0 + (e − X/(K T_t)) (t − t0)   (t ≥ t0),
+// written out here from the law, with K = k_i / k̂_p from the parameters.
+TEST(Precompensator, TrackingAntiWindupFollowsTheBackCalculationLaw) {
+  PrecompensatorParams p;
+  p.excess_input = true;
+  p.t_track = 0.25e-3;
+  const double e = 1e-6, t0 = 1e-3, X = 0.5;
+  const double K = p.k_i / p.k_p_hat, slope = e - X / (K * p.t_track);
+  for (const SolverMethod method : {SolverMethod::cvode, SolverMethod::odeint}) {
+    Diagram dg;
+    dg.add(std::make_shared<Constant>("r", e));
+    dg.add(std::make_shared<Constant>("y", 0.0));
+    dg.add(std::make_shared<Constant>("lim", 0.0));
+    dg.add(std::make_shared<Reference>("xs", std::vector<ReferenceStep>{{t0, X}}, "V"));
+    dg.add(std::make_shared<Precompensator>("pre", p));
+    dg.connect("r", "y", "pre", "r");
+    dg.connect("y", "y", "pre", "y");
+    dg.connect("lim", "y", "pre", "limited");
+    dg.connect("xs", "r", "pre", "excess");
+    dg.finalize();
+    EXPECT_EQ(dg.block(dg.block_index("pre")).input_index("excess"), 3);
+    Trace tr;
+    simulate(dg, dg.make_context(), 3e-3, 1e-4, tight(method), &tr);
+    int n_after = 0;
+    for (std::size_t j = 0; j < tr.t.size(); ++j) {
+      const double t = tr.t[j], I = tr.x[j][0];
+      const double want = t < t0 ? e * t : e * t0 + slope * (t - t0);
+      EXPECT_NEAR(I, want, 1e-9 * e * 3e-3) << method << " t = " << t;
+      if (t > t0) ++n_after;
+    }
+    EXPECT_GE(n_after, 15);
+    EXPECT_LT(slope, 0.0);  // the excess pulls the integrator back
+  }
+  PrecompensatorParams bad;
+  bad.t_track = 0.0;
+  EXPECT_THROW(Precompensator("k", bad), SimulationError);
+}
+
 TEST(Precompensator, ValidationNamesParameterValueAndRule) {
   struct Case {
     const char* name;

@@ -259,6 +259,11 @@ TEST_P(AmplifierSolvers, LargeStepSlewsThenRelaxes) {
       EXPECT_NEAR(y[r->vdot.offset], vdot, 1e-7 * S) << "sign " << sign << ", t = " << t;
       EXPECT_EQ(y[r->limited.offset], slewing ? 1.0 : 0.0) << "t = " << t;
       EXPECT_EQ(r->tr.d[i][r->mode], slewing ? sign * 1.0 : 0.0) << "t = " << t;
+      // The excess beyond the threshold, at the input: (c − v ∓ s)/G while slewing
+      // (falling linearly to 0 at t1), 0 after; never at a range limit.
+      const double excess = slewing ? (c - v - sign * s) / p.gain : 0.0;
+      EXPECT_NEAR(y[r->dg.signal("amp", "slew_excess").offset], excess, 1e-8 * std::abs(c) / p.gain) << "t = " << t;
+      EXPECT_EQ(y[r->dg.signal("amp", "at_range").offset], 0.0) << "t = " << t;
     }
   }
 }
@@ -298,6 +303,8 @@ TEST_P(AmplifierSolvers, RangeLimitHeldExactlyAndLeftWhenDriveTurnsInward) {
       EXPECT_EQ(r->tr.x[i][r->xv], p.v_max) << "t = " << t;
       EXPECT_EQ(y[r->vdot.offset], 0.0);
       EXPECT_EQ(y[r->limited.offset], 1.0);
+      EXPECT_EQ(y[r->dg.signal("amp", "at_range").offset], 1.0);
+      EXPECT_EQ(y[r->dg.signal("amp", "slew_excess").offset], 0.0);
       EXPECT_EQ(r->tr.d[i][r->mode], 2.0);
       ++held;
     } else {

@@ -102,3 +102,33 @@ TEST(Plausibility, ACommandBoundBeyondAnyTravelIsFlagged) {
 }
 
 }  // namespace
+
+TEST(Limits, TheSlewLimitOfTheLargeStackBindsAtLocatedEventsWithoutSliding) {
+  // scenarios/examples/slew_limited.yaml: a 20 uF stack, S = 0.3 A / 20 uF = 15 V/ms.
+  // The NSC's 10 um step spends a measurable time on the slew limit, and the time
+  // counted as slewing is the time the recorded v_amp rises at S (checked on the
+  // trace itself, independently of the mode flags). The slew is entered and left at
+  // a few located events: a clamp of the inner loop's integrator at the slew limit
+  // made the loop slide along the threshold, about 3000 located events in this run
+  // (controllers/compensated_stage.hpp).
+  const auto s = scenario::load_scenario(std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples/slew_limited.yaml");
+  const auto& nsc = s.controllers[0];
+  ASSERT_EQ(nsc.name, "nsc");
+  const auto& big = s.cases[1];
+  ASSERT_DOUBLE_EQ(big.step, 10e-6);
+  const auto rec = scenario::run_one(s, nsc, big);
+  ASSERT_EQ(rec.status, "ok") << rec.message;
+  EXPECT_TRUE(rec.metrics.settled);
+  EXPECT_LT(rec.metrics.overshoot, 0.01);
+  const double S = 0.3 / 20e-6;
+  const auto& tr = rec.trace;
+  double at_slew = 0;
+  for (std::size_t i = 0; i + 1 < tr.size(); ++i) {
+    const double dt = tr.t[i + 1] - tr.t[i];
+    if (dt > 0 && std::abs((tr.v_amp[i + 1] - tr.v_amp[i]) / dt - S) < 1e-6 * S) at_slew += dt;
+  }
+  EXPECT_GT(at_slew, 1e-3);
+  EXPECT_GT(rec.metrics.saturated_amp_slew_s, 1e-3);
+  EXPECT_NEAR(rec.metrics.saturated_amp_slew_s, at_slew, 3 * 25e-6);  // a grid step (25 us) at each end, and one inside
+  EXPECT_LT(rec.stats.guard_events, 200);
+}
