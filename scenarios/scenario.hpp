@@ -371,6 +371,10 @@ struct InnerLoopSpec {
 /// virgin curve (h = 0); the history runs from there and ends at plant.rest. The
 /// Bouc-Wen model is rate independent, so only the sequence of turning points
 /// matters, not the timing.
+///   demagnetised (the default): h0 = 0 at rest, the limit of ever more decaying
+///          cycles about rest (with the default stage, 8 decaying full-swing cycles
+///          about 50 V leave h0 = 0.20 µm, 50 leave 0.031 µm, 200 leave 0.0078 µm:
+///          about 1.6 µm/N). At rest 0 V it is the virgin state itself.
 ///   none:  0 V → rest (the virgin curve)
 ///   sine:  0 V → rest, then `cycles` cycles rest ± amplitude (up first), each
 ///          cycle's amplitude falling linearly to amplitude/cycles with decay, and
@@ -378,7 +382,7 @@ struct InnerLoopSpec {
 ///   path:  0 V → voltages[0] → voltages[1] → … → rest (e.g. a previous step:
 ///          [80 V], the stage came down from 80 V)
 struct PreloadSpec {
-  std::string type = "none";     ///< none | sine | path
+  std::string type = "demagnetised";  ///< demagnetised | none | sine | path
   double amplitude = 0.0;        ///< V, > 0 (sine)
   int cycles = 1;                ///< >= 1 (sine)
   bool decay = false;            ///< sine: amplitudes falling linearly
@@ -405,9 +409,12 @@ inline std::vector<double> preload_path(const PreloadSpec& p, double rest) {
 struct StageChainSpec {
   /// V, in [v_min, v_max]: the PZT voltage at rest, set by the amplifier's DC offset.
   /// Position commands, steps and the position are relative to the rest position.
-  double rest = 0.0;
+  /// Default 50 V, the middle of the default amplifier range −20 … 120 V, so that the
+  /// travel is centred (rest: 0 V with the default preload is the chain before the
+  /// operating point existed, bit for bit).
+  double rest = 50.0;
   /// m, |h0| <= the Bouc-Wen bound: the hysteretic state at rest and t = 0; default
-  /// that of the virgin curve from 0 V to rest (rest_h0()).
+  /// that which the preload leaves (rest_h0(); 0 for the default, demagnetised).
   std::optional<double> h0;
   PreloadSpec preload;  ///< the history that leaves h0 (exclusive with pzt.h0)
   AmplifierParams amplifier;
@@ -1038,9 +1045,10 @@ void visit(V& v, StageChainSpec& c) {
       "preload",
       [&] {
         auto& p = c.preload;
-        v.choice("type", p.type, {"none", "sine", "path"},
-                 "the PZT's voltage history before t = 0, from 0 V (virgin) to rest: none (straight to rest), sine "
-                 "(conditioning cycles about rest) or path (turning points)");
+        v.choice("type", p.type, {"demagnetised", "none", "sine", "path"},
+                 "the PZT's voltage history before t = 0, from 0 V (virgin) to rest: demagnetised (h0 = 0, the limit "
+                 "of decaying cycles about rest), none (straight to rest), sine (conditioning cycles about rest) or "
+                 "path (turning points)");
         if (p.type == "sine") {
           v.number("amplitude", p.amplitude, Unit::Voltage, Constraint::positive(),
                    "amplitude of the cycles about rest", Need::required);
@@ -1072,7 +1080,7 @@ void visit(V& v, StageChainSpec& c) {
         }
       },
       "the history before t = 0 that sets the hysteretic state at rest");
-  v.check(!(c.h0 && c.preload.type != "none"), "pzt.h0", [&] {
+  v.check(!(c.h0 && (c.preload.type == "sine" || c.preload.type == "path")), "pzt.h0", [&] {
     return "= " + format_number(*c.h0) + " m and preload.type = " + c.preload.type +
            " both set the hysteretic state at rest: give one";
   });
@@ -1086,9 +1094,11 @@ void visit(V& v, StageChainSpec& c) {
   }
 }
 
-/// The hysteretic state at rest: pzt.h0, or that of the virgin curve from 0 V to rest.
+/// The hysteretic state at rest: pzt.h0, or 0 for a demagnetised stage, or the end of
+/// the preload history from 0 V on the virgin curve to rest.
 inline double rest_h0(const StageChainSpec& c) {
   if (c.h0) return *c.h0;
+  if (c.preload.type == "demagnetised") return 0.0;
   const std::vector<double> path = preload_path(c.preload, c.rest);
   double h = 0.0;
   for (std::size_t i = 0; i + 1 < path.size(); ++i) h = bouc_wen_h_after(c.pzt, h, path[i], path[i + 1]);

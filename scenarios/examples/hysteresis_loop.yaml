@@ -9,6 +9,7 @@ name: hysteresis_loop
 description: Open-loop and inner-loop hysteresis of the PZT stage chain, 1 Hz full-range sine
 plant:
   type: stage_chain
+  rest: 0 V            # switched on at 0 V on the virgin curve: the sines below start there
   sensor: {noise: 0 m}
 controllers:
   - name: open_loop

@@ -15,7 +15,7 @@ namespace {
 
 const std::string kChain =
     "name: t\n"
-    "plant: {type: stage_chain}\n"
+    "plant: {type: stage_chain, rest: 0 V}\n"
     "controllers:\n"
     "  - {name: nsc, type: nsc, state_source: estimated, design_model: {fit: plant}}\n"
     "cases: [-5 um]\n";
@@ -28,7 +28,7 @@ std::string with_case(std::string text, const std::string& step) {
 }
 
 TEST(Limits, AStepBeyondTheLowerTravelEndsOnTheAmplifierLimitAndIsTimed) {
-  // Today's chain rests at 0 V: -5 um needs less than v_min = -20 V. The loader
+  // A chain resting at 0 V: -5 um needs less than v_min = -20 V. The loader
   // refuses that step (tests/scenarios/test_operating_point.cpp); a scenario built in
   // code can still ask for it, and then the run stays "ok" (it is physics, not a
   // failure) but names the limit, and the time on it is counted: checked against the

@@ -127,6 +127,7 @@ const std::string kChain =
     "name: designed_chain\n"
     "plant:\n"
     "  type: stage_chain\n"
+    "  rest: 0 V\n"  // the chain built by hand below rests at 0 V
     "  sensor: {noise: 0 m}\n"
     "  inner_loop: {type: integral_irc, feedforward: inverse_bouc_wen}\n"
     "controllers:\n"

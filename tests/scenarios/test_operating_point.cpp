@@ -15,28 +15,56 @@
 namespace pztsim::scenario::testing {
 namespace {
 
-// hifi_table1.yaml's NSC (sampled, estimated state, noise) on a stage resting at
-// 50 V with h0 = 0: −5 µm and +5 µm both settle and stay, within 10 % of each
-// other. At rest 0 V the −5 µm step ends on the amplifier's v_min (the virgin stage
-// has about −4 µm of negative travel), which is what plant.rest is for.
+// hifi_table1.yaml's NSC (sampled, estimated state, noise) on the default stage,
+// which rests at 50 V demagnetised (h0 = 0): every step of the scenario and its
+// mirror image settle and stay, and the two settling times are within 10 % of each
+// other at each size. At rest 0 V the −5 µm step ends on the amplifier's
+// v_min (the virgin stage has about −4 µm of negative travel), which is what
+// plant.rest is for.
 TEST(OperatingPoint, StepsOfBothSignsSettleAboutAMidTravelRest) {
-  const std::vector<std::string> sets = {"plant.rest=50 V", "plant.pzt.h0=0 m", "cases=[-5 um, 5 um]"};
-  Scenario s = load_scenario(example_file("hifi_table1.yaml"), sets);
+  // The scenario's own cases, and each with its sign flipped (the acceptance).
+  Scenario s = load_scenario(example_file("hifi_table1.yaml"));
   s.controllers.resize(1);
   ASSERT_EQ(s.controllers[0].type, "nsc");
+  const std::size_t n = s.cases.size();
+  ASSERT_EQ(n, 8u);
+  for (std::size_t i = 0; i < n; ++i) {
+    CaseSpec down = s.cases[i];
+    ASSERT_GT(down.step, 0.0);
+    down.step = -down.step;
+    down.name = default_case_name(down.step);
+    s.cases.push_back(down);
+  }
   const auto runs = run_all(s);
-  ASSERT_EQ(runs.size(), 2u);
+  ASSERT_EQ(runs.size(), 2 * n);
+  const double band = s.settle_band;
   for (const auto& r : runs) {
     SCOPED_TRACE(r.case_name);
     EXPECT_EQ(r.status, "ok") << r.message;
     EXPECT_TRUE(r.metrics.settled);
+    // ... and stays: every sample of the last 1 ms inside the band, from the trace.
+    const auto& tr = r.trace;
+    std::size_t inside = 0;
+    for (std::size_t k = 0; k < tr.t.size(); ++k) {
+      if (tr.t[k] < s.duration - 1e-3) continue;
+      EXPECT_LE(std::abs(tr.y[k] - tr.r[k]), band) << "t = " << tr.t[k];
+      ++inside;
+    }
+    EXPECT_GT(inside, 10u);
   }
-  const double down = runs[0].metrics.settling_time_s, up = runs[1].metrics.settling_time_s;
-  std::cout << "  settling: -5 um " << down * 1e3 << " ms, +5 um " << up * 1e3 << " ms\n";
-  EXPECT_LT(std::abs(down - up), 0.1 * std::max(down, up)) << down << " s against " << up << " s";
+  for (std::size_t i = 0; i < n; ++i) {
+    const double up = runs[i].metrics.settling_time_s, down = runs[n + i].metrics.settling_time_s;
+    std::cout << "  settling: " << runs[i].case_name << " " << up * 1e3 << " ms, " << runs[n + i].case_name << " "
+              << down * 1e3 << " ms\n";
+    EXPECT_LT(std::abs(down - up), 0.1 * std::max(down, up)) << runs[i].case_name;
+  }
 
   // At rest 0 V the virgin stage holds only about -4 um: the step is a scenario error.
-  EXPECT_EQ(file_error_of(example_file("hifi_table1.yaml"), {"cases=[-5 um]"}),
+  Scenario defaults = load_scenario(example_file("hifi_table1.yaml"));
+  EXPECT_EQ(defaults.plant.chain.rest, 50.0);
+  EXPECT_EQ(defaults.plant.chain.preload.type, "demagnetised");
+  EXPECT_EQ(rest_h0(defaults.plant.chain), 0.0);
+  EXPECT_EQ(file_error_of(example_file("hifi_table1.yaml"), {"plant.rest=0 V", "cases=[-5 um]"}),
             "--set cases=[-5 um]: error: cases[0].step = -5e-06 m is beyond the stage's reach: from rest (plant.rest "
             "= 0 V) it holds -4.052 um ... 12.5 um, and the lower end is set by plant.amplifier.v_min = -20 V (the "
             "stroke there from rest)");
@@ -47,7 +75,7 @@ TEST(OperatingPoint, StepsOfBothSignsSettleAboutAMidTravelRest) {
 // the mirror image), at rest 0 V on the virgin curve: x(V) = d V - h(V).
 TEST(OperatingPoint, TheTravelAtTheRangeLimitsMatchesTheExactSolution) {
   const Scenario s = load_scenario_text(
-      "name: t\nplant: {type: stage_chain, u_bar: 40 um, dac: {min: -40 um, max: 40 um}, "
+      "name: t\nplant: {type: stage_chain, rest: 0 V, u_bar: 40 um, dac: {min: -40 um, max: 40 um}, "
       "sensor: {adc_min: -40 um, adc_max: 40 um}}\n"
       "controllers:\n  - {name: pid, type: pid, kp: 0.5, ki: 400 1/s, timing: sampled}\ncases: [1 um]\n",
       "t.yaml");
@@ -149,8 +177,13 @@ TEST(OperatingPoint, TheKeysLoadAndTheirBadValuesAreErrors) {
   EXPECT_EQ(error_of(with(with(pre, "amplitude: 80 V", "voltages: [10 V, 130 V]"), "type: sine", "type: path")),
             "t.yaml:7:22: error: plant.preload.voltages[1] = 130 V violates amplifier.v_min <= voltage <= "
             "amplifier.v_max (-20 V ... 120 V)");
-  // Without h0 the stage rests on its virgin curve: h after 0 -> 50 V.
-  const Scenario virgin = load_scenario_text(with(kChain, "  pzt:\n    h0: 1 um\n", ""), "t.yaml");
+  // Without h0 or a preload the stage is demagnetised at rest: h0 = 0.
+  const Scenario demag = load_scenario_text(with(kChain, "  pzt:\n    h0: 1 um\n", ""), "t.yaml");
+  EXPECT_FALSE(demag.plant.chain.h0.has_value());
+  EXPECT_EQ(rest_h0(demag.plant.chain), 0.0);
+  // With preload type none it rests on its virgin curve: h after 0 -> 50 V.
+  const Scenario virgin =
+      load_scenario_text(with(kChain, "  pzt:\n    h0: 1 um\n", "  preload: {type: none}\n"), "t.yaml");
   EXPECT_FALSE(virgin.plant.chain.h0.has_value());
   const double k = 0.010 + 0.005, h_inf = 0.32 * 0.28e-6 / k;  // n = 1, h >= 0: dh/dV = alpha d - (beta + gamma) h
   EXPECT_NEAR(rest_h0(virgin.plant.chain), h_inf * -std::expm1(-k * 50.0), 1e-14);
