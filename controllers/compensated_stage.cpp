@@ -2,6 +2,8 @@
 
 #include <memory>
 
+#include "core/error.hpp"
+
 namespace pztsim {
 
 namespace {
@@ -39,6 +41,19 @@ CompensatedStagePorts add_compensated_stage(Diagram& dg, const CompensatedStageP
   ports.input_port = "r";
   // The amplifier command: [irc] → [inverse Bouc-Wen] → amplifier "u".
   std::string drive_block = ports.chain.input_block, drive_port = "u";
+  if (p.inverse_bouc_wen && p.inverse_prandtl_ishlinskii)
+    throw SimulationError("compensated stage: inverse_bouc_wen and inverse_prandtl_ishlinskii both set: give one");
+  if (p.inverse_prandtl_ishlinskii) {
+    std::string pic = prefix;
+    pic.append("pic");
+    dg.add(std::make_shared<PrandtlIshlinskiiCompensator>(pic, p.pi_compensator));
+    dg.connect(ports.chain.amplifier, "v", pic, "v");
+    dg.connect(ports.chain.amplifier, "vdot", pic, "vdot");
+    dg.connect(pic, "u", drive_block, drive_port);
+    drive_block = pic;
+    drive_port = "u_lin";
+    ports.hysteresis = pic;
+  }
   if (p.inverse_bouc_wen) {
     std::string hc = prefix;
     hc.append("hc");

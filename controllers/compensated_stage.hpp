@@ -28,6 +28,10 @@
 ///   - inverse_bouc_wen: the hysteresis compensator (controllers/hysteresis_compensator.hpp,
 ///     block PREFIX + "hc") in front of the amplifier, driven by the amplifier's v
 ///     and v̇; the PZT then has the linear gain d per volt, so k̂_p = g·d.
+///   - inverse_prandtl_ishlinskii: the inverse-PI feedforward
+///     (controllers/prandtl_ishlinskii_compensator.hpp, block PREFIX + "pic") in the
+///     same place and with the same inputs, for a PI model of the PZT; likewise
+///     k̂_p = g·d. At most one of the two feedforwards.
 /// With inner_loop = false (and open_loop = false) a static gain block PREFIX + "pre"
 /// (kind "command_gain") turns the position command into the amplifier input by the
 /// nominal gain, u = r / k̂_p (V), with no feedback: an uncompensated stage that
@@ -37,6 +41,7 @@
 
 #include "controllers/hysteresis_compensator.hpp"
 #include "controllers/irc.hpp"
+#include "controllers/prandtl_ishlinskii_compensator.hpp"
 #include "controllers/precompensator.hpp"
 #include "core/diagram.hpp"
 #include "models/stage_chain.hpp"
@@ -52,6 +57,8 @@ struct CompensatedStageParams {
   IrcParams irc_params;
   bool inverse_bouc_wen = false;  ///< add the inverse-Bouc-Wen feedforward (hysteresis)
   HysteresisCompensatorParams hysteresis;
+  bool inverse_prandtl_ishlinskii = false;  ///< add the inverse-PI feedforward (pi_compensator)
+  PrandtlIshlinskiiCompensatorParams pi_compensator;
 };
 
 /// Where the compensated stage is fed and read.

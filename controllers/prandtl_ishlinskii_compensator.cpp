@@ -28,6 +28,8 @@ void validate(const PrandtlIshlinskiiCompensatorParams& p, const std::string& wh
   require(p.model.rate_gain == 0.0, who, "model.rate_gain", p.model.rate_gain, "s",
           "model.rate_gain = 0 (the closed-form inverse is that of the rate-independent operator)");
   require_finite(p.amp_gain > 0.0, who, "amp_gain", p.amp_gain, "V/V", "amp_gain > 0 (finite)");
+  require_finite(true, who, "offset", p.offset, "V", "offset finite");
+  require_finite(true, who, "y_ref", p.y_ref, "V", "y_ref finite");
 }
 
 PrandtlIshlinskiiCompensator::PrandtlIshlinskiiCompensator(std::string name, PrandtlIshlinskiiCompensatorParams p)
@@ -58,6 +60,8 @@ PrandtlIshlinskiiCompensator::PrandtlIshlinskiiCompensator(std::string name, Pra
   }
   declare_parameter({"v0", p_.model.v0, "V", "drive voltage at t = 0 (the amplifier's v0)"});
   declare_parameter({"amp_gain", p_.amp_gain, "V/V", "amplifier gain assumed by the inverse"});
+  declare_parameter({"offset", p_.offset, "V", "amplifier offset, the voltage at rest"});
+  declare_parameter({"y_ref", p_.y_ref, "V", "model output at rest, the target at u_lin = 0"});
 }
 
 double PrandtlIshlinskiiCompensator::command_voltage(double y, ConstVec z) const {
@@ -76,10 +80,10 @@ double PrandtlIshlinskiiCompensator::command_voltage(double y, ConstVec z) const
 }
 
 void PrandtlIshlinskiiCompensator::outputs(double, ConstVec x, ConstVec, const Inputs& u, MutVec y) const {
-  const double target = p_.amp_gain * u.scalar(InputULin);
-  const double v_star = command_voltage(target, x);
-  y[0] = v_star / p_.amp_gain;
-  y[1] = p_.model.d * (v_star - target);
+  const double lin = p_.amp_gain * u.scalar(InputULin);
+  const double v_star = command_voltage(p_.y_ref + lin, x);
+  y[0] = (v_star - p_.offset) / p_.amp_gain;
+  y[1] = p_.model.d * (v_star - p_.offset - lin);
 }
 
 void PrandtlIshlinskiiCompensator::derivatives(double, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const {

@@ -11,10 +11,10 @@
 /// its exact rate V̇ (inputs "v", "vdot") exactly as prandtl_ishlinskii_pzt's z_i do
 /// (same states, modes, guards and events). From that memory the command is
 ///
-///   y   = g_amp · u_lin                                   [V]  desired Γ value
+///   y   = y_ref + g_amp · u_lin                           [V]  desired Γ value
 ///   ẑ_i' = Ŵ_i ẑ_i + Σ_{j>i} ŵ_j ẑ_j                         [V]  the inverse's memory
 ///   V*  = ŵ0' y + Σ ŵ_i' · play_update(y, r̂_i', ẑ_i')       [V]  Γ⁻¹[y] from that memory
-///   u   = V* / g_amp                                      [V]  output "u"
+///   u   = (V* − V_off) / g_amp                            [V]  output "u"
 ///
 /// with the inverse operator (r̂_i', ŵ_i') = invert_prandtl_ishlinskii(model.op) and
 /// Ŵ_i = ŵ0 + ŵ_1 + … + ŵ_i. V* is the voltage to which a monotone move of the PZT from
@@ -22,12 +22,22 @@
 /// the forward memory mapped by inverse_play_state, and one play update of the inverse
 /// is one monotone move of the forward operator.
 ///
+/// Operating point (docs/models.md §5.12): V_off (offset) is the amplifier's DC offset,
+/// the voltage at rest, and y_ref the model's Γ at rest (Γ of V_off with the play
+/// outputs at rest). At rest (u_lin = 0) the memory is that of rest, y = Γ, and one
+/// play update of the inverse from a consistent memory returns the present voltage,
+/// V* = V_off, so u = 0: the compensator leaves the rest where it is. Both default to
+/// 0 (a stage at rest at 0 V, the virgin state).
+///
 /// Symbols (SI units)
 ///   u_lin  V    linear-equivalent command at the amplifier input (input "u_lin")
 ///   v, vdot     amplifier output = PZT voltage (V) and its exact rate (V/s)
 ///   u      V    compensated command at the amplifier input (output "u")
-///   h      m    = g_amp d̂ (u − u_lin) = d̂ (V* − y): the stroke the command adds to the
-///               linear one (output "h"; the meaning of hysteresis_compensator's ĥ)
+///   h      m    = g_amp d̂ (u − u_lin) = d̂ (V* − V_off − (y − y_ref)): the stroke the
+///               command adds to the linear one (output "h"; the meaning of
+///               hysteresis_compensator's ĥ − h_ref)
+///   V_off  V    amplifier offset = the voltage at rest (offset)
+///   y_ref  V    Γ at rest (y_ref)
 ///   g_amp  V/V  amplifier gain assumed by the compensator (AmplifierParams::gain)
 ///
 /// Resulting linear gain. With a lag-free amplifier (V = g_amp u = V*) and an exact model
@@ -51,7 +61,8 @@
 ///
 /// Validation (SimulationError naming the block, the parameter, its value and the rule):
 ///   the model's parameters by the rules of prandtl_ishlinskii_pzt, reported as
-///   "parameter model.<name>", model.rate_gain = 0; amp_gain > 0 finite.
+///   "parameter model.<name>", model.rate_gain = 0; amp_gain > 0 finite; offset and
+///   y_ref finite.
 
 #include <string>
 
@@ -63,6 +74,8 @@ namespace pztsim {
 struct PrandtlIshlinskiiCompensatorParams {
   PrandtlIshlinskiiParams model;  ///< the compensator's copy of the PZT model (rate_gain 0)
   double amp_gain = 10.0;         ///< g_amp, V/V, > 0: amplifier gain assumed by the inverse
+  double offset = 0.0;            ///< V_off, V: the amplifier's DC offset (the voltage at rest)
+  double y_ref = 0.0;             ///< V: Γ at rest, the target at u_lin = 0
 };
 
 /// Throws SimulationError naming `who`, the parameter, its value and the rule.
@@ -75,7 +88,7 @@ void validate(const PrandtlIshlinskiiCompensatorParams& p, const std::string& wh
 ///             initial_play_state(model), typical model.z_typical
 ///   discrete: "mode1" … "modem" (−1, 0, +1), initially kUnselected (2), selected at t = 0
 ///   guards:   "up_turn", "down_turn", "edge1" … "edgem" (Rising), as prandtl_ishlinskii_pzt's
-///   parameters: d, w0, r<i>, w<i>, v0 (of the model), amp_gain
+///   parameters: d, w0, r<i>, w<i>, v0 (of the model), amp_gain, offset, y_ref
 class PrandtlIshlinskiiCompensator : public Block {
  public:
   enum InputIndex : int { InputULin = 0, InputV = 1, InputVdot = 2 };

@@ -24,6 +24,14 @@ class RestOffset : public Block {
 
 }  // namespace
 
+double StageChainParams::rest_stroke() const {
+  if (!pi) return pzt.d * amplifier.offset - h0;
+  const std::vector<double> z = initial_play_state(*pi);
+  double y = pi->op.w0 * amplifier.offset;
+  for (std::size_t i = 0; i < z.size(); ++i) y += pi->op.w[i] * z[i];
+  return pi->d * y;
+}
+
 StageChainPorts add_stage_chain(Diagram& dg, const StageChainParams& p, const std::string& prefix) {
   auto named = [&](const char* s) {
     std::string n = prefix;
@@ -33,7 +41,10 @@ StageChainPorts add_stage_chain(Diagram& dg, const StageChainParams& p, const st
   const std::string amp = named("amp"), pzt = named("pzt"), creep = named("creep"), flex = named("flexure"),
                     sen = named("sensor");
   dg.add(std::make_shared<Amplifier>(amp, p.amplifier));
-  dg.add(std::make_shared<BoucWenPzt>(pzt, p.pzt, p.h0));
+  if (p.pi)
+    dg.add(std::make_shared<PrandtlIshlinskiiPzt>(pzt, *p.pi));
+  else
+    dg.add(std::make_shared<BoucWenPzt>(pzt, p.pzt, p.h0));
   dg.connect(amp, "v", pzt, "v");
   dg.connect(amp, "vdot", pzt, "vdot");
   std::string stroke_block = pzt, stroke_port = "x";

@@ -4,7 +4,9 @@
 ///
 ///   u [V] → amplifier ─ v, v̇ → bouc_wen_pzt ─ x_p → [creep] → flexure ─ y [m] → sensor ─ y_meas [m]
 ///
-/// The Bouc-Wen block takes V̇ from the amplifier's state equation (never from a
+/// With `pi` set, the PZT block is a prandtl_ishlinskii_pzt (models/prandtl_ishlinskii.hpp)
+/// instead, with the same name and ports ("v", "vdot" in; "x", "h" out). The PZT block
+/// takes V̇ from the amplifier's state equation (never from a
 /// numerical derivative). Creep, when present, acts on the hysteretic stroke x_p (a
 /// linear operator on the PZT's output, before the mechanics). Block names are
 /// PREFIX + "amp", "pzt", "creep", "flexure", "sensor". The inner loop and the DSP
@@ -12,7 +14,10 @@
 ///
 /// Operating point (docs/models.md, "Operating point"). The stage rests at the
 /// amplifier's offset V_rest = amplifier.offset with the hysteretic state h0, so its
-/// rest stroke is x_rest = d V_rest − h0. Everything after the PZT is linear and
+/// rest stroke is x_rest = d V_rest − h0; for the PI model it is its stroke at rest,
+///   x_rest = d (w0 V_rest + Σ w_i z_i,rest),  z_rest = initial_play_state(pi)
+/// (pi.v0 = V_rest, pi.z0 the play outputs that the history before t = 0 left, so
+/// that z_rest is the play state at rest; h0 is then unused). Everything after the PZT is linear and
 /// starts from rest, so it is fed the stroke relative to rest, x_p − x_rest (block
 /// PREFIX + "rest", added when x_rest ≠ 0): the position y and the sensor's outputs
 /// are relative to rest, while v and h stay absolute. The amplifier starts at
@@ -26,6 +31,7 @@
 #include "models/bouc_wen.hpp"
 #include "models/creep.hpp"
 #include "models/flexure.hpp"
+#include "models/prandtl_ishlinskii.hpp"
 #include "models/sensor.hpp"
 
 namespace pztsim {
@@ -37,9 +43,12 @@ struct StageChainParams {
   FlexureParams flexure;
   SensorParams sensor;
   double h0 = 0.0;  ///< m: the PZT's hysteretic state at t = 0 and at rest (|h0| ≤ h_bound)
+  /// The Prandtl–Ishlinskii PZT in place of the Bouc-Wen one (pzt and h0 then unused);
+  /// its v0 must be amplifier.offset for a stage at rest.
+  std::optional<PrandtlIshlinskiiParams> pi;
 
-  /// x_rest = d V_rest − h0 (m): the stroke at rest.
-  double rest_stroke() const { return pzt.d * amplifier.offset - h0; }
+  /// x_rest (m): the stroke at rest, d V_rest − h0, or the PI's (above).
+  double rest_stroke() const;
 };
 
 /// Where the chain is fed and read: connect the command to (input_block, "u").

@@ -1,8 +1,12 @@
 #include "scenarios/block_factories.hpp"
 
 #include <complex>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <numbers>
+#include <optional>
+#include <tuple>
 
 #include "controllers/cnf.hpp"
 #include "controllers/compensated_stage.hpp"
@@ -30,14 +34,45 @@
 
 namespace pztsim::scenario {
 
+PrandtlIshlinskiiOperator pi_operator(const StageChainSpec& c) {
+  if (!c.pi.thresholds.empty()) {
+    PrandtlIshlinskiiOperator op;
+    op.w0 = c.pi.w0;
+    op.r = c.pi.thresholds;
+    op.w = c.pi.weights;
+    return op;
+  }
+  // The fit takes milliseconds and is asked for by the reach check, the inner-loop
+  // design and the chain of every run: memoised per (Bouc-Wen, range, operators).
+  using Key = std::tuple<double, double, double, double, double, double, double, int>;
+  static std::mutex mutex;
+  static std::map<Key, PrandtlIshlinskiiOperator> fits;
+  const Key key{c.pzt.d, c.pzt.alpha,       c.pzt.beta,        c.pzt.gamma,
+                c.pzt.n, c.amplifier.v_min, c.amplifier.v_max, c.pi.operators};
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (const auto it = fits.find(key); it != fits.end()) return it->second;
+  PrandtlIshlinskiiFitOptions o;
+  o.operators = c.pi.operators;
+  o.v_min = c.amplifier.v_min;
+  o.v_max = c.amplifier.v_max;
+  return fits.emplace(key, fit_prandtl_ishlinskii(c.pzt, o).op).first->second;
+}
+
 InnerLoopDesign design_inner_loop(const StageChainSpec& c) {
   const InnerLoopSpec& il = c.inner_loop;
   InnerLoopDesign d;
   d.precompensator = il.pre;
   d.inverse_bouc_wen = il.feedforward == "inverse_bouc_wen";
+  d.inverse_prandtl_ishlinskii = il.feedforward == "inverse_prandtl_ishlinskii";
+  const bool pi = c.pzt_model == "prandtl_ishlinskii";
+  std::optional<PrandtlIshlinskiiParams> pp;
+  if (pi || d.inverse_prandtl_ishlinskii) pp = rest_pi_params(c);
   // Small-signal gain per volt at the amplifier input: d(1 − α) is the Bouc-Wen slope
-  // at h = 0; with the inverse-Bouc-Wen feedforward the PZT is linear with gain d.
-  const double k_lin = c.amplifier.gain * c.pzt.d * (d.inverse_bouc_wen ? 1.0 : 1.0 - c.pzt.alpha);
+  // at h = 0 and d w0 the PI's just after a reversal; with a hysteresis feedforward
+  // the PZT is linear with gain d.
+  const double slope = pi ? pp->op.w0 : 1.0 - c.pzt.alpha;
+  const bool ff = d.inverse_bouc_wen || d.inverse_prandtl_ishlinskii;
+  const double k_lin = c.amplifier.gain * c.pzt.d * (ff ? 1.0 : slope);
   double k_default = k_lin;
   if (il.type == "integral_irc") {
     d.irc = true;
@@ -51,6 +86,16 @@ InnerLoopDesign design_inner_loop(const StageChainSpec& c) {
     // The copy starts where the PZT rests, and leaves the rest where it is.
     d.hysteresis.h0 = rest_h0(c);
     d.hysteresis.h_ref = d.hysteresis.h0;
+  }
+  if (d.inverse_prandtl_ishlinskii) {
+    // The PI copy (rate independent: its closed-form inverse) starts at the play state
+    // at rest, and leaves the rest where it is (y_ref = Γ at rest).
+    auto& m = d.pi_compensator;
+    m.model = *pp;
+    m.model.rate_gain = 0.0;
+    m.amp_gain = c.amplifier.gain;
+    m.offset = c.rest;
+    m.y_ref = pi_output(pp->op, c.rest, initial_play_state(*pp));
   }
   d.precompensator.k_p_hat = il.k_p_hat.value_or(k_default);
   d.enabled = il.type != "none";
@@ -67,7 +112,10 @@ CompensatedStageParams chain_params(const Scenario& s, const InnerLoopDesign& il
   p.chain.amplifier.offset = c.rest;
   p.chain.amplifier.v0 = c.rest;
   p.chain.pzt = c.pzt;
-  p.chain.h0 = rest_h0(c);
+  if (c.pzt_model == "prandtl_ishlinskii")
+    p.chain.pi = rest_pi_params(c);
+  else
+    p.chain.h0 = rest_h0(c);
   if (c.creep.enabled) {
     CreepParams cp;
     cp.elements = log_law_elements(c.creep.rate_per_decade, c.creep.t_min, c.creep.t_max, c.creep.per_decade);
@@ -83,6 +131,8 @@ CompensatedStageParams chain_params(const Scenario& s, const InnerLoopDesign& il
   p.irc_params = il.irc_params;
   p.inverse_bouc_wen = il.inverse_bouc_wen;
   p.hysteresis = il.hysteresis;
+  p.inverse_prandtl_ishlinskii = il.inverse_prandtl_ishlinskii;
+  p.pi_compensator = il.pi_compensator;
   p.open_loop = open_loop;
   p.inner_loop = il.enabled;
   return p;

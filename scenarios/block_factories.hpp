@@ -17,6 +17,7 @@
 #include "controllers/irc.hpp"
 #include "controllers/model_fit.hpp"
 #include "controllers/nsc_design.hpp"
+#include "controllers/prandtl_ishlinskii_compensator.hpp"
 #include "controllers/precompensator.hpp"
 #include "controllers/state_observer.hpp"
 #include "core/diagram.hpp"
@@ -69,6 +70,8 @@ struct InnerLoopDesign {
   IrcParams irc_params;
   bool inverse_bouc_wen = false;
   HysteresisCompensatorParams hysteresis;
+  bool inverse_prandtl_ishlinskii = false;
+  PrandtlIshlinskiiCompensatorParams pi_compensator;
 };
 InnerLoopDesign design_inner_loop(const StageChainSpec& stage);
 

@@ -64,6 +64,8 @@
 #include "models/amplifier.hpp"
 #include "models/bouc_wen.hpp"
 #include "models/flexure.hpp"
+#include "models/prandtl_ishlinskii.hpp"
+#include "models/prandtl_ishlinskii_fit.hpp"
 #include "models/sensor.hpp"
 #include "scenarios/units.hpp"
 
@@ -361,7 +363,19 @@ struct InnerLoopSpec {
   PrecompensatorParams pre;
   std::optional<double> k_p_hat;     ///< m/V; default gain · d · (1 − alpha) (see visit)
   double irc_d_f = 2.0;              ///< integral_irc: IRC feedthrough factor D_f, > 1
-  std::string feedforward = "none";  ///< none | inverse_bouc_wen
+  std::string feedforward = "none";  ///< none | inverse_bouc_wen | inverse_prandtl_ishlinskii
+};
+
+/// plant.pzt with model: prandtl_ishlinskii (docs/models.md §5.10): the operator is
+/// given (thresholds, weights, w0) or fitted (models/prandtl_ishlinskii_fit.hpp) to the
+/// scenario's Bouc-Wen pzt over the amplifier's range with `operators` thresholds.
+struct PiSpec {
+  int operators = 16;              ///< 1 … 64: the fit's number of play operators
+  std::vector<double> thresholds;  ///< V: given thresholds r_i (with weights and w0); empty: fitted
+  std::vector<double> weights;     ///< 1, ≥ 0: the play weights w_i, one per threshold
+  double w0 = 1.0;                 ///< 1, > 0: the linear weight (required with thresholds)
+  double rate_gain = 0.0;          ///< s, ≥ 0: λ of the rate-dependent form (0: rate independent)
+  double rate_tau = 1e-4;          ///< s, > 0: τ_q, the filter of |V̇| for the thresholds
 };
 
 /// The physical stage chain with its inner loop (models/stage_chain.hpp,
@@ -411,7 +425,10 @@ struct StageChainSpec {
   std::optional<double> h0;
   PreloadSpec preload;  ///< the history that leaves h0 (exclusive with pzt.h0)
   AmplifierParams amplifier;
+  /// plant.pzt.model: bouc_wen (pzt) | prandtl_ishlinskii (pi, fitted to pzt by default)
+  std::string pzt_model = "bouc_wen";
   BoucWenParams pzt;
+  PiSpec pi;
   CreepSpec creep;
   FlexureParams flexure;
   SensorParams sensor;  ///< f_adc = sampling.rate, seed = the scenario's seed
@@ -884,15 +901,56 @@ void visit(V& v, StageChainSpec& c) {
       "pzt",
       [&] {
         auto& z = c.pzt;
+        v.choice("model", c.pzt_model, {"bouc_wen", "prandtl_ishlinskii"},
+                 "the hysteresis model: bouc_wen, or prandtl_ishlinskii (play operators; by default fitted to the "
+                 "Bouc-Wen keys below over the amplifier's range)");
         v.number("d", z.d, Unit::LengthPerVoltage, Constraint::positive(), "piezoelectric gain (stroke per volt)");
         v.number("alpha", z.alpha, Unit::Dimensionless, Constraint::positive(), "Bouc-Wen hysteresis gain alpha");
         v.number("beta", z.beta, Unit::InverseVoltage, Constraint::any(), "Bouc-Wen loop shape beta (1/V for n = 1)");
         v.number("gamma", z.gamma, Unit::InverseVoltage, Constraint::any(),
                  "Bouc-Wen loop shape gamma (1/V for n = 1)");
         v.number("n", z.n, Unit::Dimensionless, Constraint::at_least(1), "Bouc-Wen smoothness exponent");
-        v.optional_number("h0", c.h0, Unit::Length, Constraint::any(),
-                          "hysteretic state h at rest and t = 0; default the end of plant.preload (the virgin curve "
-                          "from 0 V to rest)");
+        const bool pi = c.pzt_model == "prandtl_ishlinskii";
+        if (pi)
+          v.excluded("h0", "model prandtl_ishlinskii starts from its play state after plant.preload");
+        else
+          v.optional_number("h0", c.h0, Unit::Length, Constraint::any(),
+                            "hysteretic state h at rest and t = 0; default the end of plant.preload (the virgin "
+                            "curve from 0 V to rest)");
+        auto& q = c.pi;
+        if (pi) {
+          v.numbers("thresholds", q.thresholds, Unit::Voltage, Constraint::positive(),
+                    "play thresholds r_i, increasing (with weights and w0); default fitted to the Bouc-Wen keys");
+          if (q.thresholds.empty()) {
+            v.integer("operators", q.operators, Constraint::closed(1, 64),
+                      "number of play operators of the fit to the Bouc-Wen keys");
+            v.excluded("weights", "it applies only with thresholds (else the weights are fitted)");
+            v.excluded("w0", "it applies only with thresholds (else the weights are fitted)");
+          } else {
+            v.excluded("operators", "thresholds are given: nothing is fitted");
+            v.numbers("weights", q.weights, Unit::Dimensionless, Constraint::non_negative(),
+                      "play weights w_i, one per threshold");
+            v.number("w0", q.w0, Unit::Dimensionless, Constraint::positive(), "weight of the linear term",
+                     Need::required);
+            for (std::size_t i = 1; i < q.thresholds.size(); ++i)
+              v.check(q.thresholds[i] > q.thresholds[i - 1], "thresholds[" + std::to_string(i) + "]", [&, i] {
+                return "= " + format_number(q.thresholds[i]) + " V violates thresholds[" + std::to_string(i) +
+                       "] > thresholds[" + std::to_string(i - 1) + "] = " + format_number(q.thresholds[i - 1]) +
+                       " V (increasing)";
+              });
+            v.check(q.weights.size() == q.thresholds.size(), "weights", [&] {
+              return "has " + std::to_string(q.weights.size()) + " entries, violates one weight per threshold (" +
+                     std::to_string(q.thresholds.size()) + " thresholds)";
+            });
+          }
+          v.number("rate_gain", q.rate_gain, Unit::Time, Constraint::non_negative(),
+                   "rate-dependent thresholds r_i + rate_gain q, q the filtered |dV/dt| (0: rate independent)");
+          v.number("rate_tau", q.rate_tau, Unit::Time, Constraint::positive(),
+                   "time constant of the filter of |dV/dt| for the thresholds");
+        } else {
+          for (const char* k : {"thresholds", "operators", "weights", "w0", "rate_gain", "rate_tau"})
+            v.excluded(k, "it applies only with model: prandtl_ishlinskii");
+        }
         v.check_pair(
             z.beta + z.gamma > 0, "beta",
             [&] {
@@ -991,11 +1049,13 @@ void visit(V& v, StageChainSpec& c) {
         v.choice("type", l.type, {"integral_notch", "integral_irc", "none"},
                  "integral_notch (integral + lag + notch), integral_irc (integral + lag around IRC damping), "
                  "or none (u = r / k_p_hat, open loop)");
-        v.choice("feedforward", l.feedforward, {"none", "inverse_bouc_wen"},
-                 "inverse_bouc_wen: a copy of the pzt's Bouc-Wen model cancels the hysteresis at the amplifier input");
+        v.choice("feedforward", l.feedforward, {"none", "inverse_bouc_wen", "inverse_prandtl_ishlinskii"},
+                 "inverse_bouc_wen: a copy of the pzt's Bouc-Wen model cancels the hysteresis at the amplifier input; "
+                 "inverse_prandtl_ishlinskii: the closed-form inverse of the pzt's PI operator (rate independent)");
         v.optional_number("k_p_hat", l.k_p_hat, Unit::LengthPerVoltage, Constraint::positive(),
                           "assumed stage gain per volt at the amplifier input; default gain * d * (1 - alpha), "
-                          "gain * d with feedforward inverse_bouc_wen, times D_f/(D_f - 1) with integral_irc");
+                          "gain * d w0 for model prandtl_ishlinskii, gain * d with a feedforward, times "
+                          "D_f/(D_f - 1) with integral_irc");
         if (l.type == "integral_irc") {
           v.number("k_i", l.pre.k_i, Unit::InverseTime, Constraint::positive(), "integral gain");
           v.number("tau_a", l.pre.tau_a, Unit::Time, Constraint::positive(), "lag time constant");
@@ -1027,8 +1087,8 @@ void visit(V& v, StageChainSpec& c) {
         if (l.type != "integral_irc") v.excluded("irc_d_f", "it applies only with type: integral_irc");
       },
       "the analog inner loop around the chain");
-  const bool ff = c.inner_loop.feedforward == "inverse_bouc_wen";
-  v.check(c.inner_loop.k_p_hat.has_value() || ff || c.pzt.alpha < 1, "pzt.alpha", [&] {
+  const bool ff = c.inner_loop.feedforward != "none";
+  v.check(c.inner_loop.k_p_hat.has_value() || ff || c.pzt_model != "bouc_wen" || c.pzt.alpha < 1, "pzt.alpha", [&] {
     return "= " + format_number(c.pzt.alpha) +
            " violates alpha < 1 when inner_loop.k_p_hat is not given: the default k_p_hat = gain d (1 - alpha) "
            "(the Bouc-Wen small-signal slope) must be > 0; give inner_loop.k_p_hat, or use "
@@ -1095,6 +1155,37 @@ inline double rest_h0(const StageChainSpec& c) {
   return h;
 }
 
+/// The PI operator of a stage with model prandtl_ishlinskii: the given thresholds,
+/// weights and w0, or the fit (models/prandtl_ishlinskii_fit.hpp, `operators`
+/// thresholds) to the scenario's Bouc-Wen pzt over the amplifier's range
+/// [v_min, v_max]. The fit is memoised per (Bouc-Wen parameters, range, operators).
+PrandtlIshlinskiiOperator pi_operator(const StageChainSpec& c);
+
+/// The PI PZT at rest: d, the operator, the rate-dependent option, v0 = rest and z0 the
+/// play outputs after the history of plant.preload up to its last turning point
+/// (from z = 0 at 0 V, the virgin stack), so that initial_play_state() is the play
+/// state at rest after the whole history.
+inline PrandtlIshlinskiiParams rest_pi_params(const StageChainSpec& c) {
+  PrandtlIshlinskiiParams p;
+  p.d = c.pzt.d;
+  p.op = pi_operator(c);
+  p.rate_gain = c.pi.rate_gain;
+  p.rate_tau = c.pi.rate_tau;
+  p.v0 = c.rest;
+  const std::vector<double> path = preload_path(c.preload, c.rest);
+  p.z0.assign(p.op.r.size(), 0.0);
+  for (std::size_t k = 0; k + 1 < path.size(); ++k)
+    for (std::size_t i = 0; i < p.z0.size(); ++i) p.z0[i] = play_update(path[k], p.op.r[i], p.z0[i]);
+  return p;
+}
+
+/// Γ (V) of the PI operator at voltage v with play outputs z: w0 v + Σ w_i z_i.
+inline double pi_output(const PrandtlIshlinskiiOperator& op, double v, const std::vector<double>& z) {
+  double y = op.w0 * v;
+  for (std::size_t i = 0; i < z.size(); ++i) y += op.w[i] * z[i];
+  return y;
+}
+
 /// The steady positions the stage chain can hold, relative to rest (m), and what
 /// bounds each end: the stroke at the amplifier's range limits from rest (through
 /// the hysteresis, times the flexure's DC gain), the command bound ±u_bar, the DAC's
@@ -1106,8 +1197,18 @@ struct StageTravel {
 inline StageTravel stage_travel(const StageChainSpec& c, double u_bar) {
   double g = 0;
   for (const auto& m : c.flexure.modes) g += m.gain;
-  const double h0 = rest_h0(c);
+  const bool pi = c.pzt_model == "prandtl_ishlinskii";
+  const double h0 = pi ? 0.0 : rest_h0(c);
+  std::optional<PrandtlIshlinskiiParams> pp;
+  std::vector<double> z_rest;
+  if (pi) pp = rest_pi_params(c), z_rest = initial_play_state(*pp);
   const auto stroke = [&](double v) {
+    if (pp) {
+      // The monotone move from rest to v (rate independent: the static stroke).
+      std::vector<double> z = z_rest;
+      for (std::size_t i = 0; i < z.size(); ++i) z[i] = play_update(v, pp->op.r[i], z[i]);
+      return g * pp->d * (pi_output(pp->op, v, z) - pi_output(pp->op, c.rest, z_rest));
+    }
     return g * (c.pzt.d * (v - c.rest) - (bouc_wen_h_after(c.pzt, h0, c.rest, v) - h0));
   };
   StageTravel t;

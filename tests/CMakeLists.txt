@@ -107,6 +107,12 @@ foreach(check hysteresis_loop:hysteresis_loop hifi_table1:hifi_table1 bode:hifi_
             $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/${_scenario}.yaml)
   set_tests_properties(acceptance.${_name} PROPERTIES TIMEOUT 300)
 endforeach()
+# plant.pzt.model: prandtl_ishlinskii against the Bouc-Wen stage it is fitted to, on
+# the open-loop hysteresis loop through the CLI (loop width within 1 % of the span).
+add_test(NAME acceptance.pi_loop
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_pi_loop.py
+          $<TARGET_FILE:pztsim> ${PROJECT_SOURCE_DIR}/scenarios/examples/hysteresis_loop.yaml)
+set_tests_properties(acceptance.pi_loop PROPERTIES TIMEOUT 300)
 
 # The scripts run pztsim without the bound's cache on disk, as the gtests do.
 get_property(_script_tests DIRECTORY PROPERTY TESTS)

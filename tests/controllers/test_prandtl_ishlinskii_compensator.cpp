@@ -58,7 +58,11 @@ TEST(PrandtlIshlinskiiCompensator, DeclarationsAndFeedthrough) {
   EXPECT_EQ(c.guards()[0].name, "up_turn");
   EXPECT_EQ(c.guards()[2].name, "edge1");
   EXPECT_NEAR(c.linear_gain(), 0.28e-6 * 10.0, 1e-20);
-  EXPECT_EQ(c.parameters().back().name, "amp_gain");
+  const auto& ps = c.parameters();
+  ASSERT_GE(ps.size(), 3u);
+  EXPECT_EQ(ps[ps.size() - 3].name, "amp_gain");
+  EXPECT_EQ(ps[ps.size() - 2].name, "offset");
+  EXPECT_EQ(ps.back().name, "y_ref");
 }
 
 // V* = command_voltage(y, z) is the voltage to which a monotone move from the memory z
