@@ -35,6 +35,7 @@ Sensor::Sensor(std::string name, SensorParams p) : Block(std::move(name)), p_(p)
   declare_sample_period(1.0 / p_.f_adc);
   declare_state({"y_f", "m", 1e-6, 0.0});
   declare_input({"y", 1, "m"});
+  if (p_.noise_input) declare_input({"n", 1, "m"});
   declare_output({"y_meas", 1, "m"});
   declare_output({"y_analog", 1, "m"});
   declare_discrete({"y_meas", "m", 0.0});
@@ -68,7 +69,8 @@ void Sensor::outputs(double, ConstVec x, ConstVec d, const Inputs&, MutVec y) co
 }
 
 void Sensor::derivatives(double, ConstVec x, ConstVec, const Inputs& u, MutVec xdot) const {
-  xdot[0] = (u.scalar(0) - x[0]) / tau_;
+  const double in = p_.noise_input ? u.scalar(0) + u.scalar(1) : u.scalar(0);
+  xdot[0] = (in - x[0]) / tau_;
 }
 
 EventEffect Sensor::on_tick(std::int64_t k, double, MutVec x, MutVec d, const Inputs&) const {

@@ -5,6 +5,8 @@
 /// Chain, in SI units:
 ///   1. bandwidth: a first-order lag with f_s (default 4.97 kHz, one τ1 of the paper)
 ///        τ ẏ_f = y − y_f,   τ = 1/(2π f_s),   y_f(0) = 0           (continuous state "y_f", m)
+///      With noise_input (off by default) a second input "n" (m), the analog noise and
+///      drift of models/sensor_noise.hpp, enters the filter: τ ẏ_f = y + n − y_f.
 ///   2. ADC, sampled at f_adc (default 20 kHz), Ts = 1/f_adc, ticks t_k = k·Ts:
 ///        s_k = Q(y_f(t_k) + σ·n_k)
 ///      n_k = RandomStream(seed, sample, stream).normal(k): a keyed, counter-based
@@ -24,8 +26,10 @@
 ///      forks the delay line too.
 ///
 /// Ports: input "y" (m, true position); outputs "y_meas" (m, held measurement) and
-/// "y_analog" (m) = y_f, the band-limited analog signal before the ADC (noise-free:
-/// the noise is added where the ADC samples it). An analog inner loop feeds back
+/// "y_analog" (m) = y_f, the band-limited analog signal before the ADC (noise-free
+/// unless noise_input: σ n_k is added where the ADC samples it). With noise_input the
+/// ADC samples y_f including n, so its samples carry the analog noise (σ_a² per sample
+/// at the noise steps, models/sensor_noise.hpp) on top of σ². An analog inner loop feeds back
 /// y_analog; the DSP's outer loop reads y_meas.
 /// States: continuous "y_f" (m, typical 1e-6 m, initially 0);
 ///         discrete "y_meas" (m, the held output), then "delay_0" … "delay_{D−1}" (m).
@@ -55,6 +59,7 @@ struct SensorParams {
   std::uint64_t seed = 0;     ///< noise key: RandomStream(seed, sample, stream)
   std::uint64_t sample = 0;   ///< Monte Carlo sample index, 0 … 2^32 − 1
   std::uint64_t stream = 0;   ///< stream index within a sample, 0 … 2^32 − 1
+  bool noise_input = false;   ///< declare input "n" (m), added to the filter's input
 };
 
 /// Block kind "sensor"; see the file comment. The constructor throws SimulationError

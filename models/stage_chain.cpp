@@ -62,8 +62,15 @@ StageChainPorts add_stage_chain(Diagram& dg, const StageChainParams& p, const st
   }
   dg.add(std::make_shared<Flexure>(flex, p.flexure));
   dg.connect(stroke_block, stroke_port, flex, "x");
-  dg.add(std::make_shared<Sensor>(sen, p.sensor));
+  SensorParams sp = p.sensor;
+  sp.noise_input = p.sensor_noise.has_value();
+  dg.add(std::make_shared<Sensor>(sen, sp));
   dg.connect(flex, "y", sen, "y");
+  if (p.sensor_noise) {
+    const std::string noise = named("sensor_noise");
+    dg.add(std::make_shared<SensorNoise>(noise, *p.sensor_noise));
+    dg.connect(noise, "n", sen, "n");
+  }
   return {amp, amp, flex, sen};
 }
 

@@ -33,6 +33,7 @@
 #include "models/flexure.hpp"
 #include "models/prandtl_ishlinskii.hpp"
 #include "models/sensor.hpp"
+#include "models/sensor_noise.hpp"
 
 namespace pztsim {
 
@@ -46,6 +47,9 @@ struct StageChainParams {
   /// The Prandtl–Ishlinskii PZT in place of the Bouc-Wen one (pzt and h0 then unused);
   /// its v0 must be amplifier.offset for a stage at rest.
   std::optional<PrandtlIshlinskiiParams> pi;
+  /// The sensor's analog noise and drift (block PREFIX + "sensor_noise" feeding the
+  /// sensor's input "n", models/sensor_noise.hpp); none by default.
+  std::optional<SensorNoiseParams> sensor_noise;
 
   /// x_rest (m): the stroke at rest, d V_rest − h0, or the PI's (above).
   double rest_stroke() const;

@@ -126,6 +126,20 @@ CompensatedStageParams chain_params(const Scenario& s, const InnerLoopDesign& il
   p.chain.sensor.f_adc = s.sample_rate;
   p.chain.sensor.seed = s.seed;
   p.chain.sensor.sample = s.noise_sample;
+  if (const SensorNoiseSpec& a = c.sensor_noise; a.enabled()) {
+    SensorNoiseParams n;
+    n.rms = a.rms.value_or(0.0);
+    n.f_s = c.sensor.f_s;
+    n.rate = a.rate.value_or(10.0 * s.sample_rate);
+    n.flicker_corner = a.flicker_corner.value_or(0.0);
+    n.flicker_min = a.flicker_min;
+    n.drift_rate = a.drift_rate.value_or(0.0);
+    n.walk = a.drift_walk.value_or(0.0);
+    n.seed = s.seed;
+    n.sample = s.noise_sample;
+    n.stream = p.chain.sensor.stream;
+    p.chain.sensor_noise = n;
+  }
   p.precompensator = il.precompensator;
   p.irc = il.irc;
   p.irc_params = il.irc_params;

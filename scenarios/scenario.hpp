@@ -416,6 +416,18 @@ inline std::vector<double> preload_path(const PreloadSpec& p, double rest) {
   return v;
 }
 
+/// plant.sensor's analog noise and drift (models/sensor_noise.hpp): on when any of
+/// analog_noise, drift_rate, drift_walk is given; none by default.
+struct SensorNoiseSpec {
+  std::optional<double> rms;             ///< m, ≥ 0: analog_noise, RMS at y_analog (white part)
+  std::optional<double> rate;            ///< Hz: noise_rate, default 10 × sampling.rate
+  std::optional<double> flicker_corner;  ///< Hz, > 0: the 1/f corner (needs analog_noise)
+  double flicker_min = 1.0;              ///< Hz, > 0: the lowest corner of the 1/f synthesis
+  std::optional<double> drift_rate;      ///< m/s
+  std::optional<double> drift_walk;      ///< m/√s (the walk's RMS after 1 s), ≥ 0
+  bool enabled() const { return rms || drift_rate || drift_walk; }
+};
+
 struct StageChainSpec {
   /// V, in [v_min, v_max]: the PZT voltage at rest, set by the amplifier's DC offset.
   /// Position commands, steps and the position are relative to the rest position.
@@ -432,6 +444,7 @@ struct StageChainSpec {
   CreepSpec creep;
   FlexureParams flexure;
   SensorParams sensor;  ///< f_adc = sampling.rate, seed = the scenario's seed
+  SensorNoiseSpec sensor_noise;
   DacSpec dac;
   InnerLoopSpec inner_loop;
 };
@@ -1025,6 +1038,42 @@ void visit(V& v, StageChainSpec& c) {
                      " m violates adc_min < adc_max = " + format_number(n.range_max) + " m";
             });
         v.integer("delay_samples", n.delay_samples, Constraint::closed(0, 64), "transport delay in whole ADC samples");
+        auto& a = c.sensor_noise;
+        v.optional_number("analog_noise", a.rms, Unit::Length, Constraint::non_negative(),
+                          "RMS of white noise at the analog output y_analog (in the sensor bandwidth), fed back by "
+                          "the analog inner loop; added to noise at the ADC (default none)");
+        v.optional_number("drift_rate", a.drift_rate, Unit::Velocity, Constraint::any(),
+                          "thermal drift rate of the sensor output (default none)");
+        v.optional_number("drift_walk", a.drift_walk, Unit::Length, Constraint::non_negative(),
+                          "random-walk drift: its RMS after 1 s (m/sqrt(s)); default none");
+        if (a.rms) {
+          v.optional_number("flicker_corner", a.flicker_corner, Unit::Frequency, Constraint::positive(),
+                            "1/f noise corner: the flicker density equals analog_noise's white density there "
+                            "(default none)");
+        } else {
+          v.excluded("flicker_corner", "it applies only with analog_noise");
+        }
+        if (a.flicker_corner) {
+          v.number("flicker_min", a.flicker_min, Unit::Frequency, Constraint::positive(),
+                   "lowest corner of the 1/f synthesis (the 1/f band starts at about 3 flicker_min)");
+          v.check(a.flicker_min < n.f_s, "flicker_min", [&] {
+            return "= " + format_number(a.flicker_min) +
+                   " Hz violates flicker_min < bandwidth = " + format_number(n.f_s) + " Hz";
+          });
+        } else {
+          v.excluded("flicker_min", "it applies only with flicker_corner");
+        }
+        if (a.enabled()) {
+          v.optional_number("noise_rate", a.rate, Unit::Frequency, Constraint::positive(),
+                            "rate of the piecewise-constant analog noise steps; default 10 x sampling.rate");
+          v.check(!a.rate || *a.rate >= 10 * n.f_s, "noise_rate", [&] {
+            return "= " + format_number(*a.rate) +
+                   " Hz violates noise_rate >= 10 bandwidth = " + format_number(10 * n.f_s) +
+                   " Hz (well above the sensor bandwidth)";
+          });
+        } else {
+          v.excluded("noise_rate", "it applies only with analog_noise, drift_rate or drift_walk");
+        }
       },
       "the capacitive sensor and its ADC (sampled at sampling.rate)");
   v.section(

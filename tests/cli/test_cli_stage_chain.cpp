@@ -73,6 +73,15 @@ TEST(CliStageChain, BadChainParametersExitTwoWithPositionAndNoOutput) {
        ":11:39: error: plant.flexure.modes[0].damping = 0 violates damping > 0\n"},
       {"sampling rate 0", with(kChain, "rate: 20 kHz", "rate: 0 Hz"),
        ":24:9: error: sampling.rate = \"0 Hz\" (= 0 Hz) violates rate > 0\n"},
+      {"pzt model unknown", with(kChain, "    beta: 0.01 1/V\n", "    model: preisach\n"),
+       ":7:12: error: plant.pzt.model = preisach is not a known model; valid: bouc_wen, prandtl_ishlinskii\n"},
+      {"pi rate_tau 0", with(kChain, "    beta: 0.01 1/V\n", "    model: prandtl_ishlinskii\n    rate_tau: 0 s\n"),
+       ":8:15: error: plant.pzt.rate_tau = \"0 s\" (= 0 s) violates rate_tau > 0\n"},
+      {"analog_noise < 0", with(kChain, "    adc_bits: 16\n", "    analog_noise: -1 nm\n"),
+       ":14:19: error: plant.sensor.analog_noise = \"-1 nm\" (= -1e-09 m) violates analog_noise >= 0\n"},
+      {"noise_rate low", with(kChain, "    adc_bits: 16\n", "    drift_rate: 1 nm/s\n    noise_rate: 10 kHz\n"),
+       ":15:17: error: plant.sensor.noise_rate = 10000 Hz violates noise_rate >= 10 bandwidth = 49700 Hz (well above "
+       "the sensor bandwidth)\n"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.label);
