@@ -13,7 +13,9 @@
 /// reads the sampled, quantised and noisy y_meas. So the inner loop adds no sample
 /// hold and no computation delay (a 20 kHz digital inner loop would: ZOH plus one
 /// sample is 75 µs, 27° at 1 kHz, which (1) has no room for), and the measurement
-/// noise, which the ADC adds when it samples, does not enter it.
+/// noise, which the ADC adds when it samples, does not enter it. The sensor's analog
+/// noise and drift (models/sensor_noise.hpp, StageChainParams::sensor_noise; off by
+/// default) do: they are added before the sensor's filter, so y_analog carries them.
 /// The clamp of the precompensator's integrator takes its direction from the
 /// amplifier's "limit_dir" output (so it is also right while slewing).
 ///

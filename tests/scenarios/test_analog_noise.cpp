@@ -9,13 +9,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <iostream>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "scenario_test_util.hpp"
 #include "scenarios/loader.hpp"
+#include "scenarios/montecarlo.hpp"
 #include "scenarios/runner.hpp"
+#include "scenarios/study.hpp"
 
 namespace pztsim::scenario::testing {
 namespace {
@@ -70,6 +74,44 @@ TEST(AnalogNoise, KeyedRepeatableAndReachesThePosition) {
   // 2000 noise steps in 10 ms, each a restart; every 10th falls on a 20 kHz tick,
   // which restarts the integrator already: 1800 more restarts.
   EXPECT_GE(a.stats.restarts, off.stats.restarts + 1800);
+}
+
+// A Monte Carlo study of a chain with the analog noise on (and the ADC's off): its rows
+// are bit for bit the same at 1 and 2 threads, a sample's replay repeats its trace, and
+// two samples (the draw is the nominal value) differ by their analog noise alone.
+TEST(AnalogNoise, MonteCarloSamplesDifferAndRepeatAtAnyThreadCount) {
+  const std::string text =
+      "name: chain_mc\n"
+      "plant: {type: stage_chain, sensor: {noise: 0 m, analog_noise: 4.7 nm, flicker_corner: 100 Hz}}\n"
+      "controllers:\n"
+      "  - {name: a, type: pid_aw, kp: 0.3, ki: 300, timing: sampled}\n"
+      "cases: [1 um]\n"
+      "duration: 2 ms\n"
+      "solver: {type: odeint, rtol: 1e-6, atol_scale: 1e-6}\n"
+      "montecarlo:\n"
+      "  samples: 4\n"
+      "  parameters: [{path: plant.sensor.bandwidth, distribution: normal, sigma: 0 %}]\n";
+  const Scenario s = load_scenario_text(text, "chain.yaml");
+  const Study st(s, compile_study(s));
+  const auto rows = [&](unsigned threads) {
+    std::vector<output::StudyRow> out;
+    StudyRunOptions o;
+    o.threads = threads;
+    o.sink = [&](std::uint64_t, std::span<const output::StudyRow> r) { out.insert(out.end(), r.begin(), r.end()); };
+    EXPECT_TRUE(st.run(o).complete);
+    return out;
+  };
+  const auto one = rows(1), two = rows(2);
+  ASSERT_EQ(one.size(), 4u);
+  ASSERT_EQ(two.size(), 4u);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(std::memcmp(&one[i].iae, &two[i].iae, sizeof(double)), 0) << "row " << i;
+    EXPECT_EQ(std::memcmp(&one[i].settling_time_s, &two[i].settling_time_s, sizeof(double)), 0) << "row " << i;
+  }
+  EXPECT_NE(one[0].iae, one[1].iae);
+  const auto r1 = st.replay(1), r1b = st.replay(1), r2 = st.replay(2);
+  EXPECT_EQ(r1.runs.at(0).trace.y, r1b.runs.at(0).trace.y);
+  EXPECT_NE(r1.runs.at(0).trace.y, r2.runs.at(0).trace.y);
 }
 
 /// A stage chain with the sensor keys one per line.

@@ -60,6 +60,29 @@ TEST(PiStage, TheInversePiFeedforwardRuns) {
   EXPECT_EQ(runs[0].status, "ok") << runs[0].message;
   EXPECT_TRUE(runs[0].metrics.settled);
   EXPECT_NEAR(runs[0].trace.y.back(), 5e-6, 0.1e-6);
+
+  // At rest 50 V after 0 -> 80 -> 50 V the compensator (offset 50 V, y_ref = Gamma at
+  // rest) leaves the rest where it is: a -2 um and a +2 um step both settle, and the
+  // amplifier starts and ends near rest (u = 0 at rest; a compensator that ignored the
+  // offset would command -5 V at the amplifier input, 0 V at the PZT).
+  Scenario r =
+      load_scenario(example_file("hifi_table1.yaml"),
+                    plus(kPi, {"plant.inner_loop.feedforward=inverse_prandtl_ishlinskii", "plant.rest=50 V",
+                               "plant.preload.type=path", "plant.preload.voltages=[80 V]", "cases=[-2 um, 2 um]"}));
+  r.controllers.resize(1);
+  for (const auto& run : run_all(r)) {
+    SCOPED_TRACE(run.case_name);
+    EXPECT_EQ(run.status, "ok") << run.message;
+    EXPECT_TRUE(run.metrics.settled);
+    ASSERT_FALSE(run.trace.v_amp.empty());
+    EXPECT_DOUBLE_EQ(run.trace.v_amp.front(), 50.0);
+    // 2 um is Gamma = 2 um / d = 7.1 V; the voltage moves by that over the PI's slope
+    // (0.57 ... 1 on the default fit): 7 ... 13 V, in the step's direction.
+    const double dv = run.trace.v_amp.back() - 50.0;
+    EXPECT_GT(dv * run.step_m, 0.0);
+    EXPECT_GT(std::abs(dv), 6.5);
+    EXPECT_LT(std::abs(dv), 13.5);
+  }
 }
 
 // At rest 50 V after the history 0 V -> 80 V -> 50 V the PZT's h = d V - x_p at t = 0
