@@ -13,20 +13,23 @@
 /// reads the sampled, quantised and noisy y_meas. So the inner loop adds no sample
 /// hold and no computation delay (a 20 kHz digital inner loop would: ZOH plus one
 /// sample is 75 µs, 27° at 1 kHz, which (1) has no room for), and the measurement
-/// noise, which the ADC adds when it samples, does not enter it.
-/// The clamp of the precompensator's integrator holds while the amplifier is at a
-/// RANGE limit (its output "at_range"), with the direction from "limit_dir". It does
-/// not hold while the amplifier slews: an analog servo cannot see its amplifier's
-/// current limit, and a clamp there makes the loop slide along the slew threshold.
-/// Holding the integrator lowers u̇, so the drive e = G u − v falls back below the
-/// threshold s at once; released, the integrator raises the drive through s again.
-/// The two vector fields point at each other across e = s (a Filippov sliding mode),
-/// which the located events resolve as one switch every ~0.5 µs: 2954 slew events in
-/// one 10 ms run of scenarios/examples/slew_limited.yaml before this choice, against
-/// the handful of a slew that starts and ends. Without the clamp the vector field is
-/// continuous across e = s (v̇ = e/τ = S there), so a slew is entered and left once.
-/// The integrator winds only for the slew's duration, which is bounded by the range
-/// over the slew rate (140 V / S).
+/// noise, which the ADC adds when it samples, does not enter it. The sensor's analog
+/// noise and drift (models/sensor_noise.hpp, StageChainParams::sensor_noise; off by
+/// default) do: they are added before the sensor's filter, so y_analog carries them.
+/// Anti-windup of the precompensator's integrator:
+///   - at a RANGE limit, the clamp (conditional integration) on the amplifier's
+///     "at_range", with the direction from "limit_dir";
+///   - at the SLEW limit, tracking (back-calculation) on the amplifier's
+///     "slew_excess": İ = e − x_s/(K T_t) (controllers/precompensator.hpp).
+/// Not the clamp at the slew limit: holding the integrator lowers u̇, so the drive
+/// e = G u − v falls back below the threshold s at once; released, the integrator
+/// raises the drive through s again. The two vector fields point at each other
+/// across e = s (a Filippov sliding mode), which the located events resolve as one
+/// switch every ~0.5 µs: 2954 slew events in one 10 ms run of the NSC's 10 µm step in
+/// scenarios/examples/slew_limited.yaml, against 54 located events in all with
+/// tracking. x_s is 0 at the threshold, so the vector field stays continuous there
+/// (v̇ = e/τ = S on both sides) and a slew is entered and left once. With no
+/// anti-windup at the slew limit the same step overshoots by 47 %.
 ///
 /// With open_loop = true the precompensator is left out and the input port is the
 /// amplifier's input "u" (V): the open-loop chain, e.g. for hysteresis loops.
@@ -39,6 +42,10 @@
 ///   - inverse_bouc_wen: the hysteresis compensator (controllers/hysteresis_compensator.hpp,
 ///     block PREFIX + "hc") in front of the amplifier, driven by the amplifier's v
 ///     and v̇; the PZT then has the linear gain d per volt, so k̂_p = g·d.
+///   - inverse_prandtl_ishlinskii: the inverse-PI feedforward
+///     (controllers/prandtl_ishlinskii_compensator.hpp, block PREFIX + "pic") in the
+///     same place and with the same inputs, for a PI model of the PZT; likewise
+///     k̂_p = g·d. At most one of the two feedforwards.
 /// With inner_loop = false (and open_loop = false) a static gain block PREFIX + "pre"
 /// (kind "command_gain") turns the position command into the amplifier input by the
 /// nominal gain, u = r / k̂_p (V), with no feedback: an uncompensated stage that
@@ -48,6 +55,7 @@
 
 #include "controllers/hysteresis_compensator.hpp"
 #include "controllers/irc.hpp"
+#include "controllers/prandtl_ishlinskii_compensator.hpp"
 #include "controllers/precompensator.hpp"
 #include "core/diagram.hpp"
 #include "models/stage_chain.hpp"
@@ -63,6 +71,8 @@ struct CompensatedStageParams {
   IrcParams irc_params;
   bool inverse_bouc_wen = false;  ///< add the inverse-Bouc-Wen feedforward (hysteresis)
   HysteresisCompensatorParams hysteresis;
+  bool inverse_prandtl_ishlinskii = false;  ///< add the inverse-PI feedforward (pi_compensator)
+  PrandtlIshlinskiiCompensatorParams pi_compensator;
 };
 
 /// Where the compensated stage is fed and read.
