@@ -89,6 +89,7 @@ int cmd_run(const Args& a) {
   csv.replace_extension(".csv");
   output::write_csv(table, csv);
   std::cout << output::format_table(table);
+  std::cout << output::format_segment_table(runs, controller_names(s), case_names(s));
   for (const auto& r : runs)
     if (!std::isnan(r.loop_width_ratio)) {
       char line[256];

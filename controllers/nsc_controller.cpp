@@ -26,7 +26,18 @@ NscController::NscController(std::string name, nsc::Design design, NscController
   declare_discrete({"last_switch_t", "s", -1.0});
   declare_discrete({"last_switch_from", "1", -1.0});
   declare_discrete({"switch_count", "1", 0.0});
+  if (opt_.tracking) {
+    if (!(design_.step != 0 && std::isfinite(design_.step)))
+      throw SimulationError("nsc block '" + this->name() + "': tracking needs a design for a set point != 0");
+    // 0: no segment seen yet, so that the first refresh (t = 0) or tick selects the
+    // level from x_e(0), which for a reference beyond a step need not be the design's x0.
+    declare_discrete({"segment_seen", "1", 0.0});
+  }
   declare_input({"x", n_, "state"});
+  if (opt_.tracking) {
+    declare_input({"r", 1, "m"});
+    declare_input({"segment", 1, "1"});
+  }
   declare_output({"u", 1, "m"});
   declare_output({"level", 1, "1"});
   declare_output({"xe", n_, "state"});
@@ -47,8 +58,28 @@ NscController::NscController(std::string name, nsc::Design design, NscController
 NscController::ErrorVec NscController::error_state(const Inputs& u) const {
   const ConstVec x = u[0];
   ErrorVec xe(n_);
-  for (int i = 0; i < n_; ++i) xe[i] = x[i] - design_.x_r[i];
+  const double scale = opt_.tracking ? u[1][0] / design_.step : 1.0;
+  for (int i = 0; i < n_; ++i) xe[i] = x[i] - design_.x_r[i] * scale;
   return xe;
+}
+
+double NscController::set_point(const Inputs& u) const { return opt_.tracking ? u[1][0] : design_.step; }
+
+bool NscController::retarget(double t, MutVec d, const Inputs& u) const {
+  if (!opt_.tracking || u[2][0] == d[kSegment]) return false;
+  d[kSegment] = u[2][0];
+  const ErrorVec xe = error_state(u);
+  int level = top_;
+  for (int j = 0; j <= top_; ++j) {
+    const double mu = design_.levels[j].mu;
+    if (quad(j, xe) <= mu * mu) {
+      level = j;
+      break;
+    }
+  }
+  const int from = static_cast<int>(d[kLevel]);
+  switch_to(level, t, d);
+  return level != from;
 }
 
 double NscController::quad(int level, const ErrorVec& xe) const {
@@ -103,7 +134,7 @@ void NscController::outputs(double, ConstVec, ConstVec d, const Inputs& u, MutVe
   } else {
     const int sat = static_cast<int>(d[kSat]);
     const double v = sat == 0 ? v_of(level, xe) : static_cast<double>(sat);
-    y[0] = design_.u_s_bar * v + design_.H * design_.step;
+    y[0] = design_.u_s_bar * v + design_.H * set_point(u);
     y[2 + n_] = sat != 0 ? 1.0 : 0.0;
   }
   y[1] = level;
@@ -153,24 +184,26 @@ EventEffect NscController::on_guard(int guard, int direction, double t, MutVec, 
   return effect;
 }
 
-EventEffect NscController::refresh_modes(double, ConstVec, MutVec d, const Inputs& u) const {
+EventEffect NscController::refresh_modes(double t, ConstVec, MutVec d, const Inputs& u) const {
   if (opt_.sample_period > 0) return {};
+  const bool moved = retarget(t, d, u);
   const ErrorVec xe = error_state(u);
   const int sat = static_cast<int>(d[kSat]);
   const int next = sat_mode(v_of(static_cast<int>(d[kLevel]), xe), sat);
-  if (next == sat) return {};
+  if (next == sat) return moved ? EventEffect{true, false} : EventEffect{};
   d[kSat] = next;
   return {true, false};
 }
 
 EventEffect NscController::on_tick(std::int64_t, double t, MutVec, MutVec d, const Inputs& u) const {
+  retarget(t, d, u);
   const ErrorVec xe = error_state(u);
   int level = inward_level(static_cast<int>(d[kLevel]), xe);
   if (opt_.switching == NscSwitching::Hysteresis) level = reselect_outward(level, xe);
   switch_to(level, t, d);
   const double v = v_of(level, xe);
   const double s = std::clamp(v, -1.0, 1.0);
-  const double u_new = design_.u_s_bar * s + design_.H * design_.step;
+  const double u_new = design_.u_s_bar * s + design_.H * set_point(u);
   const bool changed = u_new != d[kHeldU];
   d[kHeldU] = u_new;
   d[kHeldClipped] = std::abs(v) > 1.0 ? 1.0 : 0.0;

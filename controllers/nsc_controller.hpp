@@ -30,6 +30,19 @@
 /// - sampled at Ts: the law is evaluated at the ticks t_k = k Ts, where a sample may
 ///   skip levels, and ũ is held (zero-order hold) until the next tick.
 ///
+/// Tracking (option `tracking`, the references beyond steps, docs/controllers.md):
+/// the design is made for the set point y_d = design.step (the largest |r| or stair
+/// jump of the case), and the reference state and feedforward follow r(t) as a
+/// sequence of set points, x_r and H linear in y_r:
+///   x_r(t) = x_r^d · r(t)/y_d,   ũ = ū_s σ(K_i x_e) + H r(t),
+/// with the margin ū_s = ū − |H y_d| ≥ ū − |H r(t)| of the design. This x_r(t) is the
+/// steady state of a constant r only; for a moving r the loop lags (for a ramp of slope
+/// ṙ, by the velocity error of the level's law). The extra inputs "r" (m) and
+/// "segment" (the case reference's segment index): at t = 0 and whenever the segment
+/// changes (a new stair, a new line), the level is re-selected from the state at that instant as the
+/// innermost whose set holds x_e (the outermost if none does): the nested ellipsoids
+/// are re-centred on the new set point, as for a fresh step from where the loop is.
+///
 /// Ports: input "x" (n; the design-model state from the state source, [m, m/s] for
 /// the 2nd-order model); outputs "u" (ũ, m), "level" (i), "xe" (n), "clipped" (1
 /// while σ clips, else 0). Discrete states: level, sat, held_u, held_clipped,
@@ -49,6 +62,7 @@ struct NscControllerOptions {
   double hysteresis = 0.01;  ///< relative band h on μ (hysteresis switching only)
   double sample_period = 0;  ///< s; 0 = continuous timing
   std::string kind = "nsc";  ///< registry name reported by kind(): "nsc" or "lq"
+  bool tracking = false;     ///< inputs "r" and "segment": x_r and H y_r follow r(t) (above)
 };
 
 class NscController : public Block {
@@ -73,11 +87,14 @@ class NscController : public Block {
   EventEffect refresh_modes(double t, ConstVec x, MutVec d, const Inputs& u) const override;
 
   /// Indices of the discrete states.
-  enum Discrete { kLevel = 0, kSat, kHeldU, kHeldClipped, kLastSwitchT, kLastSwitchFrom, kSwitchCount };
+  enum Discrete { kLevel = 0, kSat, kHeldU, kHeldClipped, kLastSwitchT, kLastSwitchFrom, kSwitchCount, kSegment };
   enum Guard { kEnterInner = 0, kLeave, kSatHigh, kSatLow };
 
  private:
   ErrorVec error_state(const Inputs& u) const;
+  double set_point(const Inputs& u) const;  ///< y_r: the design's step, or r(t) when tracking
+  /// Tracking: on a new segment, the level re-selected from x_e (true when it did).
+  bool retarget(double t, MutVec d, const Inputs& u) const;
   double quad(int level, const ErrorVec& xe) const;  ///< x_eᵀ P_i x_e
   double v_of(int level, const ErrorVec& xe) const { return design_.levels[level].K.dot(xe); }
   int inward_level(int level, const ErrorVec& xe) const;

@@ -154,6 +154,7 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::v
     for (const auto& run : runs) {
       if (run.case_name == case_name) {
         row.step_m = run.step_m;
+        row.case_type = run.case_type;
         break;
       }
     }
@@ -247,7 +248,8 @@ std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae, con
   Column c_case{"case", false, {}}, c_step{"step[nm]", true, {}};
   for (const auto& row : table.rows) {
     c_case.cells.push_back(row.case_name);
-    c_step.cells.push_back(step_nm(row.step_m));
+    // A case beyond a step has no step: its type, and its metrics per segment below.
+    c_step.cells.push_back(row.case_type == "step" ? step_nm(row.step_m) : row.case_type);
   }
   lead.columns = {c_case, c_step};
   blocks.push_back(std::move(lead));
@@ -414,6 +416,12 @@ std::string format_table(const ComparisonTable& table, std::size_t max_width) {
                       : ";";
   }
   legend += " failed: the run failed; n/a: no run.";
+  bool beyond_steps = false;
+  for (const auto& row : table.rows) beyond_steps = beyond_steps || row.case_type != "step";
+  if (beyond_steps)
+    legend +=
+        " A case beyond a step (its type in the step column) has its ts and OS per segment, in the table "
+        "below; its IAE is over the run.";
   if (!notes.empty())
     // No-break spaces (U+00A0) keep the markers on one line of the legend.
     legend +=
@@ -526,6 +534,66 @@ void write_csv(const ComparisonTable& table, const std::filesystem::path& file) 
     throw OutputError("write_csv: rename of '" + partial.string() + "' to '" + file.string() +
                       "' failed: " + ec.message());
   }
+}
+
+std::string format_segment_table(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                                 const std::vector<std::string>& case_order) {
+  std::vector<std::vector<std::string>> lines;
+  const auto num = [](const char* f, double v) { return std::isfinite(v) ? fmt(f, v) : std::string(); };
+  for (const auto& kname : case_order) {
+    // The segments of the case: those of its first run that has them.
+    std::size_t count = 0;
+    for (const auto& r : runs)
+      if (r.case_name == kname) count = std::max(count, r.segments.size());
+    for (std::size_t j = 0; j < count; ++j)
+      for (const auto& cname : controller_order)
+        for (const auto& r : runs) {
+          if (r.case_name != kname || r.controller != cname) continue;
+          std::vector<std::string> row{kname, std::to_string(j + 1), "", cname};
+          if (r.status != "ok" || j >= r.segments.size()) {
+            row.push_back("failed");
+            lines.push_back(row);
+            continue;
+          }
+          const SegmentMetrics& m = r.segments[j];
+          row[2] = m.kind;
+          const bool stair = m.kind == "stair";
+          row.push_back(stair ? (m.settled ? num("%.4g", m.settling_time_s * 1e3) : "\u2014") : "");
+          row.push_back(stair ? num("%.3g", m.overshoot * 100) : "");
+          row.push_back(num("%.4g", m.iae * 1e12));
+          row.push_back(num("%.4g", m.rms_error * 1e9));
+          row.push_back(num("%.4g", m.peak_error * 1e9));
+          row.push_back(num("%.5g", m.gain));
+          row.push_back(num("%.4g", m.phase_deg));
+          lines.push_back(row);
+        }
+  }
+  if (lines.empty()) return "";
+  const std::vector<std::string> head{"case",    "seg",      "kind", "controller", "ts[ms]", "OS[%]", "IAE[nm\u00b7ms]",
+                                      "rms[nm]", "peak[nm]", "gain", "phase[deg]"};
+  std::vector<std::size_t> width(head.size());
+  for (std::size_t c = 0; c < head.size(); ++c) width[c] = display_width(head[c]);
+  for (const auto& l : lines)
+    for (std::size_t c = 0; c < l.size(); ++c) width[c] = std::max(width[c], display_width(l[c]));
+  std::ostringstream os;
+  const auto put = [&](const std::vector<std::string>& l) {
+    std::string line;
+    for (std::size_t c = 0; c < l.size(); ++c) {
+      const std::size_t pad = width[c] - display_width(l[c]);
+      // Text columns left-aligned, numbers right-aligned.
+      if (c < 4)
+        line += l[c] + std::string(pad, ' ');
+      else
+        line += std::string(pad, ' ') + l[c];
+      if (c + 1 < l.size()) line += "  ";
+    }
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    os << line << "\n";
+  };
+  os << "\nPer segment (ts from the segment's start; rms and peak of y - r over its window):\n";
+  put(head);
+  for (const auto& l : lines) put(l);
+  return os.str();
 }
 
 }  // namespace pztsim::output

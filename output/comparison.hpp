@@ -50,6 +50,7 @@ struct ComparisonCell {
 struct ComparisonRow {
   std::string case_name;
   double step_m = NaN;                ///< NaN when no run exists for the case
+  std::string case_type = "step";     ///< RunRecord::case_type: beyond a step, the step column shows it
   std::vector<ComparisonCell> cells;  ///< one per controller, in ComparisonTable::controllers order
   /// The baseline's run on this case: empty when it is missing or failed (or
   /// there is no baseline), else whether it settled.
@@ -84,6 +85,17 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::v
 /// columns, the IAE columns are left out (the legend says so; the CSV always
 /// has them).
 std::string format_table(const ComparisonTable& table, std::size_t max_width = 120);
+
+/// The per-segment table of the runs of cases beyond a step (RunRecord::segments),
+/// one line per case, segment and controller (case order, segment order, then
+/// controller order): case, seg (1, 2, …), kind (stair | trace | retrace | sine),
+/// controller, then ts[ms] (from the segment's start; "—" not settled) and OS[%]
+/// for stairs; IAE[nm·ms] over the segment; rms[nm] and peak[nm] of the error over the window
+/// (the linear part of a line, the measured cycles of a sine, the whole stair); gain
+/// and phase[deg] for a sine. Cells that do not apply are blank; a failed run's
+/// line says "failed". Empty when no run has segments.
+std::string format_segment_table(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                                 const std::vector<std::string>& case_order);
 
 /// The note of one run, as under the table ("failed (solver_error): …; ends on
 /// the command clip (4.2 ms on it); warning: …"); empty when there is nothing to

@@ -144,6 +144,8 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
                            {"", "command clip", "DAC range", "amplifier v_min", "amplifier v_max", "amplifier slew"});
   if (r.has_attr("warnings")) rec.warnings = r.read_strings("warnings");
   rec.solver = one_of(r, "solver", r.read_string("solver"), {"cvode", "odeint"});
+  if (r.has_attr("case_type"))
+    rec.case_type = one_of(r, "case_type", r.read_string("case_type"), {"step", "staircase", "triangle", "sine"});
   rec.wall_time_s = checked(r, "wall_time_s", r.read_double("wall_time_s"), at_least(0));
   if (r.has_attr("loop_width_ratio")) {
     rec.loop_width_ratio = checked(r, "loop_width_ratio", r.read_double("loop_width_ratio"), between(0, 1));
@@ -260,6 +262,30 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
                                            " has " + std::to_string(rec.design.size()) + " levels)";
   check_ints(r, "mode", tr.mode, -1, top_level, levels_are);
 
+  if (r.has_link("segments")) {
+    // A case beyond a step: the per-segment metrics (columns of equal length).
+    Id seg_group = r.open_group("segments");
+    const Loc g_seg = r.at(seg_group, "segments");
+    const std::vector<int> index = g_seg.read_ints1("index"), settled = g_seg.read_ints1("settled");
+    const std::vector<std::string> kinds =
+        g_seg.has_attr("kinds") ? g_seg.read_strings("kinds") : std::vector<std::string>{};
+    const auto col = [&](const char* key) {
+      std::vector<double> v = g_seg.read_doubles1(key);
+      if (v.size() != index.size())
+        throw OutputError(g_seg.child(key) + " has " + std::to_string(v.size()) + " entries, but index has " +
+                          std::to_string(index.size()));
+      return v;
+    };
+    const auto t_start = col("t_start"), t_end = col("t_end"), r_from = col("r_from"), r_to = col("r_to"),
+               mf = col("measure_from"), mto = col("measure_to"), ts = col("settling_time_s"), os = col("overshoot"),
+               iae = col("iae"), rms = col("rms_error"), peak = col("peak_error"), gain = col("gain"),
+               phase = col("phase_deg");
+    if (settled.size() != index.size() || kinds.size() != index.size())
+      throw OutputError(r.child("segments") + ": settled and kinds must have one entry per segment");
+    for (std::size_t k = 0; k < index.size(); ++k)
+      rec.segments.push_back({index[k], kinds[k], t_start[k], t_end[k], r_from[k], r_to[k], mf[k], mto[k], ts[k],
+                              settled[k] == 1, os[k], iae[k], rms[k], peak[k], gain[k], phase[k]});
+  }
   if (r.has_link("events")) {
     Id eg = r.open_group("events");
     const Loc e = r.at(eg, "events");
@@ -307,8 +333,9 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     const bool measured = n > 0 && rec.status == "ok";
     const bool in_m = tr.command_unit == "m";
     const Range nonneg = at_least(0);
-    mt.overshoot = checked(m, "overshoot", m.read_double("overshoot"),
-                           measured && rec.controller_type != "open_loop" ? nonneg : or_nan(nonneg));
+    mt.overshoot =
+        checked(m, "overshoot", m.read_double("overshoot"),
+                measured && rec.controller_type != "open_loop" && rec.case_type == "step" ? nonneg : or_nan(nonneg));
     mt.iae = checked(m, "iae", m.read_double("iae"), measured && in_m ? nonneg : or_nan(nonneg));
     mt.peak_abs_u = checked(m, "peak_abs_u", m.read_double("peak_abs_u"), measured && in_m ? nonneg : or_nan(nonneg));
     // Absent from files of earlier versions: NaN.

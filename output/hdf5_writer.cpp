@@ -207,6 +207,43 @@ void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
     dbl("band_m", mt.band_m, "m");
   }
 
+  if (run.case_type != "step") {
+    // A case beyond a step: its type and per-segment metrics (docs/hdf5-format.md).
+    r.write_string("case_type", run.case_type);
+    Id seg_group = r.create_group("segments");
+    const Loc sgl(seg_group.get(), r.child("segments"), r.file());
+    const std::size_t ns = run.segments.size();
+    std::vector<int> seg_index, settled;
+    std::vector<std::string> kinds;
+    for (const auto& sg : run.segments) {
+      seg_index.push_back(sg.index);
+      settled.push_back(sg.settled ? 1 : 0);
+      kinds.push_back(sg.kind);
+    }
+    const auto col = [&](const char* key, double SegmentMetrics::*field, const char* units) {
+      std::vector<double> v;
+      v.reserve(ns);
+      for (const auto& sg : run.segments) v.push_back(sg.*field);
+      sgl.write_doubles(key, v, {ns}, units);
+    };
+    sgl.write_strings("kinds", kinds);
+    sgl.write_ints("index", seg_index, "1");
+    col("t_start", &SegmentMetrics::t_start, "s");
+    col("t_end", &SegmentMetrics::t_end, "s");
+    col("r_from", &SegmentMetrics::r_from, "m");
+    col("r_to", &SegmentMetrics::r_to, "m");
+    col("measure_from", &SegmentMetrics::measure_from, "s");
+    col("measure_to", &SegmentMetrics::measure_to, "s");
+    col("settling_time_s", &SegmentMetrics::settling_time_s, "s");
+    sgl.write_ints("settled", settled, "1");
+    col("overshoot", &SegmentMetrics::overshoot, "1");
+    col("iae", &SegmentMetrics::iae, "m*s");
+    col("rms_error", &SegmentMetrics::rms_error, "m");
+    col("peak_error", &SegmentMetrics::peak_error, "m");
+    col("gain", &SegmentMetrics::gain, "1");
+    col("phase_deg", &SegmentMetrics::phase_deg, "deg");
+  }
+
   {  // solver stats
     Id sg = r.create_group("solver_stats");
     const Loc s(sg.get(), r.child("solver_stats"), r.file());
@@ -273,17 +310,18 @@ std::vector<SummaryValue> summary_row(const RunRecord& run) {
   return v;
 }
 
-void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
-  const std::string w = root.what("summary");
-  std::vector<std::vector<SummaryValue>> rows;
-  rows.reserve(runs.size());
-  for (const auto& run : runs) rows.push_back(summary_row(run));
+/// Writes the compound dataset `name` of root: one row per entry of rows, the
+/// members of `fields` packed in order, strings fixed-length (longest + 1), with the
+/// attributes fields and units.
+void write_rows(const Loc& root, const char* name, const SummaryField* fields, std::size_t num_fields,
+                const std::vector<std::vector<SummaryValue>>& rows) {
+  const std::string w = root.what(name);
 
   // Layout: fields packed in order; strings fixed-length (longest + 1).
-  std::vector<std::size_t> size(kNumSummaryFields), offset(kNumSummaryFields);
+  std::vector<std::size_t> size(num_fields), offset(num_fields);
   std::size_t row_size = 0;
-  for (std::size_t f = 0; f < kNumSummaryFields; ++f) {
-    switch (kSummaryFields[f].kind) {
+  for (std::size_t f = 0; f < num_fields; ++f) {
+    switch (fields[f].kind) {
       case SummaryField::kString: {
         std::size_t len = 1;
         for (const auto& row : rows) len = std::max(len, row[f].s.size() + 1);
@@ -303,16 +341,16 @@ void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
 
   const auto compound = [&](hid_t dbl, hid_t in) {
     Id t = make(H5Tcreate(H5T_COMPOUND, row_size), H5Tclose, "H5Tcreate", w);
-    for (std::size_t f = 0; f < kNumSummaryFields; ++f) {
+    for (std::size_t f = 0; f < num_fields; ++f) {
       hid_t member = dbl;
       Id str;
-      if (kSummaryFields[f].kind == SummaryField::kString) {
+      if (fields[f].kind == SummaryField::kString) {
         str = h5::string_type(size[f], w);
         member = str.get();
-      } else if (kSummaryFields[f].kind == SummaryField::kInt) {
+      } else if (fields[f].kind == SummaryField::kInt) {
         member = in;
       }
-      check(H5Tinsert(t.get(), kSummaryFields[f].name, offset[f], member), "H5Tinsert", w);
+      check(H5Tinsert(t.get(), fields[f].name, offset[f], member), "H5Tinsert", w);
     }
     return t;
   };
@@ -322,9 +360,9 @@ void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
   std::vector<unsigned char> buf(std::max<std::size_t>(rows.size(), 1) * row_size, 0);
   for (std::size_t k = 0; k < rows.size(); ++k) {
     unsigned char* base = buf.data() + k * row_size;
-    for (std::size_t f = 0; f < kNumSummaryFields; ++f) {
+    for (std::size_t f = 0; f < num_fields; ++f) {
       const SummaryValue& v = rows[k][f];
-      switch (kSummaryFields[f].kind) {
+      switch (fields[f].kind) {
         case SummaryField::kString:
           // The field is longest + 1 bytes and the buffer starts zeroed: the terminator is there.
           std::copy(v.s.begin(), v.s.end(), base + offset[f]);
@@ -338,15 +376,73 @@ void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
       }
     }
   }
-  Id d = root.write_dataset("summary", file_type.get(), mem_type.get(), {rows.size()}, buf.data());
-  const Loc s(d.get(), root.child("summary"), root.file());
+  Id d = root.write_dataset(name, file_type.get(), mem_type.get(), {rows.size()}, buf.data());
+  const Loc s(d.get(), root.child(name), root.file());
   std::vector<std::string> names, units;
-  for (const auto& f : kSummaryFields) {
-    names.emplace_back(f.name);
-    units.emplace_back(f.units);
+  for (std::size_t f = 0; f < num_fields; ++f) {
+    names.emplace_back(fields[f].name);
+    units.emplace_back(fields[f].units);
   }
   s.write_strings("fields", names);
   s.write_strings("units", units);
+}
+
+void write_summary(const Loc& root, const std::vector<RunRecord>& runs) {
+  std::vector<std::vector<SummaryValue>> rows;
+  rows.reserve(runs.size());
+  for (const auto& run : runs) rows.push_back(summary_row(run));
+  write_rows(root, "summary", kSummaryFields, kNumSummaryFields, rows);
+}
+
+// --- /segment_summary ----------------------------------------------------------
+
+constexpr SummaryField kSegmentFields[] = {
+    {"run", SummaryField::kString, ""},
+    {"controller", SummaryField::kString, ""},
+    {"case", SummaryField::kString, ""},
+    {"case_type", SummaryField::kString, ""},
+    {"segment", SummaryField::kInt, "1"},
+    {"kind", SummaryField::kString, ""},
+    {"t_start", SummaryField::kDouble, "s"},
+    {"t_end", SummaryField::kDouble, "s"},
+    {"settling_time_s", SummaryField::kDouble, "s"},
+    {"settled", SummaryField::kInt, "1"},
+    {"overshoot", SummaryField::kDouble, "1"},
+    {"iae", SummaryField::kDouble, "m*s"},
+    {"rms_error", SummaryField::kDouble, "m"},
+    {"peak_error", SummaryField::kDouble, "m"},
+    {"gain", SummaryField::kDouble, "1"},
+    {"phase_deg", SummaryField::kDouble, "deg"},
+};
+
+/// One row per segment of every run of a case beyond a step; written only when there
+/// is such a run (a file of step cases is the one it was before).
+void write_segment_summary(const Loc& root, const std::vector<RunRecord>& runs) {
+  std::vector<std::vector<SummaryValue>> rows;
+  for (const auto& run : runs)
+    for (const auto& sg : run.segments) {
+      std::vector<SummaryValue> v(std::size(kSegmentFields));
+      v[0].s = run.id;
+      v[1].s = run.controller;
+      v[2].s = run.case_name;
+      v[3].s = run.case_type;
+      v[4].i = sg.index;
+      v[5].s = sg.kind;
+      v[6].d = sg.t_start;
+      v[7].d = sg.t_end;
+      v[8].d = sg.settling_time_s;
+      v[9].i = sg.settled ? 1 : 0;
+      v[10].d = sg.overshoot;
+      v[11].d = sg.iae;
+      v[12].d = sg.rms_error;
+      v[13].d = sg.peak_error;
+      v[14].d = sg.gain;
+      v[15].d = sg.phase_deg;
+      rows.push_back(std::move(v));
+    }
+  bool any = false;
+  for (const auto& run : runs) any = any || run.case_type != "step";
+  if (any) write_rows(root, "segment_summary", kSegmentFields, std::size(kSegmentFields), rows);
 }
 
 /// Writes a file as FILE.partial with the root attributes of `info`, lets `body`
@@ -432,6 +528,7 @@ void write_hdf5(const std::filesystem::path& file, const FileInfo& info, const s
       }
     }
     write_summary(root, runs);
+    write_segment_summary(root, runs);
   });
 }
 

@@ -102,6 +102,32 @@ struct Metrics {
   double final_error_m = NaN;
 };
 
+/// The metrics of one segment of a case beyond a step (output/segment_metrics.hpp
+/// has the definitions): a stair of a staircase, a trace or retrace of a triangle
+/// scan, the measured cycles of a sine. A step case has no segments: its one segment
+/// is the run, whose metrics are RunRecord::metrics.
+struct SegmentMetrics {
+  int index = 0;              ///< 1, 2, … in time order
+  std::string kind;           ///< "stair" | "trace" | "retrace" | "sine"
+  double t_start = NaN;       ///< s, the segment's start
+  double t_end = NaN;         ///< s, its end
+  double r_from = NaN;        ///< m: the level before the stair; r at the start of a line; 0 for a sine
+  double r_to = NaN;          ///< m: the stair's level; r at the end of a line; the sine's amplitude
+  double measure_from = NaN;  ///< s: start of the window of rms_error, peak_error (and the fit)
+  double measure_to = NaN;    ///< s: its end
+  // stairs (relative to the stair: from r_from to r_to, time from t_start)
+  double settling_time_s = NaN;  ///< s after t_start; NaN when not settled by t_end
+  bool settled = false;
+  double overshoot = NaN;  ///< fraction of the stair's jump
+  double iae = NaN;        ///< ∫|y − r| dt over the segment, m·s (every kind)
+  // every kind: the tracking error over [measure_from, measure_to]
+  double rms_error = NaN;   ///< m
+  double peak_error = NaN;  ///< m, max |y − r|
+  // sine
+  double gain = NaN;       ///< |Y|/|R| at the reference frequency
+  double phase_deg = NaN;  ///< arg Y − arg R, degrees in (−180, 180]
+};
+
 /// Why a run failed: the closed list of numerical and physical reasons a scenario
 /// that validates can still fail for at run time (docs/hdf5-format.md).
 ///   solver_error    the integrator gave up (CVODE error or Odeint step failure)
@@ -138,6 +164,9 @@ struct RunRecord {
   std::vector<SwitchEvent> events;
   std::vector<LevelDesign> design;  ///< empty for controllers other than nsc
   Metrics metrics;
+  /// The case's type (CaseSpec::type) and, beyond a step, its per-segment metrics.
+  std::string case_type = "step";
+  std::vector<SegmentMetrics> segments;
   SolverStats stats;
   double wall_time_s = 0;
   std::string solver;  ///< "cvode" | "odeint"

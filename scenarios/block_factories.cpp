@@ -391,7 +391,24 @@ const PlantPorts& ControllerLoop::plant(bool amplifier_input) {
   }
   return plant_;
 }
-void ControllerLoop::add_step_reference() { dg_.add(Reference::step("ref", k_.step)); }
+void ControllerLoop::add_step_reference() {
+  if (k_.type == "step") {
+    dg_.add(Reference::step("ref", k_.step));
+    return;
+  }
+  CaseReference::Params p;
+  if (k_.type == "staircase") {
+    p.shape = CaseReference::Shape::staircase;
+    p.levels = k_.levels;
+    for (std::size_t i = 0; i < k_.levels.size(); ++i) p.dwells.push_back(stair_dwell(k_, i));
+  } else {
+    p.shape = k_.type == "triangle" ? CaseReference::Shape::triangle : CaseReference::Shape::sine;
+    p.amplitude = k_.amplitude;
+    p.rate = k_.type == "triangle" ? k_.line_rate : k_.frequency;
+    p.count = k_.type == "triangle" ? k_.lines : k_.cycles;
+  }
+  dg_.add(std::make_shared<CaseReference>("ref", std::move(p)));
+}
 
 void ControllerLoop::add_saturation() { dg_.add(std::make_shared<Saturation>("sat", s_.plant.u_bar)); }
 
@@ -421,6 +438,7 @@ void ControllerLoop::close_loop(const std::string& command_block, const std::str
   dg_.finalize();
   record_plant_signals();
   lay_.r = dg_.signal("ref", "r");
+  if (k_.type != "step") lay_.ref_segment = dg_.signal("ref", "segment");
   lay_.u = dg_.signal("sat", "y");
   lay_.command = dg_.signal(command_block, command_port);
   lay_.clipped = dg_.signal("sat", "clipped");
@@ -539,6 +557,11 @@ void build_model_based(ControllerLoop& loop, const StateSource& src, int n, std:
   }
   const auto dot = state_from.find('.');
   dg.connect(state_from.substr(0, dot), state_from.substr(dot + 1), "controller", "x");
+  if (loop.run_case().type != "step") {
+    // Tracking (nsc, lq): the reference and its segment (controllers/nsc_controller.hpp).
+    dg.connect("ref", "r", "controller", "r");
+    dg.connect("ref", "segment", "controller", "segment");
+  }
   if (c.nsc.state_source != "exact") dg.connect(plant.meas_block, plant.meas_port, "estimator", "y");
   if (c.nsc.state_source == "observer") dg.connect("sat", "y", "estimator", "u");
   dg.connect("controller", "u", "sat", "u");
@@ -564,6 +587,7 @@ void build_state_feedback(ControllerLoop& loop) {
   opt.sample_period = sf.ts;
   opt.switching = c.nsc.switching;
   opt.hysteresis = c.nsc.hysteresis;
+  opt.tracking = loop.run_case().type != "step";
   build_model_based(loop, {sf.ts, sf.observer ? &*sf.observer : nullptr}, static_cast<int>(design.x0.size()),
                     std::make_shared<NscController>("controller", design, opt));
   lay.xe_names = sf.xe_names;

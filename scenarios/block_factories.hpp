@@ -34,7 +34,8 @@ struct LoopLayout {
   std::string command_unit = "m";  ///< unit of r and u
   double drive_period = 0;         ///< open_loop: period of the sine drive, s
   SignalRef level{-1, 0}, xe{-1, 0}, ctrl_clipped{-1, 0};
-  int mode_fixed = -1;                                               ///< mode written for controllers without levels
+  SignalRef ref_segment{-1, 0};  ///< a case beyond a step: the reference's segment index
+  int mode_fixed = -1;           ///< mode written for controllers without levels
   int switch_count = -1, last_switch_t = -1, last_switch_from = -1;  ///< indices in Context::d
   std::vector<std::string> x_names, x_units, xe_names, xe_units;
   // The limits of the loop beyond the command clip (stage_chain only):

@@ -325,6 +325,11 @@ ScenarioBounds scenario_bounds(const Scenario& s, const BoundOptions& o) {
   out.band = s.settle_band;
   out.duration = s.duration;
   std::vector<TimeOptimalProblem> problems;
+  for (std::size_t i = 0; i < s.cases.size(); ++i)
+    if (s.cases[i].type != "step")
+      throw ScenarioError(s.source_file, std::nullopt, std::nullopt,
+                          "cases[" + std::to_string(i) + "].type = " + s.cases[i].type + " (case '" + s.cases[i].name +
+                              "'): the time-optimal bound is defined for step cases only");
   for (const auto& k : s.cases) problems.push_back(bound_problem(s, k, &out.basis, &out.certified));
   out.cases.resize(s.cases.size());
   TimeOptimalOptions to;

@@ -13,8 +13,11 @@ std::string case_path(std::size_t k) { return "cases[" + std::to_string(k) + "]"
 namespace {
 
 /// The key a design input of nsc::design stands for (DesignError::parameter()).
-std::string design_key(const std::string& parameter, std::size_t ci, std::size_t ki) {
-  if (parameter == "step") return case_path(ki) + ".step";
+std::string design_key(const std::string& parameter, std::size_t ci, std::size_t ki, const CaseSpec& k) {
+  // A case beyond a step is designed for its largest |r| or stair jump: its levels or
+  // amplitude are to blame.
+  if (parameter == "step")
+    return case_path(ki) + (k.type == "step" ? ".step" : k.type == "staircase" ? ".levels" : ".amplitude");
   if (parameter == "u_bar") return "plant.u_bar";
   if (parameter == "sample_period") return "sampling.rate";
   // The design model's coefficients (ptos, cnf: the companion form's a1, a2, b_tilde).
@@ -39,7 +42,7 @@ void check_buildable(const Scenario& s) {
       } catch (const ConfigIssue&) {
         throw;
       } catch (const DesignError& e) {
-        const std::string key = design_key(e.parameter(), ci, ki);
+        const std::string key = design_key(e.parameter(), ci, ki, k);
         throw ConfigIssue(key, key + ": the design of " + run + " fails: " + e.what());
       } catch (const std::exception& e) {
         const std::string key = controller_path(ci);

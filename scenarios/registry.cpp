@@ -77,6 +77,9 @@ std::vector<PlantType> builtin_plant_types() {
   };
 }
 
+/// The case types the feedback controllers that read r(t) follow (docs/controllers.md).
+const std::vector<std::string> kAllCaseTypes{"step", "staircase", "triangle", "sine"};
+
 std::vector<ControllerType> builtin_controller_types() {
   return {
       {.name = "cnf",
@@ -93,6 +96,7 @@ std::vector<ControllerType> builtin_controller_types() {
        .prepare = prepare_lq,
        .design = lq_design,
        .rules = observer_delay_rule,
+       .case_types = kAllCaseTypes,
        .listed = 1},
       {.name = "mpc",
        .summary = "mpc (model predictive control, sampled)",
@@ -108,6 +112,7 @@ std::vector<ControllerType> builtin_controller_types() {
        .prepare = prepare_nsc,
        .design = nsc_design,
        .rules = observer_delay_rule,
+       .case_types = kAllCaseTypes,
        .listed = 0},
       {.name = "open_loop",
        .summary = "open_loop (a sine drives the plant, no feedback)",
@@ -122,12 +127,14 @@ std::vector<ControllerType> builtin_controller_types() {
        .schema = [](KeyVisitor& v, ControllerSpec& c) { visit(v, c.pid, false); },
        .build = build_pid_loop,
        .prepare = prepare_pid,
+       .case_types = kAllCaseTypes,
        .listed = 2},
       {.name = "pid_aw",
        .summary = "pid_aw (PID with anti-windup)",
        .schema = [](KeyVisitor& v, ControllerSpec& c) { visit(v, c.pid, true); },
        .build = build_pid_aw_loop,
        .prepare = prepare_pid_aw,
+       .case_types = kAllCaseTypes,
        .listed = 3},
       {.name = "ptos",
        .summary = "ptos (proximate time-optimal servomechanism)",
@@ -276,6 +283,22 @@ void declare_controller_rules(KeyVisitor& v, const Scenario& s, const Controller
 bool controller_needs_step(std::string_view type) {
   const ControllerType* t = find_controller_type(type);
   return t == nullptr || t->needs_step;
+}
+
+bool controller_follows(std::string_view type, std::string_view case_type) {
+  if (case_type == "step") return true;
+  const ControllerType* t = find_controller_type(type);
+  if (t == nullptr) return true;  // an unknown type is reported at its own key
+  return std::find(t->case_types.begin(), t->case_types.end(), case_type) != t->case_types.end();
+}
+
+std::string controller_case_types(std::string_view type) {
+  const ControllerType* t = find_controller_type(type);
+  std::string out = "step";
+  if (t != nullptr)
+    for (const auto& c : t->case_types)
+      if (c != "step") out += ", " + c;
+  return out;
 }
 
 }  // namespace pztsim::scenario

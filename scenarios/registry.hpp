@@ -107,6 +107,10 @@ struct ControllerType {
   /// False for a type driven by its own signal: its cases have no step, a step
   /// smaller than the settling band is no mistake (open_loop).
   bool needs_step = true;
+  /// The case types (CaseSpec::type) its loop follows besides step: the types whose
+  /// factory feeds the reference r(t) to the controller (docs/controllers.md). Empty:
+  /// steps only; a case of another type is a scenario error at cases[i].type.
+  std::vector<std::string> case_types{};
   int listed = kListedAfterBuiltins;
 };
 
@@ -161,7 +165,9 @@ class ControllerLoop {
   /// The plant's ports; the plant is added on the first call (a stage chain before
   /// the factory runs). amplifier_input: see PlantType::build.
   const PlantPorts& plant(bool amplifier_input = false);
-  /// Block "ref" (Reference::step): output "r", the case's step from t = 0.
+  /// Block "ref": output "r", the case's reference: for a step case Reference::step
+  /// (the step from t = 0); for the other case types a CaseReference
+  /// (models/reference.hpp), which also has the output "segment".
   void add_step_reference();
   /// Block "sat": sigma_p at +-plant.u_bar, input "u", outputs "y" and "clipped".
   void add_saturation();

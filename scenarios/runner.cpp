@@ -70,7 +70,9 @@ nsc::Design state_feedback_design(const Scenario& s, const ControllerSpec& c, co
     spec.rho_n = n.rho_n;
   }
   spec.warn_only = n.checks == "warn";
-  return nsc::design(design_model_for(s, c), s.plant.u_bar, k.step, spec);
+  // A case beyond a step: the design for its largest |r| or stair jump (case_design_level;
+  // the controller follows r(t) as a sequence of set points, nsc_controller.hpp).
+  return nsc::design(design_model_for(s, c), s.plant.u_bar, case_design_level(k), spec);
 }
 
 }  // namespace
@@ -82,14 +84,44 @@ nsc::Design lq_design(const Scenario& s, const ControllerSpec& c, const CaseSpec
   return state_feedback_design(s, c, k, false);
 }
 
+std::vector<output::SegmentPlan> segment_plan(const CaseSpec& k) {
+  std::vector<output::SegmentPlan> plan;
+  if (k.type == "staircase") {
+    double t = 0, prev = 0;
+    for (std::size_t i = 0; i < k.levels.size(); ++i) {
+      const double d = stair_dwell(k, i);
+      plan.push_back({"stair", t, t + d, prev, k.levels[i], t, t + d, 0.0});
+      t += d;
+      prev = k.levels[i];
+    }
+  } else if (k.type == "triangle") {
+    const double th = 0.5 / k.line_rate, cut = k.turnaround * th;
+    for (int m = 0; m < 2 * k.lines; ++m) {
+      const double a = m * th, b = (m + 1) * th;
+      const bool trace = m % 2 == 0;
+      plan.push_back({trace ? "trace" : "retrace", a, b, trace ? 0.0 : k.amplitude, trace ? k.amplitude : 0.0, a + cut,
+                      b - cut, 0.0});
+    }
+  } else if (k.type == "sine") {
+    const double end = k.cycles / k.frequency;
+    plan.push_back({"sine", 0.0, end, 0.0, k.amplitude, k.settle_cycles / k.frequency, end, k.frequency});
+  }
+  return plan;
+}
+
 namespace {
 
 /// Records traces, switch events and online metrics at every sample.
 class RunObserver : public Observer {
  public:
   RunObserver(const Diagram& dg, const LoopLayout& lay, output::RunRecord& rec, double step, double band, bool keep,
-              double position_limit)
-      : lay_(lay), rec_(rec), metrics_(step, band, present_limits(lay)), keep_(keep), limit_(position_limit) {
+              double position_limit, std::vector<output::SegmentPlan> plan = {})
+      : lay_(lay),
+        rec_(rec),
+        metrics_(step, band, present_limits(lay)),
+        segments_(std::move(plan), band),
+        keep_(keep),
+        limit_(position_limit) {
     (void)dg;
   }
 
@@ -130,6 +162,7 @@ class RunObserver : public Observer {
       lim.amp_slew = m == 1.0;
     }
     metrics_.add(c.t, y, r, u, lim, lay_.command.offset >= 0 ? c.signals[lay_.command.offset] : u);
+    if (lay_.ref_segment.offset >= 0) segments_.add(static_cast<int>(c.signals[lay_.ref_segment.offset]), c.t, y, r);
     if (!keep_) return;
     auto& tr = rec_.trace;
     tr.t.push_back(c.t);
@@ -145,11 +178,13 @@ class RunObserver : public Observer {
   }
 
   output::Metrics finish() const { return metrics_.finish(); }
+  std::vector<output::SegmentMetrics> segments() const { return segments_.finish(); }
 
  private:
   const LoopLayout& lay_;
   output::RunRecord& rec_;
   output::OnlineMetrics metrics_;
+  output::SegmentTracker segments_;
   bool keep_;
   double limit_;
   double switches_seen_ = 0;
@@ -238,6 +273,7 @@ output::RunRecord run_designed(const Scenario& s, const ControllerSpec& c, const
   rec.controller_type = c.type;
   rec.case_name = k.name;
   rec.step_m = k.step;
+  rec.case_type = k.type;
   rec.solver = std::string(kSolverMethodNames.name(s.solver.type));
   const auto t0 = std::chrono::steady_clock::now();
   rec.warnings = plausibility_warnings(s, c, k);
@@ -254,9 +290,17 @@ output::RunRecord run_designed(const Scenario& s, const ControllerSpec& c, const
     tr.xe_names = lay.xe_names;
     tr.xe_units = lay.xe_units;
     tr.command_unit = lay.command_unit;
-    RunObserver obs(dg, lay, rec, k.step, s.settle_band, options.keep_traces, options.position_limit);
+    RunObserver obs(dg, lay, rec, k.step, s.settle_band, options.keep_traces, options.position_limit, segment_plan(k));
     auto res = simulate(dg, dg.make_context(), s.duration, s.output.grid, solver_options(s.solver), &obs);
     rec.metrics = obs.finish();
+    if (k.type != "step") {
+      // The settling time and overshoot of a reference beyond a step are the segments'
+      // (per stair); the run keeps its IAE, peaks and times on the limits.
+      rec.segments = obs.segments();
+      rec.metrics.settling_time_s = output::NaN;
+      rec.metrics.settled = false;
+      rec.metrics.overshoot = output::NaN;
+    }
     if (lay.drive_period > 0) {
       // An open-loop sine has no step to settle to: settling time and overshoot are
       // left out (NaN). A drive in volts has no position reference at all, so the

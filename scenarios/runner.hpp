@@ -28,6 +28,7 @@
 
 #include "controllers/nsc_design.hpp"
 #include "output/run_record.hpp"
+#include "output/segment_metrics.hpp"
 #include "scenarios/block_factories.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -69,6 +70,11 @@ output::RunRecord run_one(const Scenario& plant, const DesignedController& d, co
 
 /// Every controller × case, controllers outer, cases inner (scenario order).
 std::vector<output::RunRecord> run_all(const Scenario& s, const RunOptions& options = {});
+
+/// The segments of a case beyond a step (output/segment_metrics.hpp): its stairs,
+/// its traces and retraces (windows without the turnaround fraction at each end), or
+/// the measured cycles of its sine; empty for a step case.
+std::vector<output::SegmentPlan> segment_plan(const CaseSpec& k);
 
 /// Group name of a run: "<controller>__<case>".
 std::string run_id(const ControllerSpec& c, const CaseSpec& k);

@@ -536,11 +536,74 @@ struct ControllerSpec {
   TypeParams params;             ///< the parameters of a type added at run time (scenarios/registry.hpp)
 };
 
-/// A step of the reference from 0 to `step` (0 for a case of open_loop runs only).
+/// The reference of a case (models/reference.hpp, docs/scenario-format.md):
+///   step       r = step from t = 0 (0 for a case of open_loop runs only);
+///   staircase  r = levels[k] on [T_k, T_k + dwell_k), T_k = Σ_{j<k} dwell_j, held after;
+///   triangle   a raster scan 0 → amplitude → 0, `lines` lines at line_rate (each
+///              line a trace and a retrace of 1/(2 line_rate) each), 0 after;
+///   sine       r = amplitude sin(2π frequency t) for `cycles` periods, 0 after.
 struct CaseSpec {
-  std::string name;  ///< default: default_case_name(step), e.g. step_500nm
-  double step = 0;   ///< m, != 0
+  std::string name;            ///< default: default_case_name(step), e.g. step_500nm
+  std::string type = "step";   ///< step | staircase | triangle | sine
+  double step = 0;             ///< m, != 0 (type step)
+  std::vector<double> levels;  ///< m, staircase: the stairs' levels
+  std::vector<double> dwells;  ///< s, staircase: one per level (or dwell for all)
+  double dwell = 0;            ///< s, staircase: the dwell of every stair (when dwells is empty)
+  double amplitude = 0;        ///< m, triangle: the span 0 … amplitude; sine: the peak
+  double line_rate = 0;        ///< Hz, triangle: lines per second (a line: trace + retrace)
+  int lines = 1;               ///< triangle: number of lines
+  double turnaround = 0.1;     ///< triangle: fraction of each trace/retrace left out at each end
+  double frequency = 0;        ///< Hz, sine
+  int cycles = 0;              ///< sine: periods of the reference
+  int settle_cycles = 1;       ///< sine: periods left out before the error and the fit
 };
+
+/// The case types (CaseSpec::type).
+inline constexpr std::array<std::string_view, 4> kCaseTypes{"step", "staircase", "triangle", "sine"};
+
+/// The dwell of stair k of a staircase case (dwells[k], or dwell for all).
+inline double stair_dwell(const CaseSpec& k, std::size_t i) { return k.dwells.empty() ? k.dwell : k.dwells[i]; }
+
+/// How long the reference of a case runs, s: 0 for a step (held for ever), the sum of
+/// the dwells, lines / line_rate, cycles / frequency.
+inline double case_reference_length(const CaseSpec& k) {
+  if (k.type == "staircase") {
+    double t = 0;
+    for (std::size_t i = 0; i < k.levels.size(); ++i) t += stair_dwell(k, i);
+    return t;
+  }
+  if (k.type == "triangle") return k.line_rate > 0 ? k.lines / k.line_rate : 0.0;
+  if (k.type == "sine") return k.frequency > 0 ? k.cycles / k.frequency : 0.0;
+  return 0.0;
+}
+
+/// The largest |r| of a case, m, and (staircase) the largest |jump| between levels
+/// (from 0 to the first): the set point the nsc/lq design is made for on a case
+/// that is not a step (docs/controllers.md).
+inline double case_design_level(const CaseSpec& k) {
+  if (k.type == "staircase") {
+    double m = 0, prev = 0;
+    for (const double v : k.levels) {
+      m = std::max({m, std::abs(v), std::abs(v - prev)});
+      prev = v;
+    }
+    return m;
+  }
+  if (k.type == "triangle" || k.type == "sine") return std::abs(k.amplitude);
+  return k.step;
+}
+
+/// The least and largest r of a case, m.
+inline std::pair<double, double> case_reference_range(const CaseSpec& k) {
+  if (k.type == "staircase") {
+    double lo = 0, hi = 0;
+    for (const double v : k.levels) lo = std::min(lo, v), hi = std::max(hi, v);
+    return {lo, hi};
+  }
+  if (k.type == "triangle") return {std::min(0.0, k.amplitude), std::max(0.0, k.amplitude)};
+  if (k.type == "sine") return {-std::abs(k.amplitude), std::abs(k.amplitude)};
+  return {std::min(0.0, k.step), std::max(0.0, k.step)};
+}
 
 /// "step_<N>nm" with N the step in nanometres, shortest form (step_500nm,
 /// step_10000nm, step_-500nm, step_0.5nm).
@@ -712,6 +775,11 @@ void declare_controller_rules(KeyVisitor& v, const Scenario& s, const Controller
 /// False for a type driven by its own signal, whose cases have no step (open_loop);
 /// true otherwise, also for an unknown type.
 bool controller_needs_step(std::string_view type);
+/// True when controllers of the type follow references of case type `case_type`
+/// (ControllerType::case_types; every type follows steps).
+bool controller_follows(std::string_view type, std::string_view case_type);
+/// The case types a controller type follows, as "step, staircase, …".
+std::string controller_case_types(std::string_view type);
 
 // ---------------------------------------------------------------------------------
 // The visit functions
@@ -1451,12 +1519,74 @@ void visit(V& v, ControllerSpec& s) {
   declare_controller_keys(k, s);
 }
 
+/// A visitor that writes the resolved YAML (it leaves out `type: step` of a case, so
+/// that the resolved scenario of a file of steps is the one it was before case types).
+template <class V>
+concept WritesYaml = requires {
+  V::kWritesYaml;
+};
+
 template <class V>
 void visit(V& v, CaseSpec& s) {
-  v.text("name", s.name, Charset::label, "case name; default step_<N>nm (N: the step in nm)");
-  v.number("step", s.step, Unit::Length, Constraint::any(),
-           "reference step from 0; != 0 for closed loops, absent (0) for open_loop runs");
-  if (s.name.empty() && s.step != 0) s.name = default_case_name(s.step);
+  v.text("name", s.name, Charset::label,
+         "case name; default step_<N>nm (N: the step in nm), staircase, triangle_<f>Hz, sine_<f>Hz");
+  if (!(WritesYaml<V> && s.type == "step"))
+    v.choice("type", s.type, Choices(kCaseTypes), "the reference: step (default), staircase, triangle or sine");
+  const auto fail_if = [&](bool bad, const char* key, const std::function<std::string()>& message) {
+    v.check(!bad, key, message);
+  };
+  if (s.type == "staircase") {
+    v.numbers("levels", s.levels, Unit::Length, Constraint::any(), "the stairs' levels, from rest at 0");
+    v.number("dwell", s.dwell, Unit::Time, Constraint::non_negative(), "how long each stair lasts (or dwells)");
+    v.numbers("dwells", s.dwells, Unit::Time, Constraint::positive(), "how long each stair lasts, one per level");
+    fail_if(s.levels.empty(), "levels", [] { return "is missing or empty: a staircase needs at least one level"; });
+    for (std::size_t i = 0; i < s.levels.size(); ++i) {
+      const double prev = i == 0 ? 0.0 : s.levels[i - 1];
+      if (s.levels[i] == prev) {
+        const std::string key = "levels[" + std::to_string(i) + "]";
+        v.check(false, key, [&] {
+          return "= " + format_number(s.levels[i]) + " m violates levels[" + std::to_string(i) + "] != " +
+                 (i == 0 ? std::string("0 (the rest position the staircase starts from)")
+                         : "levels[" + std::to_string(i - 1) + "] (a stair must change the level)");
+        });
+      }
+    }
+    fail_if(!s.dwells.empty() && s.dwell != 0, "dwells", [] { return "and dwell are both given: write one of them"; });
+    fail_if(s.dwells.empty() && !(s.dwell > 0), "dwell",
+            [&] { return "= " + format_number(s.dwell) + " s violates dwell > 0 (or give dwells, one per level)"; });
+    fail_if(!s.dwells.empty() && s.dwells.size() != s.levels.size(), "dwells", [&] {
+      return "has " + std::to_string(s.dwells.size()) + " entries, but levels has " + std::to_string(s.levels.size()) +
+             ": give one dwell per level";
+    });
+    if (s.name.empty()) s.name = "staircase";
+  } else if (s.type == "triangle") {
+    v.number("amplitude", s.amplitude, Unit::Length, Constraint::not_zero(), "span of the scan: 0 to amplitude",
+             Need::required);
+    v.number("line_rate", s.line_rate, Unit::Frequency, Constraint::positive(),
+             "lines per second; a line is a trace and a retrace of 1/(2 line_rate) each", Need::required);
+    v.integer("lines", s.lines, Constraint::at_least(1), "number of lines");
+    v.number("turnaround", s.turnaround, Unit::Dimensionless, Constraint{0.0, 0.5, false, true, false},
+             "fraction of each trace and retrace left out of the error at each of its ends (0 <= f < 0.5)");
+    if (s.name.empty() && s.line_rate > 0) s.name = "triangle_" + format_number(s.line_rate) + "Hz";
+  } else if (s.type == "sine") {
+    v.number("amplitude", s.amplitude, Unit::Length, Constraint::not_zero(), "peak of r = amplitude sin(2 pi f t)",
+             Need::required);
+    v.number("frequency", s.frequency, Unit::Frequency, Constraint::positive(), "frequency f of the reference",
+             Need::required);
+    v.integer("cycles", s.cycles, Constraint::at_least(2), "periods of the reference (>= 2)");
+    v.integer("settle_cycles", s.settle_cycles, Constraint::at_least(0),
+              "periods left out before the tracking error and the gain/phase fit");
+    fail_if(s.cycles == 0, "cycles", [] { return "is missing: a sine case needs cycles (>= 2)"; });
+    fail_if(s.cycles > 0 && s.settle_cycles >= s.cycles, "settle_cycles", [&] {
+      return "= " + std::to_string(s.settle_cycles) + " violates settle_cycles < cycles = " + std::to_string(s.cycles) +
+             " (at least one whole period is measured)";
+    });
+    if (s.name.empty() && s.frequency > 0) s.name = "sine_" + format_number(s.frequency) + "Hz";
+  } else {
+    v.number("step", s.step, Unit::Length, Constraint::any(),
+             "reference step from 0; != 0 for closed loops, absent (0) for open_loop runs");
+    if (s.name.empty() && s.step != 0) s.name = default_case_name(s.step);
+  }
 }
 
 template <class V>
@@ -1750,6 +1880,47 @@ void visit(V& v, Scenario& s) {
   for (std::size_t i = 0; i < s.cases.size(); ++i) {
     const CaseSpec& k = s.cases[i];
     const std::string at = "cases[" + std::to_string(i) + "]";
+    if (k.type != "step") {
+      for (const auto& c : s.controllers)
+        if (!c.type.empty() && !controller_follows(c.type, k.type)) {
+          v.check(false, at + ".type", [&] {
+            return "= " + k.type + " (case '" + k.name + "'), but controller '" + c.name + "' (" + c.type +
+                   ") follows only " + controller_case_types(c.type) +
+                   " references: use a step case, or a controller that follows a " + k.type + " (docs/controllers.md)";
+          });
+          break;
+        }
+      const double length = case_reference_length(k);
+      v.check(length <= s.duration * (1 + 1e-12), at + ".type", [&] {
+        return "= " + k.type + " (case '" + k.name + "') lasts " + format_number(length) +
+               " s, longer than duration = " + format_number(s.duration) +
+               " s: lengthen duration or shorten the reference";
+      });
+      v.check(!s.bound, at + ".type", [&] {
+        return "= " + k.type + " (case '" + k.name +
+               "'), but comparison.bound is true: the time-optimal bound is defined for step cases only";
+      });
+      v.check(s.montecarlo.parameters.empty(), at + ".type", [&] {
+        return "= " + k.type + " (case '" + k.name +
+               "'), but the scenario is a Monte Carlo study (montecarlo.parameters): its sample rows hold step "
+               "metrics, so a study takes step cases only";
+      });
+      v.check(s.tune.controller.empty(), at + ".type", [&] {
+        return "= " + k.type + " (case '" + k.name + "'), but tune.controller = " + s.tune.controller +
+               ": pztsim tune minimises step metrics, so it takes step cases only";
+      });
+      if (travel) {
+        const StageTravel& t = *travel;
+        const auto [lo, hi] = case_reference_range(k);
+        v.check(hi <= t.hi && lo >= t.lo, at + ".type", [&] {
+          return "= " + k.type + " (case '" + k.name + "') spans " + format_value(lo * 1e6, 4) + " um ... " +
+                 format_value(hi * 1e6, 4) +
+                 " um, beyond the stage's reach from rest (plant.rest = " + format_number(s.plant.chain.rest) +
+                 " V): " + format_value(t.lo * 1e6, 4) + " um ... " + format_value(t.hi * 1e6, 4) + " um";
+        });
+      }
+      continue;
+    }
     for (const auto& c : s.controllers) {
       const bool open = !controller_needs_step(c.type);
       if (open && k.step != 0) {

@@ -32,6 +32,9 @@ namespace pztsim::scenario::detail {
 
 class Writer : public VisitorBase<Writer> {
  public:
+  /// The visit functions may leave out a default that older files never wrote (a
+  /// case's `type: step`, scenario.hpp WritesYaml).
+  static constexpr bool kWritesYaml = true;
   std::string out;
 
   void number(std::string_view key, double& x, Unit unit, const Constraint&, std::string_view, Need = Need::optional);
