@@ -55,7 +55,7 @@ cases:
     type: triangle
     amplitude: "10 um"
     line_rate: "100 Hz"        # 5 ms trace, 5 ms retrace
-    lines: 2
+    lines: 4                   # 40 ms of the 100 ms run; r = 0 after the last line
 
 duration: "100 ms"
 sampling:

@@ -52,15 +52,16 @@ TEST(CliCaseTypes, RasterScanExampleWritesEveryLine) {
     SCOPED_TRACE(run.controller + " " + run.case_name);
     EXPECT_EQ(run.status, "ok") << run.message;
     EXPECT_EQ(run.case_type, "triangle");
-    ASSERT_EQ(run.segments.size(), run.case_name == "scan_10Hz" ? 2u : 4u);
+    ASSERT_EQ(run.segments.size(), run.case_name == "scan_10Hz" ? 2u : 8u);
     for (const auto& m : run.segments) {
       EXPECT_TRUE(m.kind == "trace" || m.kind == "retrace");
       EXPECT_GT(m.rms_error, 0);
       EXPECT_GE(m.peak_error, m.rms_error);
     }
   }
-  EXPECT_EQ(count(r.out, " trace "), 6u) << r.out;
-  EXPECT_EQ(count(r.out, " retrace "), 6u) << r.out;
+  // Two controllers, 1 + 4 lines of a trace and a retrace each.
+  EXPECT_EQ(count(r.out, " trace "), 10u) << r.out;
+  EXPECT_EQ(count(r.out, " retrace "), 10u) << r.out;
 }
 
 TEST(CliCaseTypes, AControllerThatCannotFollowExitsTwoAtTheCase) {

@@ -255,6 +255,64 @@ TEST_P(HybridModels, StaircaseSwitchesAtItsTimesAndIsRightContinuous) {
   EXPECT_NEAR(res.final_context.x[static_cast<std::size_t>(dg.state_index("area", "x"))], area, 1e-12 * 1e-6);
 }
 
+// The case reference of a triangle scan: its corners are events at m T_h, the segment
+// output counts the boundaries passed, r is the triangle between them, and its integral
+// over the scan is the triangles' area L·A·T_l/2 (then r = 0).
+TEST_P(HybridModels, CaseReferenceTriangleCornersAreEventsAndItsAreaIsExact) {
+  CaseReference::Params p;
+  p.shape = CaseReference::Shape::triangle;
+  p.amplitude = 4e-6;
+  p.rate = 250.0;  // T_l = 4 ms, T_h = 2 ms
+  p.count = 2;
+  Diagram dg;
+  dg.add(std::make_shared<CaseReference>("ref", p));
+  dg.add(std::make_shared<Integrator>("area", 1e-9));
+  dg.connect("ref", "r", "area", "u");
+  dg.finalize();
+  Trace tr;
+  const auto res = simulate(dg, dg.make_context(), 10e-3, 2.5e-4, tight(GetParam()), &tr);
+  ASSERT_EQ(tr.events.size(), 4u);  // the corners at 2, 4, 6 ms and the end at 8 ms
+  for (int m = 0; m < 4; ++m) EXPECT_NEAR(tr.events[m].t, (m + 1) * 2e-3, 1e-15);
+  const auto r = dg.signal("ref", "r"), seg = dg.signal("ref", "segment");
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    const double t = tr.t[i];
+    const double tau = std::fmod(t, 4e-3) / 4e-3;  // where in its line
+    const double expected = t >= 8e-3 ? 0.0 : 4e-6 * (tau <= 0.5 ? 2 * tau : 2 - 2 * tau);
+    EXPECT_NEAR(tr.sig[i][r.offset], expected, 1e-18) << t;
+    EXPECT_GE(tr.sig[i][seg.offset], 1.0);
+  }
+  EXPECT_EQ(tr.sig.back()[seg.offset], 5.0);  // M + 1 after the last line
+  // To the integrator's tolerance (rtol 1e-11 on a ramp; the corners are restarts).
+  EXPECT_NEAR(res.final_context.x[static_cast<std::size_t>(dg.state_index("area", "x"))], 2 * 4e-6 * 4e-3 / 2,
+              1e-9 * 1.6e-8);
+}
+
+TEST(Reference, CaseReferenceStaircaseAndSineFollowTheirDefinitions) {
+  CaseReference::Params st;
+  st.levels = {1e-6, -2e-6};
+  st.dwells = {1e-3, 3e-3};
+  const CaseReference s("s", st);
+  EXPECT_EQ(s.boundaries(), (std::vector<double>{0.0, 1e-3, 4e-3}));
+  EXPECT_EQ(s.segment_at(0.0), 1);
+  EXPECT_EQ(s.segment_at(1e-3), 2);
+  EXPECT_EQ(s.value(1, 0.5e-3), 1e-6);
+  EXPECT_EQ(s.value(2, 2e-3), -2e-6);
+  EXPECT_EQ(s.value(3, 5e-3), -2e-6);  // held after the last dwell
+  CaseReference::Params sn;
+  sn.shape = CaseReference::Shape::sine;
+  sn.amplitude = 2e-6;
+  sn.rate = 100;
+  sn.count = 3;
+  const CaseReference w("w", sn);
+  EXPECT_EQ(w.boundaries(), (std::vector<double>{0.0, 0.03}));
+  EXPECT_NEAR(w.value(1, 2.5e-3), 2e-6, 1e-20);  // a quarter period
+  EXPECT_EQ(w.value(2, 0.04), 0.0);
+  st.dwells = {1e-3, 0.0};
+  EXPECT_THROW(CaseReference("bad", st), SimulationError);
+  sn.count = 0;
+  EXPECT_THROW(CaseReference("bad", sn), SimulationError);
+}
+
 // A step written at a decimal time that is a tick "up to rounding" (k·Ts and t_k
 // differ by an ulp either way) is seen by that tick, not the next one.
 TEST_P(HybridModels, StepAtTickInstantIsSeenByThatTick) {

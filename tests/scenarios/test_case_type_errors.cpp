@@ -57,6 +57,30 @@ TEST(CaseTypeErrors, TheBaseScenarioLoads) {
   EXPECT_EQ(s.cases[2].cycles, 4);
 }
 
+TEST(CaseTypeErrors, ResolvedYamlLeavesOutTheStepTypeAndKeepsTheOthers) {
+  // A file of steps resolves as it did before case types (no `type: step`), so the
+  // scenario stored in its results is unchanged; the other types are written back.
+  const std::string steps = resolved_yaml(load_scenario_text(kMinimal, "t.yaml"));
+  EXPECT_EQ(steps.find("type: step"), std::string::npos) << steps;
+  EXPECT_TRUE(contains(steps, "cases:\n  - name: \"step_500nm\"\n    step: 5e-07  # m\nduration:")) << steps;
+  const Scenario s = load_scenario_text(kCases, "t.yaml");
+  const std::string yaml = resolved_yaml(s);
+  EXPECT_TRUE(contains(yaml, "    type: staircase\n"));
+  EXPECT_TRUE(contains(yaml, "    turnaround: 0.1\n"));
+  const Scenario back = load_scenario_text(yaml, "t.yaml");
+  ASSERT_EQ(back.cases.size(), 3u);
+  EXPECT_EQ(back.cases[0].levels, s.cases[0].levels);
+  EXPECT_EQ(back.cases[1].line_rate, s.cases[1].line_rate);
+  EXPECT_EQ(back.cases[2].settle_cycles, s.cases[2].settle_cycles);
+  EXPECT_EQ(resolved_yaml(back), yaml);
+}
+
+TEST(CaseTypeErrors, SetOptionsReachTheNewKeys) {
+  const Scenario s = load_scenario_text(kCases, "t.yaml", {"cases[1].turnaround=0.2", "cases[0].dwell=3 ms"});
+  EXPECT_EQ(s.cases[1].turnaround, 0.2);
+  EXPECT_EQ(s.cases[0].dwell, 3e-3);
+}
+
 TEST(CaseTypeErrors, UnknownType) {
   EXPECT_EQ(error_of(with(kCases, "type: staircase", "type: ramp")),
             at(11, 11, "cases[0].type = ramp is not a known type; valid: step, staircase, triangle, sine"));

@@ -248,5 +248,62 @@ TEST(CaseTypes, LqOnASineIsItsLinearClosedLoop) {
   EXPECT_NEAR(rec.segments[0].phase_deg, std::arg(T) * 180 / std::numbers::pi, 1e-2);
 }
 
+TEST(CaseTypes, LqOnATriangleLagsByItsVelocityError) {
+  // The same linear loop: ÿ = −α1 ẏ − α0 (y − r) with α0 = −(a1 + b̃ K1), α1 = −(a2 + b̃ K2)
+  // (K = K_physical, H = −a1/b̃), so T(s) = α0/(s² + α1 s + α0) and on a ramp of slope σ
+  // the steady error y − r = −σ α1/α0: the velocity error of a set-point law.
+  const Scenario s = load_scenario_text(
+      model35("  - {name: tri, type: triangle, amplitude: 2 um, line_rate: 10 Hz, lines: 1}\n", "100 ms"), "t.yaml");
+  const auto rec = run_one(s, s.controllers.at(1), s.cases.at(0));
+  ASSERT_EQ(rec.status, "ok") << rec.message;
+  const auto& K = rec.design.at(0).K_physical;
+  const double a1 = -1.1109e6, a2 = -1.9227e3, bt = 1.1409e6;
+  const double alpha0 = -(a1 + bt * K[0]), alpha1 = -(a2 + bt * K[1]);
+  const double slope = 2e-6 / 0.05;  // 2 um per 50 ms trace
+  ASSERT_EQ(rec.segments.size(), 2u);
+  for (const auto& m : rec.segments) {
+    SCOPED_TRACE(m.kind);
+    // The turnaround transient (poles near 2 pi 300 rad/s) has decayed 5 ms in.
+    EXPECT_NEAR(m.rms_error, slope * alpha1 / alpha0, 1e-4 * slope * alpha1 / alpha0);
+    EXPECT_NEAR(m.peak_error, slope * alpha1 / alpha0, 1e-3 * slope * alpha1 / alpha0);
+  }
+}
+
+TEST(CaseTypes, NscTracksWithItsInnermostLevelOnceTheErrorIsSmall) {
+  // The same scan and sine for nsc: r(0) = 0 puts x_e(0) = 0 in X_0, the level is
+  // re-selected at each reversal, and while it stays at level 0 (K_0, the lq gain of
+  // the same design) the loop is lq's linear loop: the same velocity error and T(jω).
+  const Scenario s = load_scenario_text(
+      model35("  - {name: tri, type: triangle, amplitude: 8 um, line_rate: 10 Hz, lines: 1}\n"
+              "  - {name: s, type: sine, amplitude: 8 um, frequency: 100 Hz, cycles: 10, settle_cycles: 5}\n",
+              "100 ms"),
+      "t.yaml");
+  const auto tri = run_one(s, s.controllers.at(0), s.cases.at(0));
+  ASSERT_EQ(tri.status, "ok") << tri.message;
+  ASSERT_GE(tri.design.size(), 2u);  // designed for 8 um: more than the one level of lq
+  const auto& K = tri.design.at(0).K_physical;
+  const double a1 = -1.1109e6, a2 = -1.9227e3, bt = 1.1409e6, H = -a1 / bt;
+  const double alpha0 = -(a1 + bt * K[0]), alpha1 = -(a2 + bt * K[1]);
+  const double lag = 8e-6 / 0.05 * alpha1 / alpha0;
+  for (const auto& m : tri.segments) EXPECT_NEAR(m.rms_error, lag, 1e-4 * lag) << m.kind;
+  for (std::size_t i = 0; i < tri.trace.size(); ++i) {
+    if (tri.trace.t[i] > 5e-3 && tri.trace.t[i] < 45e-3) {
+      ASSERT_EQ(tri.trace.mode[i], 0) << tri.trace.t[i];
+    }
+  }
+
+  const auto sine = run_one(s, s.controllers.at(0), s.cases.at(1));
+  ASSERT_EQ(sine.status, "ok") << sine.message;
+  // Unsaturated (else it is not the linear loop): 100 Hz at 8 um stays off the clip,
+  // 300 Hz does not (the gain then falls below |T|).
+  EXPECT_EQ(sine.metrics.saturated_command_s, 0.0);
+  const auto& Ks = sine.design.at(0).K_physical;  // its own design
+  const std::complex<double> jw(0, 2 * std::numbers::pi * 100);
+  const std::complex<double> T = bt * (H - Ks[0]) / (jw * jw - (a2 + bt * Ks[1]) * jw - (a1 + bt * Ks[0]));
+  ASSERT_EQ(sine.segments.size(), 1u);
+  EXPECT_NEAR(sine.segments[0].gain, std::abs(T), 1e-4);
+  EXPECT_NEAR(sine.segments[0].phase_deg, std::arg(T) * 180 / std::numbers::pi, 1e-2);
+}
+
 }  // namespace
 }  // namespace pztsim::scenario::testing
