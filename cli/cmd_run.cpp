@@ -88,6 +88,10 @@ int cmd_run(const Args& a) {
   fs::path csv = out;
   csv.replace_extension(".csv");
   output::write_csv(table, csv);
+  // Cases beyond a step: their segments in FILE_segments.csv (docs/hdf5-format.md).
+  fs::path seg_csv = out;
+  seg_csv.replace_filename(out.stem().string() + "_segments.csv");
+  const bool wrote_segments = output::write_segment_csv(runs, controller_names(s), case_names(s), seg_csv);
   std::cout << output::format_table(table);
   std::cout << output::format_segment_table(runs, controller_names(s), case_names(s));
   for (const auto& r : runs)
@@ -99,7 +103,9 @@ int cmd_run(const Args& a) {
                     r.trace.command_unit == "V" ? "v_amp" : "r");
       std::cout << line;
     }
-  if (!a.quiet) std::cerr << "pztsim: wrote " << out.string() << " and " << csv.string() << "\n";
+  if (!a.quiet)
+    std::cerr << "pztsim: wrote " << out.string() << " and " << csv.string()
+              << (wrote_segments ? " and " + seg_csv.string() : std::string()) << "\n";
   if (const int status = interrupt_after_output(out.string() + " and " + csv.string() + " written")) return status;
 
   bool failed = false;

@@ -466,6 +466,39 @@ const std::vector<std::string> kCsvColumns = {
     "baseline_settled", "peak_abs_u_nm", "saturated_time_ms", "saturated_command_ms", "saturated_dac_ms",
     "saturated_amp_range_ms", "saturated_amp_slew_ms", "end_limit", "failure", "warnings", "scenario", "seed"};
 
+namespace {
+
+/// Writes `text` to `file` + ".partial" and renames it to `file`; `who` names the
+/// writer in the OutputError.
+void write_text_atomically(const std::string& text, const std::filesystem::path& file, const char* who) {
+  std::filesystem::path partial = file;
+  partial += ".partial";
+  bool ok = false;
+  {
+    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
+    if (out) {
+      out.write(text.data(), static_cast<std::streamsize>(text.size()));
+      out.close();
+      ok = !out.fail();
+    }
+  }
+  if (!ok) {
+    std::error_code ec;
+    std::filesystem::remove(partial, ec);
+    throw OutputError(std::string(who) + ": cannot write '" + partial.string() + "' (for '" + file.string() + "')");
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, file, ec);
+  if (ec) {
+    std::error_code ec2;
+    std::filesystem::remove(partial, ec2);
+    throw OutputError(std::string(who) + ": rename of '" + partial.string() + "' to '" + file.string() +
+                      "' failed: " + ec.message());
+  }
+}
+
+}  // namespace
+
 void write_csv(const ComparisonTable& table, const std::filesystem::path& file) {
   std::ostringstream s;
   for (std::size_t i = 0; i < kCsvColumns.size(); ++i) s << (i ? "," : "") << kCsvColumns[i];
@@ -509,31 +542,7 @@ void write_csv(const ComparisonTable& table, const std::filesystem::path& file) 
     }
   }
 
-  std::filesystem::path partial = file;
-  partial += ".partial";
-  const std::string text = s.str();
-  bool ok = false;
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (out) {
-      out.write(text.data(), static_cast<std::streamsize>(text.size()));
-      out.close();
-      ok = !out.fail();
-    }
-  }
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(partial, ec);
-    throw OutputError("write_csv: cannot write '" + partial.string() + "' (for '" + file.string() + "')");
-  }
-  std::error_code ec;
-  std::filesystem::rename(partial, file, ec);
-  if (ec) {
-    std::error_code ec2;
-    std::filesystem::remove(partial, ec2);
-    throw OutputError("write_csv: rename of '" + partial.string() + "' to '" + file.string() +
-                      "' failed: " + ec.message());
-  }
+  write_text_atomically(s.str(), file, "write_csv");
 }
 
 std::string format_segment_table(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
@@ -594,6 +603,60 @@ std::string format_segment_table(const std::vector<RunRecord>& runs, const std::
   put(head);
   for (const auto& l : lines) put(l);
   return os.str();
+}
+
+const std::vector<std::string> kSegmentCsvColumns = {
+    "case",          "case_type", "controller",   "status",        "segment", "kind",
+    "t_start_ms",    "t_end_ms",  "r_from_nm",    "r_to_nm",       "settled", "settling_time_ms",
+    "overshoot_pct", "iae_nm_ms", "rms_error_nm", "peak_error_nm", "gain",    "phase_deg"};
+
+bool write_segment_csv(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                       const std::vector<std::string>& case_order, const std::filesystem::path& file) {
+  bool any = false;
+  for (const auto& r : runs) any = any || r.case_type != "step";
+  if (!any) return false;
+  std::ostringstream s;
+  for (std::size_t i = 0; i < kSegmentCsvColumns.size(); ++i) s << (i ? "," : "") << kSegmentCsvColumns[i];
+  s << '\n';
+  for (const auto& kname : case_order)
+    for (const auto& cname : controller_order)
+      for (const auto& r : runs) {
+        if (r.case_name != kname || r.controller != cname || r.case_type == "step") continue;
+        if (r.status != "ok" || r.segments.empty()) {
+          const std::vector<std::string> f{kname, r.case_type, cname, "failed"};
+          for (std::size_t i = 0; i < kSegmentCsvColumns.size(); ++i)
+            s << (i ? "," : "") << (i < f.size() ? csv_field(f[i]) : "");
+          s << '\n';
+          continue;
+        }
+        for (const auto& m : r.segments) {
+          const bool stair = m.kind == "stair";
+          const std::vector<std::string> f{
+              kname,
+              r.case_type,
+              cname,
+              "ok",
+              std::to_string(m.index),
+              m.kind,
+              csv_number(m.t_start * 1e3),
+              csv_number(m.t_end * 1e3),
+              csv_number(m.r_from * 1e9),
+              csv_number(m.r_to * 1e9),
+              stair ? (m.settled ? "1" : "0") : "",
+              stair && m.settled ? csv_number(m.settling_time_s * 1e3) : "",
+              stair ? csv_number(m.overshoot * 100) : "",
+              csv_number(m.iae * 1e12),
+              csv_number(m.rms_error * 1e9),
+              csv_number(m.peak_error * 1e9),
+              csv_number(m.gain),
+              csv_number(m.phase_deg),
+          };
+          for (std::size_t i = 0; i < f.size(); ++i) s << (i ? "," : "") << csv_field(f[i]);
+          s << '\n';
+        }
+      }
+  write_text_atomically(s.str(), file, "write_segment_csv");
+  return true;
 }
 
 }  // namespace pztsim::output

@@ -121,6 +121,18 @@ extern const std::vector<std::string> kCsvColumns;
 /// and renamed. \throws OutputError naming the path.
 void write_csv(const ComparisonTable& table, const std::filesystem::path& file);
 
+/// The columns of the per-segment CSV (write_segment_csv), in order.
+extern const std::vector<std::string> kSegmentCsvColumns;
+
+/// Writes the per-segment metrics of the runs of cases beyond a step as CSV, one
+/// line per case, controller and segment (case order, controller order, segment
+/// order) under kSegmentCsvColumns, in the units the names say, by the rules of
+/// write_csv (quoting, %.10g numbers, empty cells that do not apply; a failed run is
+/// one line with status failed). Nothing is written, and false returned, when no run
+/// is of a case beyond a step. \throws OutputError naming the path.
+bool write_segment_csv(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                       const std::vector<std::string>& case_order, const std::filesystem::path& file);
+
 /// Display width of UTF-8 text in terminal columns (one per code point).
 std::size_t display_width(const std::string& utf8);
 

@@ -40,6 +40,20 @@ TEST(CliCaseTypes, StaircaseExampleWritesEveryStair) {
   // The table: five stairs for each of the three controllers.
   EXPECT_NE(r.out.find("Per segment"), std::string::npos) << r.out;
   EXPECT_EQ(count(r.out, " stair "), 15u) << r.out;
+  // The CSV of the segments: the header and the 15 lines, each with its stair's numbers.
+  const std::string csv = slurp(d / "s_segments.csv");
+  ASSERT_EQ(count(csv, "\n"), 16u) << csv;
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "case,case_type,controller,status,segment,kind,t_start_ms,t_end_ms,r_from_nm,r_to_nm,settled,"
+            "settling_time_ms,overshoot_pct,iae_nm_ms,rms_error_nm,peak_error_nm,gain,phase_deg");
+  EXPECT_EQ(count(csv, "stairs,staircase,nsc,ok,"), 5u) << csv;
+  EXPECT_NE(csv.find("stairs,staircase,pid_aw,ok,3,stair,12,18,3000,8000,1,"), std::string::npos) << csv;
+  // A file of steps has none.
+  const auto steps = run_pztsim("run " + example("staircase.yaml") + " -q --set 'cases=[1 um]' -o " +
+                                    (d / "p.h5").string(),
+                                d);
+  ASSERT_EQ(steps.code, 0) << steps.err;
+  EXPECT_FALSE(fs::exists(d / "p_segments.csv"));
 }
 
 TEST(CliCaseTypes, RasterScanExampleWritesEveryLine) {
