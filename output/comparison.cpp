@@ -154,6 +154,7 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::v
     for (const auto& run : runs) {
       if (run.case_name == case_name) {
         row.step_m = run.step_m;
+        row.case_type = run.case_type;
         break;
       }
     }
@@ -247,7 +248,8 @@ std::vector<Block> build_blocks(const ComparisonTable& table, bool with_iae, con
   Column c_case{"case", false, {}}, c_step{"step[nm]", true, {}};
   for (const auto& row : table.rows) {
     c_case.cells.push_back(row.case_name);
-    c_step.cells.push_back(step_nm(row.step_m));
+    // A case beyond a step has no step: its type, and its metrics per segment below.
+    c_step.cells.push_back(row.case_type == "step" ? step_nm(row.step_m) : row.case_type);
   }
   lead.columns = {c_case, c_step};
   blocks.push_back(std::move(lead));
@@ -414,6 +416,12 @@ std::string format_table(const ComparisonTable& table, std::size_t max_width) {
                       : ";";
   }
   legend += " failed: the run failed; n/a: no run.";
+  bool beyond_steps = false;
+  for (const auto& row : table.rows) beyond_steps = beyond_steps || row.case_type != "step";
+  if (beyond_steps)
+    legend +=
+        " A case beyond a step (its type in the step column) has its ts and OS per segment, in the table "
+        "below; its IAE is over the run.";
   if (!notes.empty())
     // No-break spaces (U+00A0) keep the markers on one line of the legend.
     legend +=
@@ -458,6 +466,39 @@ const std::vector<std::string> kCsvColumns = {
     "baseline_settled", "peak_abs_u_nm", "saturated_time_ms", "saturated_command_ms", "saturated_dac_ms",
     "saturated_amp_range_ms", "saturated_amp_slew_ms", "end_limit", "failure", "warnings", "scenario", "seed"};
 
+namespace {
+
+/// Writes `text` to `file` + ".partial" and renames it to `file`; `who` names the
+/// writer in the OutputError.
+void write_text_atomically(const std::string& text, const std::filesystem::path& file, const char* who) {
+  std::filesystem::path partial = file;
+  partial += ".partial";
+  bool ok = false;
+  {
+    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
+    if (out) {
+      out.write(text.data(), static_cast<std::streamsize>(text.size()));
+      out.close();
+      ok = !out.fail();
+    }
+  }
+  if (!ok) {
+    std::error_code ec;
+    std::filesystem::remove(partial, ec);
+    throw OutputError(std::string(who) + ": cannot write '" + partial.string() + "' (for '" + file.string() + "')");
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, file, ec);
+  if (ec) {
+    std::error_code ec2;
+    std::filesystem::remove(partial, ec2);
+    throw OutputError(std::string(who) + ": rename of '" + partial.string() + "' to '" + file.string() +
+                      "' failed: " + ec.message());
+  }
+}
+
+}  // namespace
+
 void write_csv(const ComparisonTable& table, const std::filesystem::path& file) {
   std::ostringstream s;
   for (std::size_t i = 0; i < kCsvColumns.size(); ++i) s << (i ? "," : "") << kCsvColumns[i];
@@ -501,31 +542,121 @@ void write_csv(const ComparisonTable& table, const std::filesystem::path& file) 
     }
   }
 
-  std::filesystem::path partial = file;
-  partial += ".partial";
-  const std::string text = s.str();
-  bool ok = false;
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (out) {
-      out.write(text.data(), static_cast<std::streamsize>(text.size()));
-      out.close();
-      ok = !out.fail();
+  write_text_atomically(s.str(), file, "write_csv");
+}
+
+std::string format_segment_table(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                                 const std::vector<std::string>& case_order) {
+  std::vector<std::vector<std::string>> lines;
+  const auto num = [](const char* f, double v) { return std::isfinite(v) ? fmt(f, v) : std::string(); };
+  for (const auto& kname : case_order) {
+    // The segments of the case: those of its first run that has them.
+    std::size_t count = 0;
+    for (const auto& r : runs)
+      if (r.case_name == kname) count = std::max(count, r.segments.size());
+    for (std::size_t j = 0; j < count; ++j)
+      for (const auto& cname : controller_order)
+        for (const auto& r : runs) {
+          if (r.case_name != kname || r.controller != cname) continue;
+          std::vector<std::string> row{kname, std::to_string(j + 1), "", cname};
+          if (r.status != "ok" || j >= r.segments.size()) {
+            row.push_back("failed");
+            lines.push_back(row);
+            continue;
+          }
+          const SegmentMetrics& m = r.segments[j];
+          row[2] = m.kind;
+          const bool stair = m.kind == "stair";
+          row.push_back(stair ? (m.settled ? num("%.4g", m.settling_time_s * 1e3) : "\u2014") : "");
+          row.push_back(stair ? num("%.3g", m.overshoot * 100) : "");
+          row.push_back(num("%.4g", m.iae * 1e12));
+          row.push_back(num("%.4g", m.rms_error * 1e9));
+          row.push_back(num("%.4g", m.peak_error * 1e9));
+          row.push_back(num("%.5g", m.gain));
+          row.push_back(num("%.4g", m.phase_deg));
+          lines.push_back(row);
+        }
+  }
+  if (lines.empty()) return "";
+  const std::vector<std::string> head{"case",    "seg",      "kind", "controller", "ts[ms]", "OS[%]", "IAE[nm\u00b7ms]",
+                                      "rms[nm]", "peak[nm]", "gain", "phase[deg]"};
+  std::vector<std::size_t> width(head.size());
+  for (std::size_t c = 0; c < head.size(); ++c) width[c] = display_width(head[c]);
+  for (const auto& l : lines)
+    for (std::size_t c = 0; c < l.size(); ++c) width[c] = std::max(width[c], display_width(l[c]));
+  std::ostringstream os;
+  const auto put = [&](const std::vector<std::string>& l) {
+    std::string line;
+    for (std::size_t c = 0; c < l.size(); ++c) {
+      const std::size_t pad = width[c] - display_width(l[c]);
+      // Text columns left-aligned, numbers right-aligned.
+      if (c < 4)
+        line += l[c] + std::string(pad, ' ');
+      else
+        line += std::string(pad, ' ') + l[c];
+      if (c + 1 < l.size()) line += "  ";
     }
-  }
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(partial, ec);
-    throw OutputError("write_csv: cannot write '" + partial.string() + "' (for '" + file.string() + "')");
-  }
-  std::error_code ec;
-  std::filesystem::rename(partial, file, ec);
-  if (ec) {
-    std::error_code ec2;
-    std::filesystem::remove(partial, ec2);
-    throw OutputError("write_csv: rename of '" + partial.string() + "' to '" + file.string() +
-                      "' failed: " + ec.message());
-  }
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    os << line << "\n";
+  };
+  os << "\nPer segment (ts from the segment's start; rms and peak of y - r over its window):\n";
+  put(head);
+  for (const auto& l : lines) put(l);
+  return os.str();
+}
+
+const std::vector<std::string> kSegmentCsvColumns = {
+    "case",          "case_type", "controller",   "status",        "segment", "kind",
+    "t_start_ms",    "t_end_ms",  "r_from_nm",    "r_to_nm",       "settled", "settling_time_ms",
+    "overshoot_pct", "iae_nm_ms", "rms_error_nm", "peak_error_nm", "gain",    "phase_deg"};
+
+bool write_segment_csv(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                       const std::vector<std::string>& case_order, const std::filesystem::path& file) {
+  bool any = false;
+  for (const auto& r : runs) any = any || r.case_type != "step";
+  if (!any) return false;
+  std::ostringstream s;
+  for (std::size_t i = 0; i < kSegmentCsvColumns.size(); ++i) s << (i ? "," : "") << kSegmentCsvColumns[i];
+  s << '\n';
+  for (const auto& kname : case_order)
+    for (const auto& cname : controller_order)
+      for (const auto& r : runs) {
+        if (r.case_name != kname || r.controller != cname || r.case_type == "step") continue;
+        if (r.status != "ok" || r.segments.empty()) {
+          const std::vector<std::string> f{kname, r.case_type, cname, "failed"};
+          for (std::size_t i = 0; i < kSegmentCsvColumns.size(); ++i)
+            s << (i ? "," : "") << (i < f.size() ? csv_field(f[i]) : "");
+          s << '\n';
+          continue;
+        }
+        for (const auto& m : r.segments) {
+          const bool stair = m.kind == "stair";
+          const std::vector<std::string> f{
+              kname,
+              r.case_type,
+              cname,
+              "ok",
+              std::to_string(m.index),
+              m.kind,
+              csv_number(m.t_start * 1e3),
+              csv_number(m.t_end * 1e3),
+              csv_number(m.r_from * 1e9),
+              csv_number(m.r_to * 1e9),
+              stair ? (m.settled ? "1" : "0") : "",
+              stair && m.settled ? csv_number(m.settling_time_s * 1e3) : "",
+              stair ? csv_number(m.overshoot * 100) : "",
+              csv_number(m.iae * 1e12),
+              csv_number(m.rms_error * 1e9),
+              csv_number(m.peak_error * 1e9),
+              csv_number(m.gain),
+              csv_number(m.phase_deg),
+          };
+          for (std::size_t i = 0; i < f.size(); ++i) s << (i ? "," : "") << csv_field(f[i]);
+          s << '\n';
+        }
+      }
+  write_text_atomically(s.str(), file, "write_segment_csv");
+  return true;
 }
 
 }  // namespace pztsim::output

@@ -50,6 +50,7 @@ struct ComparisonCell {
 struct ComparisonRow {
   std::string case_name;
   double step_m = NaN;                ///< NaN when no run exists for the case
+  std::string case_type = "step";     ///< RunRecord::case_type: beyond a step, the step column shows it
   std::vector<ComparisonCell> cells;  ///< one per controller, in ComparisonTable::controllers order
   /// The baseline's run on this case: empty when it is missing or failed (or
   /// there is no baseline), else whether it settled.
@@ -85,6 +86,17 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::v
 /// has them).
 std::string format_table(const ComparisonTable& table, std::size_t max_width = 120);
 
+/// The per-segment table of the runs of cases beyond a step (RunRecord::segments),
+/// one line per case, segment and controller (case order, segment order, then
+/// controller order): case, seg (1, 2, …), kind (stair | trace | retrace | sine),
+/// controller, then ts[ms] (from the segment's start; "—" not settled) and OS[%]
+/// for stairs; IAE[nm·ms] over the segment; rms[nm] and peak[nm] of the error over the window
+/// (the linear part of a line, the measured cycles of a sine, the whole stair); gain
+/// and phase[deg] for a sine. Cells that do not apply are blank; a failed run's
+/// line says "failed". Empty when no run has segments.
+std::string format_segment_table(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                                 const std::vector<std::string>& case_order);
+
 /// The note of one run, as under the table ("failed (solver_error): …; ends on
 /// the command clip (4.2 ms on it); warning: …"); empty when there is nothing to
 /// say (an ok run without limit and warnings, a missing run).
@@ -108,6 +120,18 @@ extern const std::vector<std::string> kCsvColumns;
 /// limit the loop does not have) are empty. Written to `file` + ".partial"
 /// and renamed. \throws OutputError naming the path.
 void write_csv(const ComparisonTable& table, const std::filesystem::path& file);
+
+/// The columns of the per-segment CSV (write_segment_csv), in order.
+extern const std::vector<std::string> kSegmentCsvColumns;
+
+/// Writes the per-segment metrics of the runs of cases beyond a step as CSV, one
+/// line per case, controller and segment (case order, controller order, segment
+/// order) under kSegmentCsvColumns, in the units the names say, by the rules of
+/// write_csv (quoting, %.10g numbers, empty cells that do not apply; a failed run is
+/// one line with status failed). Nothing is written, and false returned, when no run
+/// is of a case beyond a step. \throws OutputError naming the path.
+bool write_segment_csv(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
+                       const std::vector<std::string>& case_order, const std::filesystem::path& file);
 
 /// Display width of UTF-8 text in terminal columns (one per code point).
 std::size_t display_width(const std::string& utf8);
