@@ -105,7 +105,9 @@ std::string run_report(const RunRecord& r) {
 ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::vector<std::string>& controller_order,
                                 const std::vector<std::string>& case_order, const std::string& baseline) {
   std::map<std::pair<std::string, std::string>, const RunRecord*> by_key;  // (case, controller)
+  std::string settle_on = "y";
   for (const auto& run : runs) {
+    if (run.metrics.settle_on == "y_meas") settle_on = "y_meas";
     const auto key = std::make_pair(run.case_name, run.controller);
     if (!by_key.emplace(key, &run).second)
       throw OutputError("make_comparison: two runs of controller '" + run.controller + "' on case '" + run.case_name +
@@ -147,6 +149,7 @@ ComparisonTable make_comparison(const std::vector<RunRecord>& runs, const std::v
 
   ComparisonTable table;
   table.controllers = controller_order;
+  table.settle_on = settle_on;
   table.baseline = baseline;
   for (const auto& case_name : case_order) {
     ComparisonRow row;
@@ -405,7 +408,11 @@ std::string format_table(const ComparisonTable& table, std::size_t max_width) {
 
   const std::size_t width = std::max<std::size_t>(std::min(max_width, std::max<std::size_t>(rule.size(), 60)), 40);
   std::string legend =
-      "ts: settling time [ms], \u2014 = not settled by the end of the run; OS: overshoot [% of the step];";
+      table.settle_on == "y_meas"
+          ? "ts: settling time [ms] judged on the measured position y_meas (metrics.settle_on; on the true position "
+            "y it is settling_time_true_s in the file), \u2014 = not settled by the end of the run; OS: overshoot [% "
+            "of the step];"
+          : "ts: settling time [ms], \u2014 = not settled by the end of the run; OS: overshoot [% of the step];";
   if (with_iae) legend += " IAE: \u222B|y \u2212 r| dt [nm\u00B7ms];";
   legend += " sw: level switches;";
   if (!table.baseline.empty()) {

@@ -62,7 +62,10 @@ struct ComparisonTable {
   std::string baseline;                  ///< controller the improvement is measured against
   std::vector<ComparisonRow> rows;       ///< in case order
   std::string scenario;                  ///< the scenario's name (the CSV repeats it on every line)
-  std::uint64_t seed = 0;                ///< the scenario's seed of the random streams
+  /// The position the runs' settling is judged on (Metrics::settle_on): "y", or "y_meas"
+  /// when any run was judged on the measured position (the legend says so).
+  std::string settle_on = "y";
+  std::uint64_t seed = 0;  ///< the scenario's seed of the random streams
 };
 
 /// Builds the table from the runs (matched by RunRecord::controller and

@@ -363,6 +363,21 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
                         " holds " + std::to_string(rec.events.size()) + " level switches");
     if (m.has_attr("band_m"))
       mt.band_m = checked(m, "band_m", m.read_double("band_m"), or_nan(Range{0, kMaxMagnitude, false, true}));
+    if (m.has_attr("settle_on")) {
+      mt.settle_on = one_of(m, "settle_on", m.read_string("settle_on"), {"y", "y_meas"});
+      const int st = m.read_int("settled_true");
+      if (st != 0 && st != 1)
+        throw OutputError(m.what_attr("settled_true") + " is " + std::to_string(st) + ", expected 0 or 1");
+      mt.settled_true = st == 1;
+      mt.settling_time_true_s = m.read_double("settling_time_true_s");
+      if (mt.settled_true && n == 0)
+        throw OutputError(m.what_attr("settled_true") + " is 1, but the run has no samples");
+      if (!mt.settled_true && !std::isnan(mt.settling_time_true_s))
+        throw OutputError(m.what_attr("settling_time_true_s") + " is " + num(mt.settling_time_true_s) +
+                          ", expected NaN: the true position has not settled (settled_true = 0)");
+      if (mt.settled_true)
+        checked(m, "settling_time_true_s", mt.settling_time_true_s, between(tr.t.front(), tr.t.back(), slack));
+    }
   }
 
   if (r.has_link("solver_stats")) {

@@ -205,6 +205,11 @@ void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
     dbl("saturated_amp_slew_s", mt.saturated_amp_slew_s, "s");
     in("switches", mt.switches, "1");
     dbl("band_m", mt.band_m, "m");
+    if (mt.settle_on != "y") {  // only when asked: a file judged on y is as before
+      m.write_string("settle_on", mt.settle_on);
+      dbl("settling_time_true_s", mt.settling_time_true_s, "s");
+      in("settled_true", mt.settled_true ? 1 : 0, "1");
+    }
   }
 
   if (run.case_type != "step") {

@@ -97,6 +97,13 @@ struct Metrics {
   double saturated_amp_slew_s = NaN;   ///< the amplifier slew-rate (current) limit (stage_chain)
   int switches = 0;                    ///< number of level switches
   double band_m = NaN;                 ///< settling band δ used for settling_time_s, m
+  /// The position settling_time_s and settled judge (key metrics.settle_on): "y", the
+  /// true position (default), or "y_meas", the measured one (sampled, quantised, noisy:
+  /// what the paper's experiment could judge). With "y_meas" the true position's
+  /// settling is kept beside it in settling_time_true_s and settled_true.
+  std::string settle_on = "y";
+  double settling_time_true_s = NaN;  ///< s, on y; NaN when not settled or settle_on = "y"
+  bool settled_true = false;          ///< on y (settle_on = "y_meas" only)
   /// y − r at the last sample, m: how far from the band a run that did not settle
   /// ends (pztsim tune's penalty). Not written to the files.
   double final_error_m = NaN;

@@ -115,10 +115,11 @@ namespace {
 class RunObserver : public Observer {
  public:
   RunObserver(const Diagram& dg, const LoopLayout& lay, output::RunRecord& rec, double step, double band, bool keep,
-              double position_limit, std::vector<output::SegmentPlan> plan = {})
+              double position_limit, std::vector<output::SegmentPlan> plan = {}, bool settle_on_meas = false)
       : lay_(lay),
         rec_(rec),
         metrics_(step, band, present_limits(lay)),
+        meas_(settle_on_meas ? std::optional<output::OnlineMetrics>(std::in_place, step, band) : std::nullopt),
         segments_(std::move(plan), band),
         keep_(keep),
         limit_(position_limit) {
@@ -162,6 +163,7 @@ class RunObserver : public Observer {
       lim.amp_slew = m == 1.0;
     }
     metrics_.add(c.t, y, r, u, lim, lay_.command.offset >= 0 ? c.signals[lay_.command.offset] : u);
+    if (meas_) meas_->add(c.t, c.signals[lay_.y_meas.offset], r, u, false);
     if (lay_.ref_segment.offset >= 0) segments_.add(static_cast<int>(c.signals[lay_.ref_segment.offset]), c.t, y, r);
     if (!keep_) return;
     auto& tr = rec_.trace;
@@ -177,13 +179,26 @@ class RunObserver : public Observer {
     (void)dg;
   }
 
-  output::Metrics finish() const { return metrics_.finish(); }
+  /// The metrics; with settle_on y_meas the settling judged on y_meas, and the true
+  /// position's kept beside it.
+  output::Metrics finish() const {
+    output::Metrics m = metrics_.finish();
+    if (!meas_) return m;
+    const output::Metrics on_meas = meas_->finish();
+    m.settle_on = "y_meas";
+    m.settling_time_true_s = m.settling_time_s;
+    m.settled_true = m.settled;
+    m.settling_time_s = on_meas.settling_time_s;
+    m.settled = on_meas.settled;
+    return m;
+  }
   std::vector<output::SegmentMetrics> segments() const { return segments_.finish(); }
 
  private:
   const LoopLayout& lay_;
   output::RunRecord& rec_;
   output::OnlineMetrics metrics_;
+  std::optional<output::OnlineMetrics> meas_;  ///< fed y_meas, with settle_on y_meas
   output::SegmentTracker segments_;
   bool keep_;
   double limit_;
@@ -290,7 +305,8 @@ output::RunRecord run_designed(const Scenario& s, const ControllerSpec& c, const
     tr.xe_names = lay.xe_names;
     tr.xe_units = lay.xe_units;
     tr.command_unit = lay.command_unit;
-    RunObserver obs(dg, lay, rec, k.step, s.settle_band, options.keep_traces, options.position_limit, segment_plan(k));
+    RunObserver obs(dg, lay, rec, k.step, s.settle_band, options.keep_traces, options.position_limit, segment_plan(k),
+                    s.settle_on == "y_meas");
     auto res = simulate(dg, dg.make_context(), s.duration, s.output.grid, solver_options(s.solver), &obs);
     rec.metrics = obs.finish();
     if (k.type != "step") {

@@ -397,10 +397,10 @@ struct PiSpec {
 ///          [80 V], the stage came down from 80 V)
 struct PreloadSpec {
   std::string type = "demagnetised";  ///< demagnetised | none | sine | path
-  double amplitude = 0.0;        ///< V, > 0 (sine)
-  int cycles = 1;                ///< >= 1 (sine)
-  bool decay = false;            ///< sine: amplitudes falling linearly
-  std::vector<double> voltages;  ///< V (path), each in [v_min, v_max]
+  double amplitude = 0.0;             ///< V, > 0 (sine)
+  int cycles = 1;                     ///< >= 1 (sine)
+  bool decay = false;                 ///< sine: amplitudes falling linearly
+  std::vector<double> voltages;       ///< V (path), each in [v_min, v_max]
 };
 
 /// The turning points of the history, from 0 V to rest (V).
@@ -780,9 +780,10 @@ struct Scenario {
   double sample_rate = 20e3;                ///< key sampling.rate, Hz, > 0 (used by timing: sampled)
   SolverSpec solver;
   OutputSpec output;
-  double settle_band = 30e-9;  ///< key metrics.settle_band, m, > 0
-  std::string baseline;        ///< key comparison.baseline; default: the first controller
-  bool bound = false;          ///< key comparison.bound: pztsim run adds the time-optimal bound's run
+  double settle_band = 30e-9;   ///< key metrics.settle_band, m, > 0
+  std::string settle_on = "y";  ///< key metrics.settle_on: y | y_meas (the position settling is judged on)
+  std::string baseline;         ///< key comparison.baseline; default: the first controller
+  bool bound = false;           ///< key comparison.bound: pztsim run adds the time-optimal bound's run
   std::uint64_t seed = 0;
   BodeSpec bode;              ///< key bode: used by `pztsim bode` only
   MonteCarloSpec montecarlo;  ///< key montecarlo: used by `pztsim montecarlo` only
@@ -1973,6 +1974,9 @@ void visit(V& v, Scenario& s) {
       [&] {
         v.number("settle_band", s.settle_band, Unit::Length, Constraint::positive(),
                  "settling band: settled when |y - r| <= settle_band from then on");
+        v.choice("settle_on", s.settle_on, {"y", "y_meas"},
+                 "the position settling is judged on: y, the true position, or y_meas, the measured one (sampled, "
+                 "quantised, noisy), as an experiment judges it; with y_meas the file keeps the true one beside it");
       },
       "performance metrics");
   v.section(
