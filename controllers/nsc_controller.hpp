@@ -63,6 +63,13 @@ struct NscControllerOptions {
   double sample_period = 0;  ///< s; 0 = continuous timing
   std::string kind = "nsc";  ///< registry name reported by kind(): "nsc" or "lq"
   bool tracking = false;     ///< inputs "r" and "segment": x_r and H y_r follow r(t) (above)
+  /// Sampled, with the state input straight from the plant (state_source: exact): the
+  /// output "xe" reads that input at every instant, so the block is declared direct
+  /// feedthrough and evaluated after the plant. (Without it the sampled block, whose
+  /// "u" is held, could be evaluated first and read the plant's outputs before they
+  /// exist.) A sampled estimator or observer holds its own output, so the ordering it
+  /// gives is kept and nothing changes for those.
+  bool state_feedthrough = false;
 };
 
 class NscController : public Block {
@@ -76,7 +83,7 @@ class NscController : public Block {
   NscController(std::string name, nsc::Design design, NscControllerOptions options);
 
   std::string kind() const override { return opt_.kind; }
-  bool direct_feedthrough(int) const override { return opt_.sample_period <= 0; }
+  bool direct_feedthrough(int) const override { return opt_.sample_period <= 0 || opt_.state_feedthrough; }
   const nsc::Design& design() const { return design_; }
   int order() const { return n_; }
 

@@ -652,6 +652,7 @@ void build_state_feedback(ControllerLoop& loop) {
   opt.switching = c.nsc.switching;
   opt.hysteresis = c.nsc.hysteresis;
   opt.tracking = loop.run_case().type != "step";
+  opt.state_feedthrough = c.nsc.state_source == "exact";
   build_model_based(loop, {sf.ts, sf.observer ? &*sf.observer : nullptr}, static_cast<int>(design.x0.size()),
                     std::make_shared<NscController>("controller", design, opt));
   lay.xe_names = sf.xe_names;
