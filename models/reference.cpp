@@ -108,7 +108,7 @@ CaseReference::CaseReference(std::string name, Params p, std::string unit) : Blo
     if (!(bounds_[j] > bounds_[j - 1]) || same_instant(bounds_[j], bounds_[j - 1]))
       fail("its segment boundaries do not increase strictly");
   declare_discrete({"segment", "", static_cast<double>(segment_at(0.0))});
-  declare_output({"r", 1, unit});
+  declare_output({"r", 1, std::move(unit)});
   declare_output({"segment", 1, "1"});
   declare_guard({"next_boundary", Direction::Rising});
 }

@@ -2080,7 +2080,8 @@ void visit(V& v, Scenario& s) {
       });
       if (travel) {
         const StageTravel& t = *travel;
-        const auto [lo, hi] = case_reference_range(k);
+        const std::pair<double, double> span = case_reference_range(k);
+        const double lo = span.first, hi = span.second;  // not a structured binding: a lambda captures them
         v.check(hi <= t.hi && lo >= t.lo, at + ".type", [&] {
           return "= " + k.type + " (case '" + k.name + "') spans " + format_value(lo * 1e6, 4) + " um ... " +
                  format_value(hi * 1e6, 4) +
