@@ -598,8 +598,12 @@ struct CaseSpec {
 /// The case types (CaseSpec::type).
 inline constexpr std::array<std::string_view, 4> kCaseTypes{"step", "staircase", "triangle", "sine"};
 
-/// The dwell of stair k of a staircase case (dwells[k], or dwell for all).
-inline double stair_dwell(const CaseSpec& k, std::size_t i) { return k.dwells.empty() ? k.dwell : k.dwells[i]; }
+/// The dwell of stair k of a staircase case (dwells[k], or dwell for all). A stair
+/// with no entry in dwells (a scenario the checks refuse: one dwell per level) has 0.
+inline double stair_dwell(const CaseSpec& k, std::size_t i) {
+  if (k.dwells.empty()) return k.dwell;
+  return i < k.dwells.size() ? k.dwells[i] : 0.0;
+}
 
 /// How long the reference of a case runs, s: 0 for a step (held for ever), the sum of
 /// the dwells, lines / line_rate, cycles / frequency.
@@ -1314,8 +1318,11 @@ inline PrandtlIshlinskiiParams rest_pi_params(const StageChainSpec& c) {
 
 /// Γ (V) of the PI operator at voltage v with play outputs z: w0 v + Σ w_i z_i.
 inline double pi_output(const PrandtlIshlinskiiOperator& op, double v, const std::vector<double>& z) {
+  // One weight per play in a valid operator; the checks refuse a weights list of
+  // another length, but the reach is still computed while they report it.
   double y = op.w0 * v;
-  for (std::size_t i = 0; i < z.size(); ++i) y += op.w[i] * z[i];
+  const std::size_t n = std::min(z.size(), op.w.size());
+  for (std::size_t i = 0; i < n; ++i) y += op.w[i] * z[i];
   return y;
 }
 
