@@ -89,13 +89,18 @@ class ProgressReport {
   int last_decile_ = -1;
 };
 
-void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
+void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan, const output::StudyLayout& layout,
                    const std::vector<output::GroupTally>& tallies, std::uint64_t samples) {
+  const std::size_t nk = layout.cases.size();
   std::cout << "study '" << s.name << "': " << samples << " samples x " << s.controllers.size() << " controllers x "
-            << s.cases.size() << " cases, method " << s.montecarlo.method << ", seed " << plan.seed << "\n";
+            << s.cases.size() << " cases";
+  if (nk != s.cases.size()) std::cout << " (" << nk << " rows per controller: a staircase has one per stair, #j)";
+  std::cout << ", method " << s.montecarlo.method << ", seed " << plan.seed << "\n";
   std::cout << "settling time: p50 and p95 (Hyndman-Fan type 7; a run that did not settle counts as settling after "
                "the end of the run, shown as > "
-            << ms(s.duration) << ")\n";
+            << ms(s.duration);
+  if (nk != s.cases.size()) std::cout << ", or a stair after the end of the stair, from the stair's start";
+  std::cout << ")\n";
   char line[400];
   std::snprintf(line, sizeof line, "%-12s %-14s %8s %8s %12s %12s", "controller", "case", "runs", "failed", "p50",
                 "p95");
@@ -103,8 +108,8 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
   for (const auto& sp : plan.specs) head += "  " + sp.name + " pass [95 % Wilson]";
   std::cout << head << "\n";
   for (std::size_t ci = 0; ci < s.controllers.size(); ++ci)
-    for (std::size_t ki = 0; ki < s.cases.size(); ++ki) {
-      const output::GroupSummary g = output::summarize(tallies[ci * s.cases.size() + ki]);
+    for (std::size_t ki = 0; ki < nk; ++ki) {
+      const output::GroupSummary g = output::summarize(tallies[ci * nk + ki]);
       const unsigned long long failed_runs = g.failed + g.invalid + g.unstable;
       const auto pct = [&](std::size_t j) -> std::string {
         if (g.percentiles.empty()) return "-";
@@ -112,7 +117,7 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
         return e.censored ? "> " + ms(e.value) : ms(e.value);
       };
       std::snprintf(line, sizeof line, "%-12s %-14s %8llu %8llu %12s %12s", s.controllers[ci].name.c_str(),
-                    s.cases[ki].name.c_str(), static_cast<unsigned long long>(g.runs), failed_runs, pct(1).c_str(),
+                    layout.cell_label(ki).c_str(), static_cast<unsigned long long>(g.runs), failed_runs, pct(1).c_str(),
                     pct(2).c_str());
       std::string row = line;
       for (std::size_t j = 0; j < plan.specs.size(); ++j) {
@@ -326,11 +331,13 @@ int cmd_montecarlo(const Args& a) {
   info.identity = identity;
   info.duration_s = s.duration;
   info.set_options = a.sets;
-  output::StudyWriter writer(out, info, study.layout());
+  const output::StudyLayout layout = study.layout();
+  output::StudyWriter writer(out, info, layout);
 
-  const std::size_t nk = s.cases.size();
-  std::vector<output::GroupTally> tallies(s.controllers.size() * nk,
-                                          output::GroupTally(plan->specs.size(), s.duration));
+  const std::size_t nk = layout.cases.size();  // the cells: a step case, or a stair
+  std::vector<output::GroupTally> tallies;
+  for (std::size_t c = 0; c < s.controllers.size(); ++c)
+    for (std::size_t k = 0; k < nk; ++k) tallies.emplace_back(plan->specs.size(), layout.censor_time(k, s.duration));
   // Every row, recovered or run, goes to the file, the summary and the stop rule alike.
   scenario::StopRule stop_rule(*plan, s.controllers.size(), nk);
   const auto take = [&](std::span<const output::StudyRow> rows) {
@@ -434,8 +441,8 @@ int cmd_montecarlo(const Args& a) {
     std::cerr << "pztsim: " << s.name << ": " << plan->samples << " samples";
     if (plan->saltelli)
       std::cerr << " (" << plan->base_samples << " base points x " << plan->parameters.size() + 2 << ")";
-    std::cerr << " x " << s.controllers.size() << " controllers x " << nk << " cases, method " << s.montecarlo.method
-              << ", seed " << plan->seed << ", ";
+    std::cerr << " x " << s.controllers.size() << " controllers x " << s.cases.size() << " cases, method "
+              << s.montecarlo.method << ", seed " << plan->seed << ", ";
     if (mpi) {
       char init[64];
       std::snprintf(init, sizeof init, "%.2g", mpi->init_seconds());
@@ -461,7 +468,7 @@ int cmd_montecarlo(const Args& a) {
                   mpi->size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - after_init).count());
     std::cerr << line;
   }
-  print_summary(s, *plan, tallies, done);
+  print_summary(s, *plan, layout, tallies, done);
   if (traces.any()) {
     if (res.complete)
       write_traces(tpath, s, study, traces.samples(done), a.quiet);

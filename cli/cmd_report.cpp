@@ -91,9 +91,10 @@ std::string correlation_text(const Correlation& c) {
 }
 
 const output::Sensitivity* find_sensitivity(const StudyReport& r, const std::string& controller,
-                                            const std::string& run_case, const std::string& metric) {
+                                            const std::string& run_case, std::uint32_t segment,
+                                            const std::string& metric) {
   for (const auto& s : r.sensitivity)
-    if (s.controller == controller && s.run_case == run_case && s.metric == metric) return &s;
+    if (s.controller == controller && s.run_case == run_case && s.segment == segment && s.metric == metric) return &s;
   return nullptr;
 }
 
@@ -130,7 +131,19 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
   j.member("duration_s", r.duration_s);
   j.member("confidence", 0.95);
   j.member("controllers", L.controllers);
-  j.member("cases", L.cases);
+  {
+    // The cells as people read them ("case", or "case #j" for stair j): one per group
+    // of each controller, in table order.
+    std::vector<std::string> cells;
+    Eigen::VectorXd censor(static_cast<Eigen::Index>(L.cases.size()));
+    for (std::size_t k = 0; k < L.cases.size(); ++k) {
+      cells.push_back(L.cell_label(k));
+      censor(static_cast<Eigen::Index>(k)) = L.censor_time(k, r.duration_s);
+    }
+    j.member("cases", cells);
+    // s, per cell: where a run that did not settle is censored (a stair: its end).
+    j.member("censor_s", censor);
+  }
   j.key("parameters");
   j.begin_array();
   for (std::size_t p = 0; p < L.parameter_columns.size(); ++p) {
@@ -173,6 +186,7 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
     j.begin_object();
     j.member("controller", g.controller);
     j.member("case", g.run_case);
+    j.member("segment", static_cast<double>(g.segment));
     j.member("runs", static_cast<double>(g.runs));
     j.member("settled", static_cast<double>(g.settled));
     j.member("not_settled", static_cast<double>(g.not_settled));
@@ -228,6 +242,7 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
   for (const auto& d : r.paired) {
     j.begin_object();
     j.member("case", d.run_case);
+    j.member("segment", static_cast<double>(d.segment));
     j.member("a", d.a);
     j.member("b", d.b);
     j.member("pairs", static_cast<double>(d.pairs));
@@ -265,6 +280,7 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
     j.begin_object();
     j.member("controller", s.controller);
     j.member("case", s.run_case);
+    j.member("segment", static_cast<double>(s.segment));
     j.member("metric", s.metric);
     j.member("rows", static_cast<double>(s.rows));
     for (const char* which : {"spearman", "prcc"}) {
@@ -290,6 +306,7 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
     j.begin_object();
     j.member("controller", s.controller);
     j.member("case", s.run_case);
+    j.member("segment", static_cast<double>(s.segment));
     j.member("metric", s.metric);
     j.member("base_points", static_cast<double>(s.base_points));
     j.member("dropped", static_cast<double>(s.dropped));
@@ -319,6 +336,7 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
     j.begin_object();
     j.member("controller", r.groups[g].controller);
     j.member("case", r.groups[g].run_case);
+    j.member("segment", static_cast<double>(r.groups[g].segment));
     j.key("points");
     j.begin_array();
     for (const auto& p : r.convergence[g]) {
@@ -382,7 +400,7 @@ std::string bound_section(const StudyReport& r, const NominalBound& nb) {
   o << "\n" << row({"controller", "case", "p5 / T*", "p50 / T*", "p95 / T*"}) << rule(5);
   for (const auto& g : r.groups) {
     const scenario::CaseBound* c = nb.find(g.run_case);
-    std::vector<std::string> cells = {g.controller, g.run_case};
+    std::vector<std::string> cells = {g.controller, output::cell_text(g.run_case, g.segment)};
     for (std::size_t i = 0; i < 3; ++i) {
       if (c == nullptr || !c->result.reachable || !(c->result.t_star > 0) || i >= g.percentiles.size()) {
         cells.push_back("-");
@@ -403,6 +421,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
   const output::StudyLayout& L = t.layout;
   std::ostringstream o;
   const std::string T = ms(r.duration_s) + " ms";
+  const bool stairs = std::any_of(L.segments.begin(), L.segments.end(), [](std::uint32_t j) { return j > 0; });
   o << "# Study report: " << file << "\n\n";
   o << "- scenario file: `" << t.file.scenario_file << "`, written by pztsim " << t.file.software_version << " at "
     << t.file.created_utc << "\n";
@@ -411,7 +430,8 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
                    : " (**partial**: the study was interrupted; resume it with --resume)")
     << ", method " << t.method << ", seed " << t.seed << ", controllers designed " << t.design << "\n";
   o << "- " << L.controllers.size() << " controller" << (L.controllers.size() == 1 ? "" : "s") << " × "
-    << L.cases.size() << " case" << (L.cases.size() == 1 ? "" : "s") << "; each run lasts " << T << "\n\n";
+    << L.cases.size() << " case" << (L.cases.size() == 1 ? "" : "s")
+    << (stairs ? " (a case per step, and per stair of a staircase)" : "") << "; each run lasts " << T << "\n\n";
   if (!L.parameter_columns.empty()) {
     o << "Perturbed parameters:\n\n" << row({"parameter", "column", "distribution", "unit"}) << rule(4);
     for (std::size_t p = 0; p < L.parameter_columns.size(); ++p)
@@ -421,18 +441,21 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
   }
 
   o << "## Settling time\n\n"
-    << "Per controller and case, in ms. Percentiles are Hyndman and Fan's definition 7 (NumPy's and R's default); "
+    << "Per controller and case (a staircase: per stair, \"case #j\", its settling time from the stair's start), in "
+       "ms. Percentiles are Hyndman and Fan's definition 7 (NumPy's and R's default); "
        "each has its distribution-free 95 % interval from order statistics. A run that did not settle, or "
        "failed, counts as settling after the end of the run (censored at "
     << T << "): a percentile that reaches such runs reads \"> " << T << "\". The mean counts them at " << T
-    << " and is then a lower bound (≥).\n\n";
+    << " and is then a lower bound (≥)."
+    << (stairs ? " A stair that did not settle is censored at the end of the stair instead (its dwell)." : "")
+    << "\n\n";
   o << row({"controller", "case", "runs", "settled", "not settled", "failed / invalid / unstable", "p5 [95 % CI]",
             "p50 [95 % CI]", "p95 [95 % CI]", "max", "mean"})
     << rule(11);
   for (const auto& g : r.groups) {
     std::vector<std::string> c = {
         g.controller,
-        g.run_case,
+        output::cell_text(g.run_case, g.segment),
         std::to_string(g.runs),
         std::to_string(g.settled),
         std::to_string(g.not_settled),
@@ -453,7 +476,8 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
   if (any_failure) {
     o << "Failed runs, by reason:\n\n" << row({"controller", "case", "runs", "status: reason"}) << rule(4);
     for (const auto& g : r.groups)
-      for (const auto& [why, n] : g.reasons) o << row({g.controller, g.run_case, std::to_string(n), why});
+      for (const auto& [why, n] : g.reasons)
+        o << row({g.controller, output::cell_text(g.run_case, g.segment), std::to_string(n), why});
     o << "\n";
   }
 
@@ -464,7 +488,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
       << row({"controller", "case", "spec", "passed", "P(pass) %", "95 % Wilson %"}) << rule(6);
     for (const auto& g : r.groups)
       for (std::size_t s = 0; s < g.specs.size(); ++s)
-        o << row({g.controller, g.run_case, "`" + spec_text(L.spec_texts[s]) + "`",
+        o << row({g.controller, output::cell_text(g.run_case, g.segment), "`" + spec_text(L.spec_texts[s]) + "`",
                   std::to_string(g.specs[s].passed) + " / " + std::to_string(g.runs),
                   g.runs ? percent(static_cast<double>(g.specs[s].passed) / static_cast<double>(g.runs)) : "-",
                   "[" + percent(g.specs[s].wilson.lower) + ", " + percent(g.specs[s].wilson.upper) + "]"});
@@ -486,8 +510,8 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
         return std::to_string(k) + " (" +
                (d.pairs ? percent(static_cast<double>(k) / static_cast<double>(d.pairs)) : "-") + " %)";
       };
-      o << row({d.run_case, d.a, d.b, std::to_string(d.pairs), frac(d.a_faster), frac(d.b_faster), frac(d.ties),
-                std::to_string(d.both_settled),
+      o << row({output::cell_text(d.run_case, d.segment), d.a, d.b, std::to_string(d.pairs), frac(d.a_faster),
+                frac(d.b_faster), frac(d.ties), std::to_string(d.both_settled),
                 d.both_settled ? minus(fmt("%+.4g", d.median * 1e3)) + " " + interval_ms(d.interval) : "-"});
     }
     o << "\n";
@@ -499,9 +523,11 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
   for (std::size_t c = 0; c < r.worst.size(); ++c) {
     if (r.worst[c].empty()) continue;
     o << "**" << L.controllers[c] << "**\n\n" << row({"sample", "settling (worst case)", "why"}) << rule(3);
+    // A stair is censored at its own end: "not settled" says it without a time.
+    const std::string censored = stairs ? std::string("not settled") : "> " + T;
     for (const auto& w : r.worst[c])
       o << row(
-          {std::to_string(w.sample), std::isinf(w.key) ? "> " + T : ms(w.key) + " ms", w.why.empty() ? "-" : w.why});
+          {std::to_string(w.sample), std::isinf(w.key) ? censored : ms(w.key) + " ms", w.why.empty() ? "-" : w.why});
     o << "\n```\n";
     for (const auto& w : r.worst[c]) o << output::replay_command(t, w.sample) << "\n";
     o << "```\n\n";
@@ -517,7 +543,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
          "|PRCC| with the settling time.\n\n";
     const std::vector<std::size_t> order = parameter_ranking(r);
     for (const auto& g : r.groups) {
-      o << "**" << g.controller << ", " << g.run_case << "**";
+      o << "**" << g.controller << ", " << output::cell_text(g.run_case, g.segment) << "**";
       const std::uint64_t censored = g.runs - g.settled;
       if (g.runs > 0 && 2 * censored > g.runs)
         o << " (" << percent(static_cast<double>(censored) / static_cast<double>(g.runs))
@@ -530,7 +556,7 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
       for (const std::size_t p : order) {
         std::vector<std::string> c = {"`" + L.parameter_columns[p] + "`"};
         for (const auto& m : r.metrics) {
-          const output::Sensitivity* s = find_sensitivity(r, g.controller, g.run_case, m);
+          const output::Sensitivity* s = find_sensitivity(r, g.controller, g.run_case, g.segment, m);
           c.push_back(s == nullptr || p >= s->prcc.size()
                           ? "-"
                           : correlation_text(s->prcc[p]) + " (" + correlation_text(s->spearman[p]) + ")");
@@ -550,7 +576,8 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
          "settle enters the settling time at "
       << T << "; a base point with a run that failed is left out.\n\n";
     for (const auto& s : r.sobol) {
-      o << "**" << s.controller << ", " << s.run_case << ", `" << s.metric << "`** (" << s.base_points << " base points"
+      o << "**" << s.controller << ", " << output::cell_text(s.run_case, s.segment) << ", `" << s.metric << "`** ("
+        << s.base_points << " base points"
         << (s.dropped ? ", " + std::to_string(s.dropped) + " left out" : std::string()) << ")\n\n";
       if (s.index.empty()) {
         o << s.why << "\n\n";

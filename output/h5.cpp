@@ -232,6 +232,48 @@ std::uint64_t Loc::read_uint64(const std::string& name) const {
   return v;
 }
 
+namespace {
+
+/// A 1-D (or scalar) numeric attribute read as `mem_type`, its stored type checked.
+template <class T>
+std::vector<T> read_attr_array(hid_t loc, const std::string& name, NumberKind kind, hid_t mem_type,
+                               const std::string& w) {
+  Id a = make(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose, "H5Aopen", w);
+  {
+    Id type = make(H5Aget_type(a.get()), H5Tclose, "H5Aget_type", w);
+    check_type(type.get(), kind, w);
+  }
+  Id space = make(H5Aget_space(a.get()), H5Sclose, "H5Aget_space", w);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) fail("H5Sget_simple_extent_ndims", w);
+  if (rank > 1) throw OutputError(w + " has rank " + std::to_string(rank) + ", expected a 1-D array");
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n < 0) fail("H5Sget_simple_extent_npoints", w);
+  std::vector<T> out(static_cast<std::size_t>(n));
+  if (n > 0) check(H5Aread(a.get(), mem_type, out.data()), "H5Aread", w);
+  return out;
+}
+
+/// A 1-D attribute of `n` values of `mem_type`, stored as `file_type`.
+void write_attr_array(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type, std::size_t n,
+                      const void* data, const std::string& w) {
+  const hsize_t dims[1] = {n};
+  Id space = make(H5Screate_simple(1, dims, nullptr), H5Sclose, "H5Screate_simple", w);
+  Id a =
+      make(H5Acreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "H5Acreate2", w);
+  if (n > 0) check(H5Awrite(a.get(), mem_type, data), "H5Awrite", w);
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> Loc::read_uint64s(const std::string& name) const {
+  return read_attr_array<std::uint64_t>(id_, name, NumberKind::kUint64, H5T_NATIVE_UINT64, what_attr(name));
+}
+
+std::vector<double> Loc::read_double_attrs(const std::string& name) const {
+  return read_attr_array<double>(id_, name, NumberKind::kDouble, H5T_NATIVE_DOUBLE, what_attr(name));
+}
+
 template <class T>
 std::vector<T> Loc::read_dataset(const std::string& name, NumberKind kind, hid_t mem_type, int rank,
                                  std::vector<hsize_t>& dims, Id* keep_open) const {
@@ -315,6 +357,15 @@ void Loc::write_int(const std::string& name, int v) const { write_scalar(name, H
 void Loc::write_long(const std::string& name, long v) const { write_scalar(name, H5T_STD_I64LE, H5T_NATIVE_LONG, &v); }
 void Loc::write_uint64(const std::string& name, std::uint64_t v) const {
   write_scalar(name, H5T_STD_U64LE, H5T_NATIVE_UINT64, &v);
+}
+
+void Loc::write_uint64s(const std::string& name, const std::vector<std::uint64_t>& v) const {
+  write_attr_array(id_, name, H5T_STD_U64LE, H5T_NATIVE_UINT64, v.size(), v.data(), what_here() + " attribute " + name);
+}
+
+void Loc::write_double_attrs(const std::string& name, const std::vector<double>& v) const {
+  write_attr_array(id_, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.size(), v.data(),
+                   what_here() + " attribute " + name);
 }
 
 Id Loc::create_group(const std::string& name, hid_t gcpl) const {

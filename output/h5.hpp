@@ -156,6 +156,10 @@ class Loc {
   long read_long(const std::string& name) const;
   int read_int(const std::string& name) const;
   std::uint64_t read_uint64(const std::string& name) const;
+  /// A 1-D (or scalar) attribute of unsigned integers that convert to uint64 without loss.
+  std::vector<std::uint64_t> read_uint64s(const std::string& name) const;
+  /// A 1-D (or scalar) float64 attribute.
+  std::vector<double> read_double_attrs(const std::string& name) const;
 
   /// A whole float64 dataset of rank `rank` (other types and ranks: OutputError);
   /// `dims` receives the shape.
@@ -173,6 +177,10 @@ class Loc {
   void write_int(const std::string& name, int v) const;
   void write_long(const std::string& name, long v) const;
   void write_uint64(const std::string& name, std::uint64_t v) const;
+  /// A 1-D uint64 attribute.
+  void write_uint64s(const std::string& name, const std::vector<std::uint64_t>& v) const;
+  /// A 1-D float64 attribute.
+  void write_double_attrs(const std::string& name, const std::vector<double>& v) const;
 
   Id create_group(const std::string& name, hid_t gcpl = H5P_DEFAULT) const;
   /// Creates a contiguous dataset of the given shape and writes `data`.

@@ -56,9 +56,10 @@ def save(fig, path):
 
 
 def settling_ms(rows, T):
-    """Settling time in ms with censored runs at T, and the censored mask."""
+    """Settling time in ms with censored runs at their cell's censoring time (a stair:
+    its end; rows["censor_s"]), else at T, and the censored mask."""
     ok = (rows["status"] == 0) & (rows["settled"] == 1)
-    t = np.where(ok, rows["settling_time_s"], T) * 1e3
+    t = np.where(ok, rows["settling_time_s"], rows["censor_s"] if "censor_s" in rows else T) * 1e3
     return t, ~ok
 
 
@@ -73,6 +74,11 @@ def width(cols):
 
 
 STYLES = ["-", "--", ":", "-."]  # controllers that coincide (nsc and lq) stay visible
+
+
+def cell(e):
+    """The cell of a report entry as the report's "cases" name it: "case", or "case #j" for stair j."""
+    return e["case"] + (" #%d" % e["segment"] if e.get("segment") else "")
 
 
 def bound_of(d, case):
@@ -143,7 +149,7 @@ def plot_tornado(d, out):
         ax.set_yticklabels([names[i] for i in order], fontsize=8)
         ax.axvline(0, color="k", lw=0.8)
         ax.set_xlim(-1, 1)
-        ax.set_title("%s, %s (%d runs)" % (s["controller"], s["case"], s["rows"]), fontsize=9)
+        ax.set_title("%s, %s (%d runs)" % (s["controller"], cell(s), s["rows"]), fontsize=9)
         ax.grid(alpha=0.3, axis="x")
         if k == 0:
             ax.legend(fontsize=7, loc="lower right")
@@ -192,7 +198,7 @@ def plot_convergence(d, out):
     for j, c in enumerate(conv):
         pts = c["points"]
         n = np.array([p["samples"] for p in pts])
-        label = c["controller"] if len(d["cases"]) == 1 else "%s, %s" % (c["controller"], c["case"])
+        label = c["controller"] if len(d["cases"]) == 1 else "%s, %s" % (c["controller"], cell(c))
         p95 = np.array([p["p95"] for p in pts]) * 1e3
         lo = np.array([np.nan if p["lower"] is None else p["lower"] for p in pts], dtype=float) * 1e3
         hi = np.array([T if p["upper"] is None else p["upper"] for p in pts], dtype=float) * 1e3
@@ -300,7 +306,7 @@ def plot_sobol(d, out):
         ax.set_xticks(x)
         ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
         ax.set_ylim(min(0, ax.get_ylim()[0]), max(1, ax.get_ylim()[1]))
-        ax.set_title("%s, %s" % (s["controller"], s["case"]), fontsize=9)
+        ax.set_title("%s, %s" % (s["controller"], cell(s)), fontsize=9)
         ax.grid(alpha=0.3, axis="y")
         ax.legend(fontsize=7)
     for k in range(len(sob), nrows * cols):
@@ -325,7 +331,12 @@ def main():
     names = ds.dtype.names
     rows = {n: ds[n] for n in names}
     rows["controller"] = np.array([dec(v) for v in ds["controller"]])
-    rows["case"] = np.array([dec(v) for v in ds["case"]])
+    # A staircase has one row per stair (column segment, 1, 2, ...): its cells are "case #j".
+    seg = ds["segment"] if "segment" in names else np.zeros(len(ds), dtype=int)
+    rows["case"] = np.array([dec(v) + (" #%d" % j if j else "") for v, j in zip(ds["case"], seg)])
+    if "censor_s" in d:
+        at = dict(zip(d["cases"], d["censor_s"]))
+        rows["censor_s"] = np.array([at.get(c, d["duration_s"]) for c in rows["case"]])
     rows["status"] = np.asarray(ds["status"]).astype(int)
 
     class Rows(dict):

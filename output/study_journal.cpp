@@ -17,7 +17,8 @@
 namespace pztsim::output {
 namespace {
 
-constexpr char kMagic[8] = {'P', 'Z', 'T', 'S', 'J', 'R', 'N', '1'};
+/// Version 2: rows carry rms_error and peak_error (the segment columns).
+constexpr char kMagic[8] = {'P', 'Z', 'T', 'S', 'J', 'R', 'N', '2'};
 constexpr std::uint32_t kRecordTag = 0x4C504D53u;  // "SMPL" read as little-endian bytes
 constexpr std::size_t kRecordHead = 4 + 8 + 4 + 4;
 
@@ -80,7 +81,8 @@ void put_row(std::string& b, const StudyRow& r) {
   put<std::uint32_t>(b, r.run_case);
   put<std::uint8_t>(b, static_cast<std::uint8_t>(r.status));
   put<std::uint8_t>(b, r.settled ? 1 : 0);
-  for (double v : {r.settling_time_s, r.overshoot, r.iae, r.peak_abs_u, r.saturated_time_s}) put<double>(b, v);
+  for (double v : {r.settling_time_s, r.overshoot, r.iae, r.peak_abs_u, r.saturated_time_s, r.rms_error, r.peak_error})
+    put<double>(b, v);
   put<std::int32_t>(b, r.switches);
   put<std::uint32_t>(b, static_cast<std::uint32_t>(r.parameters.size()));
   for (double v : r.parameters) put<double>(b, v);
@@ -106,6 +108,8 @@ bool get_row(Cursor& c, std::uint64_t sample, StudyRow& r) {
   r.iae = c.get<double>();
   r.peak_abs_u = c.get<double>();
   r.saturated_time_s = c.get<double>();
+  r.rms_error = c.get<double>();
+  r.peak_error = c.get<double>();
   r.switches = c.get<std::int32_t>();
   const auto np = c.get<std::uint32_t>();
   if (!c.ok() || np > c.left() / sizeof(double)) return false;
@@ -177,7 +181,10 @@ JournalScan read_journal(const std::filesystem::path& journal, const std::string
   Cursor c(data.data(), data.size());
   const std::string magic = c.bytes(sizeof kMagic);
   if (!c.ok() || std::memcmp(magic.data(), kMagic, sizeof kMagic) != 0)
-    throw not_a_journal("it does not start with PZTSJRN1");
+    throw not_a_journal(std::string(data, 0, 7) == "PZTSJRN"
+                            ? "it is a journal of an older pztsim (" + std::string(data, 0, 8) +
+                                  ", this one writes PZTSJRN2): run the study again without --resume"
+                            : std::string("it does not start with PZTSJRN2"));
   const auto n = c.get<std::uint64_t>();
   if (!c.ok() || n > c.left()) throw not_a_journal("its header is cut short");
   JournalScan scan;

@@ -8,7 +8,7 @@
 /// during a metadata write: the file can be left unreadable. The journal holds the
 /// same rows in a format where damage can only be at the end and is detected:
 ///
-///   header   "PZTSJRN1" | u64 n | n bytes: the study's identity text | u32 CRC-32 of the text
+///   header   "PZTSJRN2" | u64 n | n bytes: the study's identity text | u32 CRC-32 of the text
 ///   record   u32 0x4C504D53 ("SMPL") | u64 sample | u32 rows | u32 m | m bytes: the rows | u32 CRC-32
 ///            of (sample, rows, m, the bytes)
 ///

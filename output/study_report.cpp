@@ -37,6 +37,8 @@ double metric_of(const StudyRow& r, const std::string& metric, double duration) 
   if (metric == "overshoot") return r.overshoot;
   if (metric == "iae") return r.iae;
   if (metric == "peak_abs_u") return r.peak_abs_u;
+  if (metric == "rms_error") return r.rms_error;
+  if (metric == "peak_error") return r.peak_error;
   return r.saturated_time_s;
 }
 
@@ -53,6 +55,10 @@ std::vector<std::pair<std::size_t, std::size_t>> sample_ranges(const StudyTable&
 }
 
 }  // namespace
+
+std::string cell_text(const std::string& run_case, std::uint32_t segment) {
+  return segment == 0 ? run_case : run_case + " #" + std::to_string(segment);
+}
 
 Observation settling_observation(const StudyRow& row, double duration_s) {
   if (row.status == StudyStatus::ok && row.settled) return {row.settling_time_s, false};
@@ -151,13 +157,19 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
   rep.duration_s = std::isnan(t.duration_s) ? 0.0 : t.duration_s;
   const double T = rep.duration_s;
 
-  std::vector<GroupTally> tallies(nc * nk, GroupTally(L.spec_names.size(), T));
+  // A stair that did not settle is censored at the end of the stair (its duration).
+  std::vector<double> censor(nk);
+  for (std::size_t k = 0; k < nk; ++k) censor[k] = L.censor_time(k, T);
+  std::vector<GroupTally> tallies;
+  for (std::size_t c = 0; c < nc; ++c)
+    for (std::size_t k = 0; k < nk; ++k) tallies.emplace_back(L.spec_names.size(), censor[k]);
   for (const auto& r : t.rows) tallies[r.controller * nk + r.run_case].add(r);
   for (std::size_t c = 0; c < nc; ++c)
     for (std::size_t k = 0; k < nk; ++k) {
       GroupSummary g = summarize(tallies[c * nk + k], o.confidence);
       g.controller = L.controllers[c];
       g.run_case = L.cases[k];
+      g.segment = L.segment(k);
       rep.groups.push_back(std::move(g));
     }
 
@@ -175,6 +187,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
       for (std::size_t b = a + 1; b < nc; ++b) {
         PairedDifference d;
         d.run_case = L.cases[k];
+        d.segment = L.segment(k);
         d.a = L.controllers[a];
         d.b = L.controllers[b];
         std::vector<double> diff;
@@ -216,7 +229,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
           const StudyRow& row = t.rows[r];
           if (row.controller != c || settling_key(row) != kInf) continue;
           if (!w.why.empty()) w.why += "; ";
-          w.why += "case " + L.cases[row.run_case] + ": " +
+          w.why += "case " + L.cell_label(row.run_case) + ": " +
                    (row.status == StudyStatus::ok
                         ? std::string("not settled")
                         : std::string(study_status_name(row.status)) + ": " + row.reason.substr(0, 120));
@@ -226,6 +239,9 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
 
   // Sensitivity.
   rep.metrics = {"settling_time_s", "overshoot", "iae", "peak_abs_u", "saturated_time_s"};
+  // The stairs' tracking error, when the table has stairs.
+  if (std::any_of(L.segment_kinds.begin(), L.segment_kinds.end(), [](const std::string& k) { return k == "stair"; }))
+    rep.metrics.insert(rep.metrics.end(), {"rms_error", "peak_error"});
   if (np > 0)
     for (std::size_t c = 0; c < nc; ++c)
       for (std::size_t k = 0; k < nk; ++k)
@@ -233,13 +249,14 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
           Sensitivity sv;
           sv.controller = L.controllers[c];
           sv.run_case = L.cases[k];
+          sv.segment = L.segment(k);
           sv.metric = m;
           std::vector<std::vector<double>> cols(np);
           std::vector<double> y;
           for (std::size_t s = 0; s < ranges.size(); ++s) {
             const std::size_t r = at[s][c * nk + k];
             if (r == kNone || t.rows[r].status != StudyStatus::ok) continue;
-            const double v = metric_of(t.rows[r], m, T);
+            const double v = metric_of(t.rows[r], m, censor[k]);
             if (!std::isfinite(v)) continue;
             y.push_back(v);
             for (std::size_t j = 0; j < np; ++j) cols[j].push_back(t.rows[r].parameters[j]);
@@ -267,6 +284,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
           SobolReport sr;
           sr.controller = L.controllers[c];
           sr.run_case = L.cases[k];
+          sr.segment = L.segment(k);
           sr.metric = m;
           std::vector<double> fa, fb;
           std::vector<std::vector<double>> fab(np);
@@ -278,7 +296,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
               const std::uint64_t s = lay.sample(j, static_cast<int>(b));
               const std::size_t r = s < ranges.size() ? at[s][c * nk + k] : kNone;
               ok = r != kNone && t.rows[r].sample == s && t.rows[r].status == StudyStatus::ok;
-              if (ok) v[b] = metric_of(t.rows[r], m, T);
+              if (ok) v[b] = metric_of(t.rows[r], m, censor[k]);
               ok = ok && std::isfinite(v[b]);
             }
             if (!ok) {
@@ -312,7 +330,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
   for (std::uint64_t n = 16; n < ranges.size(); n *= 2) marks.push_back(n);
   if (!ranges.empty()) marks.push_back(ranges.size());
   for (std::size_t g = 0; g < nc * nk; ++g) {
-    GroupTally run(L.spec_names.size(), T);
+    GroupTally run(L.spec_names.size(), censor[g % nk]);
     std::size_t next = 0;
     for (std::size_t s = 0; s < ranges.size() && next < marks.size(); ++s) {
       if (at[s][g] != kNone) run.add(t.rows[at[s][g]]);

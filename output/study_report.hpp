@@ -4,7 +4,8 @@
 /// montecarlo` prints): every number is computed with core/statistics.hpp, the one
 /// statistics module of pztsim.
 ///
-/// Groups. Rows are grouped per controller × case. A group of n rows (one per sample
+/// Groups. Rows are grouped per controller × cell: a step case, or one stair of a
+/// staircase case (its segment j, shown as "case #j"). A group of n rows (one per sample
 /// done) has, per row, a settling observation (core/statistics.hpp: Observation):
 ///   status ok, settled      {settling_time_s, uncensored}
 ///   status ok, not settled  {T, censored}      T = the runs' duration (duration_s)
@@ -87,8 +88,12 @@ struct GroupTally {
   std::uint64_t not_settled() const { return runs - settled - failed - invalid - unstable; }
 };
 
+/// A cell as people read it: the case, with " #j" for stair j (segment > 0).
+std::string cell_text(const std::string& run_case, std::uint32_t segment);
+
 struct GroupSummary {
   std::string controller, run_case;
+  std::uint32_t segment = 0;  ///< 0: a step case; j: stair j of a staircase
   std::uint64_t runs = 0, settled = 0, not_settled = 0, failed = 0, invalid = 0, unstable = 0;
   std::vector<PercentileSummary> percentiles;  ///< p5, p50, p95 (empty when no run)
   PercentileEstimate max;                      ///< censored: above value
@@ -105,6 +110,7 @@ GroupSummary summarize(const GroupTally& t, double confidence = 0.95);
 
 struct PairedDifference {
   std::string run_case, a, b;
+  std::uint32_t segment = 0;
   std::uint64_t pairs = 0, a_faster = 0, b_faster = 0, ties = 0, both_settled = 0;
   double median = std::numeric_limits<double>::quiet_NaN();  ///< of t_A − t_B where both settled
   Interval interval{-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
@@ -112,6 +118,7 @@ struct PairedDifference {
 
 struct Sensitivity {
   std::string controller, run_case, metric;
+  std::uint32_t segment = 0;
   std::uint64_t rows = 0;             ///< the rows used
   std::vector<Correlation> spearman;  ///< per parameter
   std::vector<Correlation> prcc;      ///< per parameter
@@ -139,6 +146,7 @@ class WorstSamples {
 
 struct SobolReport {
   std::string controller, run_case, metric;
+  std::uint32_t segment = 0;
   std::uint64_t base_points = 0;  ///< used
   std::uint64_t dropped = 0;      ///< base points left out (a row not ok, or a non-finite metric)
   std::vector<SobolIndex> index;  ///< per parameter; empty when undefined (see why)

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <exception>
 #include <initializer_list>
+#include <limits>
 #include <map>
 #include <new>
 #include <set>
@@ -17,6 +18,12 @@
 #include "output/h5.hpp"
 
 namespace pztsim::output {
+
+std::string StudyLayout::cell_label(std::size_t cell) const {
+  const std::string name = cell < cases.size() ? cases[cell] : "?";
+  const std::uint32_t j = segment(cell);
+  return j == 0 ? name : name + " #" + std::to_string(j);
+}
 
 const char* study_status_name(StudyStatus s) {
   switch (s) {
@@ -44,23 +51,25 @@ constexpr StudyStatus kStatuses[] = {StudyStatus::ok, StudyStatus::failed, Study
 constexpr std::size_t kNumStatuses = sizeof kStatuses / sizeof kStatuses[0];
 
 /// The float64 metrics of a row, in the order of the table, with their units.
-constexpr const char* kMetricNames[] = {"settling_time_s", "overshoot", "iae", "peak_abs_u", "saturated_time_s"};
-constexpr const char* kMetricUnits[] = {"s", "1", "m*s", "m", "s"};
+constexpr const char* kMetricNames[] = {"settling_time_s",  "overshoot", "iae",       "peak_abs_u",
+                                        "saturated_time_s", "rms_error", "peak_error"};
+constexpr const char* kMetricUnits[] = {"s", "1", "m*s", "m", "s", "m", "m"};
 constexpr std::size_t kNumMetrics = sizeof kMetricNames / sizeof kMetricNames[0];
+/// The metrics that a file of an older pztsim (no segment column) has: the first five.
+constexpr std::size_t kNumMetricsBeforeSegments = 5;
 
 /// The names of the fields that are always there: no parameter column or spec may take one.
-constexpr const char* kFixedFields[] = {"sample",        "controller",    "case",          "status",
-                                        "settled",       "switches",      kMetricNames[0], kMetricNames[1],
-                                        kMetricNames[2], kMetricNames[3], kMetricNames[4]};
+constexpr const char* kFixedFields[] = {"sample",        "controller",    "case",          "segment",
+                                        "status",        "settled",       "switches",      kMetricNames[0],
+                                        kMetricNames[1], kMetricNames[2], kMetricNames[3], kMetricNames[4],
+                                        kMetricNames[5], kMetricNames[6]};
 
 double* metric_field(StudyRow& r, std::size_t k) {
-  double* const fields[kNumMetrics] = {&r.settling_time_s, &r.overshoot, &r.iae, &r.peak_abs_u, &r.saturated_time_s};
+  double* const fields[kNumMetrics] = {&r.settling_time_s,  &r.overshoot, &r.iae,       &r.peak_abs_u,
+                                       &r.saturated_time_s, &r.rms_error, &r.peak_error};
   return fields[k];
 }
-double metric_value(const StudyRow& r, std::size_t k) {
-  const double fields[kNumMetrics] = {r.settling_time_s, r.overshoot, r.iae, r.peak_abs_u, r.saturated_time_s};
-  return fields[k];
-}
+double metric_value(const StudyRow& r, std::size_t k) { return *metric_field(const_cast<StudyRow&>(r), k); }
 
 std::string joined(const std::vector<std::string>& v) {
   std::string s;
@@ -73,11 +82,20 @@ std::string joined(const std::vector<std::string>& v) {
 struct RowLayout {
   std::size_t n_params = 0, n_specs = 0;
   std::size_t controller_size = 1, case_size = 1;  ///< the fixed-length strings, terminator included
-  std::size_t sample = 0, params = 0, controller = 0, run_case = 0, status = 0, settled = 0, metrics = 0, switches = 0,
-              specs = 0, size = 0;
+  /// The segment column and the metrics after the first five: false only for a file of
+  /// an older pztsim, read back.
+  bool segments = true;
+  std::size_t n_metrics = kNumMetrics;
+  std::size_t sample = 0, params = 0, controller = 0, run_case = 0, segment = 0, status = 0, settled = 0, metrics = 0,
+              switches = 0, specs = 0, size = 0;
 
-  RowLayout(std::size_t np, std::size_t ns, std::size_t ctrl, std::size_t cs)
-      : n_params(np), n_specs(ns), controller_size(ctrl), case_size(cs) {
+  RowLayout(std::size_t np, std::size_t ns, std::size_t ctrl, std::size_t cs, bool with_segments = true)
+      : n_params(np),
+        n_specs(ns),
+        controller_size(ctrl),
+        case_size(cs),
+        segments(with_segments),
+        n_metrics(with_segments ? kNumMetrics : kNumMetricsBeforeSegments) {
     std::size_t at = 0;
     const auto take = [&at](std::size_t bytes) {
       const std::size_t here = at;
@@ -88,9 +106,10 @@ struct RowLayout {
     params = take(n_params * sizeof(double));
     controller = take(controller_size);
     run_case = take(case_size);
+    segment = take(segments ? sizeof(std::uint32_t) : 0);
     status = take(1);
     settled = take(1);
-    metrics = take(kNumMetrics * sizeof(double));
+    metrics = take(n_metrics * sizeof(double));
     switches = take(sizeof(std::int32_t));
     specs = take(n_specs);
     size = at;
@@ -105,6 +124,7 @@ Id row_type(const RowLayout& l, const std::vector<std::string>& params, const st
   const hid_t f64 = native ? H5T_NATIVE_DOUBLE : H5T_IEEE_F64LE;
   const hid_t u8 = native ? H5T_NATIVE_UINT8 : H5T_STD_U8LE;
   const hid_t i32 = native ? H5T_NATIVE_INT32 : H5T_STD_I32LE;
+  const hid_t u32 = native ? H5T_NATIVE_UINT32 : H5T_STD_U32LE;
   Id status = make(H5Tenum_create(u8), H5Tclose, "H5Tenum_create", w);
   for (const StudyStatus s : kStatuses) {
     const auto v = static_cast<std::uint8_t>(s);
@@ -120,9 +140,10 @@ Id row_type(const RowLayout& l, const std::vector<std::string>& params, const st
   for (std::size_t j = 0; j < params.size(); ++j) insert(params[j], l.params + j * sizeof(double), f64);
   insert("controller", l.controller, ctrl.get());
   insert("case", l.run_case, cs.get());
+  if (l.segments) insert("segment", l.segment, u32);
   insert("status", l.status, status.get());
   insert("settled", l.settled, u8);
-  for (std::size_t k = 0; k < kNumMetrics; ++k) insert(kMetricNames[k], l.metrics + k * sizeof(double), f64);
+  for (std::size_t k = 0; k < l.n_metrics; ++k) insert(kMetricNames[k], l.metrics + k * sizeof(double), f64);
   insert("switches", l.switches, i32);
   for (std::size_t k = 0; k < specs.size(); ++k) insert(specs[k], l.specs + k, u8);
   return t;
@@ -250,7 +271,24 @@ void validate_layout(const StudyLayout& l, std::size_t chunk_rows) {
     }
   };
   names(l.controllers, "controller");
-  names(l.cases, "case");
+  same_count("segments", l.segments.size(), "cases", l.segments.empty() ? 0 : l.cases.size());
+  same_count("segment_kinds", l.segment_kinds.size(), "cases", l.segment_kinds.empty() ? 0 : l.cases.size());
+  same_count("segment_durations_s", l.segment_durations_s.size(), "cases",
+             l.segment_durations_s.empty() ? 0 : l.cases.size());
+  for (const double d : l.segment_durations_s)
+    if (!(d >= 0) || !std::isfinite(d)) throw OutputError("a segment duration is negative or not finite");
+  {
+    std::set<std::pair<std::string, std::uint32_t>> seen;
+    for (std::size_t i = 0; i < l.cases.size(); ++i) {
+      if (l.cases[i].find('\0') != std::string::npos)
+        throw OutputError("case " + std::to_string(i) + " contains a NUL character");
+      if (!seen.emplace(l.cases[i], l.segment(i)).second)
+        throw OutputError("case " + std::to_string(i) + " '" + l.cases[i] + "' segment " +
+                          std::to_string(l.segment(i)) + " is a duplicate cell");
+    }
+  }
+  for (const auto& k : l.segment_kinds)
+    if (k != "step" && k != "stair") throw OutputError("segment kind '" + k + "' is not step or stair");
   for (const auto* list : {&l.parameter_units, &l.parameter_paths, &l.parameter_distributions, &l.spec_texts})
     for (const auto& s : *list)
       if (s.find('\0') != std::string::npos) throw OutputError("the layout holds a string with a NUL character");
@@ -354,7 +392,7 @@ struct StudyWriter::Impl {
       const Loc s = mc.at(samples, "samples");
       std::vector<std::string> units{"1"};
       units.insert(units.end(), layout.parameter_units.begin(), layout.parameter_units.end());
-      units.insert(units.end(), {"", "", "", "1"});  // controller, case, status, settled
+      units.insert(units.end(), {"", "", "1", "", "1"});  // controller, case, segment, status, settled
       units.insert(units.end(), std::begin(kMetricUnits), std::end(kMetricUnits));
       units.emplace_back("count");
       units.insert(units.end(), layout.spec_names.size(), "1");
@@ -363,6 +401,18 @@ struct StudyWriter::Impl {
       s.write_strings("spec_texts", layout.spec_texts);
       s.write_strings("controllers", layout.controllers);
       s.write_strings("cases", layout.cases);
+      std::vector<std::uint64_t> seg(layout.cases.size());
+      std::vector<std::string> kinds(layout.cases.size());
+      for (std::size_t k = 0; k < seg.size(); ++k) {
+        seg[k] = layout.segment(k);
+        kinds[k] = layout.kind(k);
+      }
+      s.write_uint64s("segments", seg);
+      s.write_strings("segment_kinds", kinds);
+      std::vector<double> spans(layout.cases.size(), 0.0);
+      for (std::size_t k = 0; k < spans.size() && k < layout.segment_durations_s.size(); ++k)
+        spans[k] = layout.segment_durations_s[k];
+      s.write_double_attrs("segment_durations_s", spans);
     }
 
     {  // /montecarlo/failures
@@ -420,6 +470,8 @@ struct StudyWriter::Impl {
     std::copy(c.begin(), c.end(), p + row.controller);
     const std::string& k = layout.cases[r.run_case];
     std::copy(k.begin(), k.end(), p + row.run_case);
+    const std::uint32_t seg = layout.segment(r.run_case);
+    std::memcpy(p + row.segment, &seg, sizeof seg);
     p[row.status] = static_cast<unsigned char>(r.status);
     p[row.settled] = r.settled ? 1 : 0;
     for (std::size_t m = 0; m < kNumMetrics; ++m) {
@@ -633,10 +685,16 @@ RowLayout read_row_layout(hid_t type, StudyLayout& layout, const std::string& w)
   const auto is_fixed = [](hid_t t) { return fixed_string(t) == 1; };
   const Member ctrl = expect("controller", is_fixed, "a fixed-length string");
   const Member cs = expect("case", is_fixed, "a fixed-length string");
+  // A file of an older pztsim has no segment column, and five metrics.
+  const bool with_segments = i < n && member(type, i, w).name == "segment";
+  if (with_segments)
+    expect(
+        "segment", [](hid_t t) { return is_uint(t, 4); }, "uint32");
   expect("status", is_status_enum, "an enum over uint8 of ok = 0, failed = 1, invalid_parameters = 2, unstable = 3");
   expect(
       "settled", [](hid_t t) { return is_uint(t, 1); }, "uint8");
-  for (const char* mname : kMetricNames) expect(mname, is_f64, "float64");
+  const std::size_t n_metrics = with_segments ? kNumMetrics : kNumMetricsBeforeSegments;
+  for (std::size_t k = 0; k < n_metrics; ++k) expect(kMetricNames[k], is_f64, "float64");
   expect(
       "switches", [](hid_t t) { return is_int(t, 4); }, "int32");
   while (i < n) {
@@ -645,7 +703,7 @@ RowLayout read_row_layout(hid_t type, StudyLayout& layout, const std::string& w)
     layout.spec_names.push_back(m.name);
   }
   return RowLayout(layout.parameter_columns.size(), layout.spec_names.size(), H5Tget_size(ctrl.type.get()),
-                   H5Tget_size(cs.type.get()));
+                   H5Tget_size(cs.type.get()), with_segments);
 }
 
 std::size_t rows_of(hid_t d, const std::string& w) {
@@ -740,20 +798,41 @@ StudyTable read_study_file(const std::string& f) {
                         std::to_string(want) + " (" + per + ")");
     return v;
   };
-  const std::size_t n_fields = 1 + np + 2 + 2 + kNumMetrics + 1 + ns;
+  const std::size_t n_fields = 1 + np + 2 + (row.segments ? 1 : 0) + 2 + row.n_metrics + 1 + ns;
   const auto units = strings("units", n_fields, "one per field");
   layout.parameter_units.assign(units.begin() + 1, units.begin() + 1 + static_cast<std::ptrdiff_t>(np));
   layout.parameter_paths = strings("parameter_paths", np, "one per parameter column");
   layout.spec_texts = strings("spec_texts", ns, "one per spec");
   layout.controllers = strings("controllers", kAnyCount, "");
   layout.cases = strings("cases", kAnyCount, "");
-  std::map<std::string, std::uint32_t> ctrl_index, case_index;
+  if (row.segments) {
+    for (const std::uint64_t v : s.read_uint64s("segments")) {
+      if (v > std::numeric_limits<std::uint32_t>::max())
+        throw OutputError(s.what_attr("segments") + " holds " + std::to_string(v) + ", more than a uint32");
+      layout.segments.push_back(static_cast<std::uint32_t>(v));
+    }
+    if (layout.segments.size() != layout.cases.size())
+      throw OutputError(s.what_attr("segments") + " holds " + std::to_string(layout.segments.size()) +
+                        " values, expected " + std::to_string(layout.cases.size()) + " (one per entry of cases)");
+    layout.segment_kinds = strings("segment_kinds", layout.cases.size(), "one per entry of cases");
+    layout.segment_durations_s = s.read_double_attrs("segment_durations_s");
+    if (layout.segment_durations_s.size() != layout.cases.size())
+      throw OutputError(s.what_attr("segment_durations_s") + " holds " +
+                        std::to_string(layout.segment_durations_s.size()) + " values, expected " +
+                        std::to_string(layout.cases.size()) + " (one per entry of cases)");
+    for (const auto& k : layout.segment_kinds)
+      if (k != "step" && k != "stair")
+        throw OutputError(s.what_attr("segment_kinds") + " holds '" + k + "', expected step or stair");
+  }
+  std::map<std::string, std::uint32_t> ctrl_index;
+  std::map<std::pair<std::string, std::uint32_t>, std::uint32_t> case_index;
   for (std::size_t k = 0; k < layout.controllers.size(); ++k)
     if (!ctrl_index.emplace(layout.controllers[k], static_cast<std::uint32_t>(k)).second)
       throw OutputError(s.what_attr("controllers") + " holds '" + layout.controllers[k] + "' twice");
   for (std::size_t k = 0; k < layout.cases.size(); ++k)
-    if (!case_index.emplace(layout.cases[k], static_cast<std::uint32_t>(k)).second)
-      throw OutputError(s.what_attr("cases") + " holds '" + layout.cases[k] + "' twice");
+    if (!case_index.emplace(std::make_pair(layout.cases[k], layout.segment(k)), static_cast<std::uint32_t>(k)).second)
+      throw OutputError(s.what_attr("cases") + " holds '" + layout.cases[k] + "' twice" +
+                        (row.segments ? " with segment " + std::to_string(layout.segment(k)) : std::string()));
 
   const std::size_t n = rows_of(sd.get(), ws);
   Id mem = row_type(row, layout.parameter_columns, layout.spec_names, true, ws);
@@ -772,14 +851,18 @@ StudyTable read_study_file(const std::string& f) {
     if (ci == ctrl_index.end()) bad("controller '" + c + "' is not in its attribute controllers");
     r.controller = ci->second;
     const std::string k = fixed_text(p + row.run_case, row.case_size);
-    const auto ki = case_index.find(k);
-    if (ki == case_index.end()) bad("case '" + k + "' is not in its attribute cases");
+    std::uint32_t seg = 0;
+    if (row.segments) std::memcpy(&seg, p + row.segment, sizeof seg);
+    const auto ki = case_index.find({k, seg});
+    if (ki == case_index.end())
+      bad("case '" + k + "'" + (row.segments ? " segment " + std::to_string(seg) : std::string()) +
+          " is not in its attributes cases" + (row.segments ? " and segments" : ""));
     r.run_case = ki->second;
     if (p[row.status] >= kNumStatuses) bad("status " + std::to_string(p[row.status]) + " is not a status");
     r.status = static_cast<StudyStatus>(p[row.status]);
     if (p[row.settled] > 1) bad("settled is " + std::to_string(p[row.settled]) + ", expected 0 or 1");
     r.settled = p[row.settled] == 1;
-    for (std::size_t m = 0; m < kNumMetrics; ++m)
+    for (std::size_t m = 0; m < row.n_metrics; ++m)
       std::memcpy(metric_field(r, m), p + row.metrics + m * sizeof(double), sizeof(double));
     std::memcpy(&r.switches, p + row.switches, sizeof r.switches);
     r.specs.assign(p + row.specs, p + row.specs + ns);

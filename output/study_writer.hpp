@@ -10,20 +10,27 @@
 ///                          method, design, samples_done (uint64), complete (0/1),
 ///                          stopped_early (0/1: the stop rule ended it before N),
 ///                          study_identity (what the rows depend on; --resume checks it)
-///   /montecarlo/samples    a compound table, one row per sample × controller × case, in
-///                          sample order, then controller, then case (scenario order):
+///   /montecarlo/samples    a compound table, one row per sample × controller × case ×
+///                          segment, in sample order, then controller, then case
+///                          (scenario order), then segment:
 ///                            sample            uint64
 ///                            <parameter>       float64 per perturbed parameter (SI), in
 ///                                              the order of montecarlo.parameters
 ///                            controller        fixed-length string (the longest name + 1)
 ///                            case              fixed-length string
+///                            segment           uint32 (0: a step case; 1, 2, …: a stair)
 ///                            status            enum uint8 {ok, failed, invalid_parameters, unstable}
 ///                            settled           uint8 (1: settled in the band by the end)
-///                            settling_time_s, overshoot, iae, peak_abs_u, saturated_time_s  float64
+///                            settling_time_s, overshoot, iae, peak_abs_u, saturated_time_s,
+///                            rms_error, peak_error  float64
 ///                            switches          int32
 ///                            <spec>            uint8 per spec (1: passed)
 ///                          attributes: units (one per field, "" for text), parameter
-///                          paths, spec texts
+///                          paths, spec texts, controllers, and per cell (case ×
+///                          segment): cases, segments (uint64), segment_kinds,
+///                          segment_durations_s (float64, 0 for a step). A file
+///                          of an older pztsim without segment, rms_error and
+///                          peak_error reads as segment 0 and NaN.
 ///   /montecarlo/failures   compound {row uint64, reason variable-length string}: the
 ///                          message of every row whose status is not ok, in row order
 ///   /montecarlo/parameters compound {path, distribution (its describe() text), unit}
@@ -63,9 +70,32 @@ struct StudyLayout {
   std::vector<std::string> parameter_units;          ///< SI symbols, "1" for dimensionless
   std::vector<std::string> parameter_distributions;  ///< describe() of each distribution, or "levels [...]"
   std::vector<std::string> controllers;              ///< names, scenario order
-  std::vector<std::string> cases;                    ///< names, scenario order
-  std::vector<std::string> spec_names;               ///< field names (unique, distinct from the other fields)
-  std::vector<std::string> spec_texts;               ///< "settling_time_s <= 0.004 s"
+  /// The cells of the table, one per case × segment, in scenario order then segment
+  /// order: the case's name (repeated over its segments), its segment (0: a step case,
+  /// the whole run; 1, 2, …: the segments of a staircase), and the segment's kind
+  /// ("step", "stair"). A row's run_case indexes these. Empty segments / segment_kinds
+  /// mean 0 / "step" for every cell.
+  std::vector<std::string> cases;
+  std::vector<std::uint32_t> segments;
+  std::vector<std::string> segment_kinds;
+  /// s, per cell: how long a stair lasts (its dwell), the time within which it can
+  /// settle, so that a stair that did not settle is censored there; 0 (or empty): the
+  /// run's duration.
+  std::vector<double> segment_durations_s;
+  /// The censoring time of a cell: its stair's duration, or `run_duration_s`.
+  double censor_time(std::size_t cell, double run_duration_s) const {
+    return cell < segment_durations_s.size() && segment_durations_s[cell] > 0 ? segment_durations_s[cell]
+                                                                              : run_duration_s;
+  }
+
+  /// 0 for a step cell, else its segment number.
+  std::uint32_t segment(std::size_t cell) const { return cell < segments.size() ? segments[cell] : 0; }
+  /// "step" unless segment_kinds says otherwise.
+  std::string kind(std::size_t cell) const { return cell < segment_kinds.size() ? segment_kinds[cell] : "step"; }
+  /// The cell as people read it: the case's name, with " #j" for segment j > 0.
+  std::string cell_label(std::size_t cell) const;
+  std::vector<std::string> spec_names;  ///< field names (unique, distinct from the other fields)
+  std::vector<std::string> spec_texts;  ///< "settling_time_s <= 0.004 s"
 };
 
 /// Root attributes of a study file besides those of FileInfo.
@@ -88,10 +118,12 @@ struct StudyInfo {
 /// One row of /montecarlo/samples.
 struct StudyRow {
   std::uint64_t sample = 0;
-  std::uint32_t controller = 0, run_case = 0;  ///< indices into StudyLayout::controllers / cases
+  std::uint32_t controller = 0, run_case = 0;  ///< indices into StudyLayout::controllers / cases (cells)
   StudyStatus status = StudyStatus::ok;
   bool settled = false;
   double settling_time_s = NaN, overshoot = NaN, iae = NaN, peak_abs_u = NaN, saturated_time_s = NaN;
+  /// The tracking error over the segment's window (output/segment_metrics.hpp), m: NaN for a step cell.
+  double rms_error = NaN, peak_error = NaN;
   std::int32_t switches = 0;
   std::vector<double> parameters;   ///< one per StudyLayout::parameter_columns
   std::vector<std::uint8_t> specs;  ///< one per spec, 1 = passed

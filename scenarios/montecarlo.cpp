@@ -45,7 +45,11 @@ bool inner_loop_path(const std::string& path) { return starts_with(path, "plant.
 /// per-sample redesign too.
 bool is_controller_side(const std::string& path) { return controller_of(path) >= 0 || inner_loop_path(path); }
 
-void fill_metrics(output::StudyRow& row, const output::Metrics& m) {
+/// The run's metrics; for a stair (segment ≥ 1, `seg` its metrics or null when the run
+/// failed before it), the stair's settling, overshoot, IAE and tracking error in place
+/// of the run's.
+void fill_metrics(output::StudyRow& row, const output::Metrics& m, std::uint32_t segment,
+                  const output::SegmentMetrics* seg) {
   row.settled = m.settled;
   row.settling_time_s = m.settling_time_s;
   row.overshoot = m.overshoot;
@@ -53,6 +57,13 @@ void fill_metrics(output::StudyRow& row, const output::Metrics& m) {
   row.peak_abs_u = m.peak_abs_u;
   row.saturated_time_s = m.saturated_time_s;
   row.switches = static_cast<std::int32_t>(m.switches);
+  if (segment == 0) return;
+  row.settled = seg != nullptr && seg->settled;
+  row.settling_time_s = seg != nullptr ? seg->settling_time_s : output::NaN;
+  row.overshoot = seg != nullptr ? seg->overshoot : output::NaN;
+  row.iae = seg != nullptr ? seg->iae : output::NaN;
+  row.rms_error = seg != nullptr ? seg->rms_error : output::NaN;
+  row.peak_error = seg != nullptr ? seg->peak_error : output::NaN;
 }
 
 double metric_value(const output::StudyRow& row, const std::string& metric) {
@@ -61,6 +72,8 @@ double metric_value(const output::StudyRow& row, const std::string& metric) {
   if (metric == "iae") return row.iae;
   if (metric == "peak_abs_u") return row.peak_abs_u;
   if (metric == "saturated_time_s") return row.saturated_time_s;
+  if (metric == "rms_error") return row.rms_error;
+  if (metric == "peak_error") return row.peak_error;
   return static_cast<double>(row.switches);
 }
 
@@ -109,6 +122,25 @@ Study::Study(const Scenario& s, StudyPlan plan) : nominal_(s), plan_(std::move(p
     }
     controller_side_.push_back(side);
   }
+  for (const CaseSpec& k : nominal_.cases) {
+    const auto first = static_cast<std::uint32_t>(cell_cases_.size());
+    if (k.type == "step") {
+      cell_cases_.push_back(k.name);
+      cell_segments_.push_back(0);
+      cell_kinds_.emplace_back("step");
+      cell_durations_.push_back(0);
+    } else {
+      // compile_study takes step and staircase cases only.
+      const std::vector<output::SegmentPlan> segs = segment_plan(k);
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        cell_cases_.push_back(k.name);
+        cell_segments_.push_back(static_cast<std::uint32_t>(j + 1));
+        cell_kinds_.push_back(segs[j].kind);
+        cell_durations_.push_back(segs[j].t_end - segs[j].t_start);
+      }
+    }
+    cells_of_case_.emplace_back(first, static_cast<std::uint32_t>(cell_cases_.size()) - first);
+  }
   designed_.assign(nc, std::vector<std::optional<DesignedController>>(nk));
   for (std::size_t ci = 0; ci < nc; ++ci)
     if (!redesign_[ci])
@@ -134,7 +166,10 @@ output::StudyLayout Study::layout() const {
     l.parameter_distributions.push_back(t);
   }
   for (const auto& c : nominal_.controllers) l.controllers.push_back(c.name);
-  for (const auto& k : nominal_.cases) l.cases.push_back(k.name);
+  l.cases = cell_cases_;
+  l.segments = cell_segments_;
+  l.segment_kinds = cell_kinds_;
+  l.segment_durations_s = cell_durations_;
   for (const auto& sp : plan_.specs) {
     l.spec_names.push_back(sp.name);
     l.spec_texts.push_back(sp.metric + (sp.at_most ? " <= " : " >= ") + format_number(sp.bound) + " " +
@@ -162,16 +197,19 @@ void Study::evaluate(Worker& w, std::uint64_t i, std::vector<output::StudyRow>& 
   rows.clear();
   for (std::size_t ci = 0; ci < nominal_.controllers.size(); ++ci)
     for (std::size_t ki = 0; ki < nominal_.cases.size(); ++ki) {
+      const auto [first_cell, n_cells] = cells_of_case_[ki];
       output::StudyRow row;
       row.sample = i;
       row.controller = static_cast<std::uint32_t>(ci);
-      row.run_case = static_cast<std::uint32_t>(ki);
       row.parameters = w.values;
       row.specs.assign(plan_.specs.size(), 0);
       if (invalid) {
         row.status = output::StudyStatus::invalid_parameters;
         row.reason = "the draw breaks a rule: " + *invalid;
-        rows.push_back(std::move(row));
+        for (std::uint32_t c = 0; c < n_cells; ++c) {
+          row.run_case = first_cell + c;
+          rows.push_back(row);
+        }
         continue;
       }
       const CaseSpec& k = w.plant.cases[ki];
@@ -196,12 +234,18 @@ void Study::evaluate(Worker& w, std::uint64_t i, std::vector<output::StudyRow>& 
         row.status = rec.failure == "unstable" ? output::StudyStatus::unstable : output::StudyStatus::failed;
         row.reason = rec.message;
       }
-      fill_metrics(row, rec.metrics);
-      if (row.status == output::StudyStatus::ok && row.settled)
-        for (std::size_t sj = 0; sj < plan_.specs.size(); ++sj)
-          row.specs[sj] = plan_.specs[sj].passes(metric_value(row, plan_.specs[sj].metric)) ? 1 : 0;
+      for (std::uint32_t c = 0; c < n_cells; ++c) {
+        const std::uint32_t segment = cell_segments_[first_cell + c];
+        row.run_case = first_cell + c;
+        fill_metrics(row, rec.metrics, segment,
+                     segment > 0 && segment <= rec.segments.size() ? &rec.segments[segment - 1] : nullptr);
+        std::fill(row.specs.begin(), row.specs.end(), 0);
+        if (row.status == output::StudyStatus::ok && row.settled)
+          for (std::size_t sj = 0; sj < plan_.specs.size(); ++sj)
+            row.specs[sj] = plan_.specs[sj].passes(metric_value(row, plan_.specs[sj].metric)) ? 1 : 0;
+        rows.push_back(row);
+      }
       if (records) records->push_back(std::move(rec));
-      rows.push_back(std::move(row));
     }
 }
 

@@ -5,7 +5,11 @@
 ///
 /// One sample i is one draw of the perturbed parameters (StudyPlan::draw), run with
 /// every controller on every case of the scenario; it gives one row per controller ×
-/// case (output::StudyRow), in scenario order. A sample is a pure function of i:
+/// cell (output::StudyRow), in scenario order. A cell is a step case (segment 0: the
+/// run's metrics), or one stair j = 1, 2, … of a staircase case (the stair's metrics,
+/// output/segment_metrics.hpp; the run's peak |u|, time on the limits and switches),
+/// so one run of a staircase gives one row per stair, with the run's status. A
+/// sample is a pure function of i:
 ///   - its parameter values come from the design of experiments, keyed by (seed, i);
 ///   - its sensor noise is keyed by (seed, i, block): the scenario's seed is replaced
 ///     by the study's, and Scenario::noise_sample = i; every controller and case of the
@@ -72,7 +76,9 @@ struct StudyProgress {
 /// where a study stops does not depend on timing or on the thread count.
 class StopRule {
  public:
-  StopRule(const StudyPlan& plan, std::size_t controllers, std::size_t cases);
+  /// `cells`: the cells of the table (output::StudyLayout::cases), one per step case
+  /// and one per stair of a staircase.
+  StopRule(const StudyPlan& plan, std::size_t controllers, std::size_t cells);
   /// Counts the rows (those of whole samples, in sample order).
   void add(std::span<const output::StudyRow> rows);
   /// True for 1024, 2048, 4096, …
@@ -169,6 +175,11 @@ class Study {
   std::vector<std::vector<std::optional<DesignedController>>> designed_;
   std::vector<bool> redesign_;         ///< per controller
   std::vector<bool> controller_side_;  ///< per parameter: a key of a controller or of the inner loop
+  /// The cells (output::StudyLayout::cases): per case, its first cell and its count.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> cells_of_case_;
+  std::vector<std::string> cell_cases_, cell_kinds_;
+  std::vector<std::uint32_t> cell_segments_;
+  std::vector<double> cell_durations_;  ///< s: a stair's span, 0 for a step case
 };
 
 }  // namespace pztsim::scenario

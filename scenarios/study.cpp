@@ -183,7 +183,7 @@ StudyParameter resolve_parameter(const Scenario& s, const StudyParameterSpec& p,
 
 Unit metric_kind(const std::string& metric) {
   if (metric == "settling_time_s" || metric == "saturated_time_s") return Unit::Time;
-  if (metric == "peak_abs_u") return Unit::Length;
+  if (metric == "peak_abs_u" || metric == "rms_error" || metric == "peak_error") return Unit::Length;
   return Unit::Dimensionless;
 }
 
@@ -250,7 +250,7 @@ bool StudySpec::passes(double value) const {
 std::string_view metric_unit(std::string_view metric) {
   if (metric == "settling_time_s" || metric == "saturated_time_s") return "s";
   if (metric == "iae") return "m*s";
-  if (metric == "peak_abs_u") return "m";
+  if (metric == "peak_abs_u" || metric == "rms_error" || metric == "peak_error") return "m";
   if (metric == "switches") return "count";
   return "1";
 }
@@ -306,7 +306,19 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
       keys.emplace_back(key, where);
     }
   }
-  for (std::size_t i = 0; i < m.specs.size(); ++i) plan.specs.push_back(resolve_spec(m.specs[i], i));
+  for (std::size_t i = 0; i < m.specs.size(); ++i) {
+    plan.specs.push_back(resolve_spec(m.specs[i], i));
+    const std::string& metric = m.specs[i].metric;
+    if (metric != "rms_error" && metric != "peak_error") continue;
+    // The tracking error is measured on the stairs: a step case's row has none.
+    for (const CaseSpec& k : s.cases)
+      if (k.type == "step") {
+        const std::string at = kSection + ".specs[" + std::to_string(i) + "].metric";
+        throw ConfigIssue(at, at + " = " + metric + ", but case '" + k.name +
+                                  "' is a step: the tracking error is measured on the stairs of a staircase "
+                                  "case, and a step's row has none (bound settling_time_s, overshoot or iae)");
+      }
+  }
   const auto d = static_cast<std::int64_t>(plan.parameters.size());
   try {
     if (plan.method == DesignMethod::grid) {

@@ -53,7 +53,9 @@ std::vector<StudyRow> rows_of(std::uint64_t i) {
       r.sample = i;
       r.controller = c;
       r.run_case = k;
-      r.status = (i + c + k) % 4 == 3 ? StudyStatus::unstable : (i + k) % 5 == 4 ? StudyStatus::failed : StudyStatus::ok;
+      r.status = (i + c + k) % 4 == 3 ? StudyStatus::unstable
+                 : (i + k) % 5 == 4   ? StudyStatus::failed
+                                      : StudyStatus::ok;
       r.settled = r.status == StudyStatus::ok && k == 0;
       std::uint64_t payload = 0x7ff8000000000000ull | (i * 7 + c);
       double nan_payload = 0;
@@ -66,7 +68,8 @@ std::vector<StudyRow> rows_of(std::uint64_t i) {
       r.switches = static_cast<std::int32_t>(i % 3) - 1;
       r.parameters = {-1.2e6 * (1 + 1e-3 * static_cast<double>(i)), 0.5 / static_cast<double>(i + 1)};
       r.specs = {static_cast<std::uint8_t>(r.settled ? 1 : 0), 0};
-      if (r.status != StudyStatus::ok) r.reason = std::string(i % 7 + 1, 'x') + " failed at sample " + std::to_string(i);
+      if (r.status != StudyStatus::ok)
+        r.reason = std::string(i % 7 + 1, 'x') + " failed at sample " + std::to_string(i);
       rows.push_back(r);
     }
   return rows;
@@ -180,8 +183,7 @@ TEST(StudyJournal, ADamagedRecordEndsThePrefix) {
     EXPECT_EQ(scan.valid_bytes, ends[record]) << why;
     EXPECT_EQ(scan.dropped_bytes, bytes.size() - ends[record]) << why;
     EXPECT_NE(scan.dropped_why.find(why), std::string::npos) << scan.dropped_why;
-    EXPECT_NE(scan.dropped_why.find("at byte " + std::to_string(ends[record])), std::string::npos)
-        << scan.dropped_why;
+    EXPECT_NE(scan.dropped_why.find("at byte " + std::to_string(ends[record])), std::string::npos) << scan.dropped_why;
   }
 }
 
@@ -214,8 +216,8 @@ TEST(StudyJournal, AFileThatIsNoJournalIsRefusedSayingWhy) {
   std::string bad_crc = bytes;
   bad_crc[20] = static_cast<char>(bad_crc[20] ^ 1);  // inside the identity text
   for (const auto& [content, why] : std::vector<std::pair<std::string, std::string>>{
-           {"", "it does not start with PZTSJRN1"},
-           {"\x89HDF\r\n\x1a\n and more", "it does not start with PZTSJRN1"},
+           {"", "it does not start with PZTSJRN2"},
+           {"\x89HDF\r\n\x1a\n and more", "it does not start with PZTSJRN2"},
            {bytes.substr(0, 12), "its header is cut short"},
            {bad_crc, "its header fails its CRC-32 check"}}) {
     spit(p, content);
@@ -262,20 +264,23 @@ TEST(StudyJournal, RecordsEncodeAndDecodeAsMessages) {
     msg += encode_record(i, rows);
   }
   std::uint64_t expect = 40;
-  EXPECT_EQ(decode_records(msg, 40, "message", [&](std::uint64_t i, std::span<const StudyRow> rows) {
-              ASSERT_EQ(i, expect++);
-              const auto want = rows_of(i);
-              ASSERT_EQ(rows.size(), want.size());
-              for (std::size_t r = 0; r < rows.size(); ++r) expect_same(rows[r], want[r], "sample " + std::to_string(i));
-            }),
+  EXPECT_EQ(decode_records(msg, 40, "message",
+                           [&](std::uint64_t i, std::span<const StudyRow> rows) {
+                             ASSERT_EQ(i, expect++);
+                             const auto want = rows_of(i);
+                             ASSERT_EQ(rows.size(), want.size());
+                             for (std::size_t r = 0; r < rows.size(); ++r)
+                               expect_same(rows[r], want[r], "sample " + std::to_string(i));
+                           }),
             3u);
   EXPECT_EQ(decode_records("", 7, "empty", nullptr), 0u);
   try {
     decode_records(msg, 41, "message from rank 1", nullptr);
     ADD_FAILURE() << "no error";
   } catch (const OutputError& e) {
-    EXPECT_NE(std::string(e.what()).find("message from rank 1: the record at byte 0 holds sample 40 where sample 41 was due"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("message from rank 1: the record at byte 0 holds sample 40 where sample 41 was due"),
+        std::string::npos)
         << e.what();
   }
   std::string cut = msg.substr(0, msg.size() - 1);

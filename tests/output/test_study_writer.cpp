@@ -43,7 +43,7 @@ fs::path partial_of(const fs::path& p) { return fs::path(p) += ".partial"; }
 /// The bytes of one row of layout3x2(): sample 8, 3 parameters 24, controller 15
 /// ("pid_paper_long" + 1), case 11 ("step_500nm" + 1), status 1, settled 1, 5 metrics
 /// 40, switches 4, 2 specs 2.
-constexpr std::size_t kRowBytes = 8 + 3 * 8 + 15 + 11 + 1 + 1 + 5 * 8 + 4 + 2;
+constexpr std::size_t kRowBytes = 8 + 3 * 8 + 15 + 11 + 4 + 1 + 1 + 7 * 8 + 4 + 2;
 
 StudyLayout layout3x2() {
   StudyLayout l;
@@ -92,6 +92,8 @@ std::vector<StudyRow> rows_for_test(std::uint64_t samples) {
         r.peak_abs_u = (rows.size() % 13 == 1) ? std::numeric_limits<double>::infinity() : 1e-6 * i;
         r.saturated_time_s = (rows.size() % 17 == 2) ? -std::numeric_limits<double>::infinity() : 0.1 / (1 + i);
         r.switches = static_cast<std::int32_t>(rows.size() % 4) - 1;
+        r.rms_error = (rows.size() % 3 == 0) ? std::numeric_limits<double>::quiet_NaN() : 2e-8 * i;
+        r.peak_error = 3e-8 * i;
         r.specs = {static_cast<std::uint8_t>(r.settled ? 1 : 0), static_cast<std::uint8_t>(s % 2)};
         if (r.status != StudyStatus::ok)
           r.reason = std::string(study_status_name(r.status)) + " at sample " + std::to_string(s) +
@@ -121,6 +123,8 @@ void expect_same_row(const StudyRow& a, const StudyRow& b, std::size_t i) {
   EXPECT_TRUE(same_bits(a.iae, b.iae)) << a.iae << " " << b.iae;
   EXPECT_TRUE(same_bits(a.peak_abs_u, b.peak_abs_u)) << a.peak_abs_u << " " << b.peak_abs_u;
   EXPECT_TRUE(same_bits(a.saturated_time_s, b.saturated_time_s)) << a.saturated_time_s << " " << b.saturated_time_s;
+  EXPECT_TRUE(same_bits(a.rms_error, b.rms_error)) << a.rms_error << " " << b.rms_error;
+  EXPECT_TRUE(same_bits(a.peak_error, b.peak_error)) << a.peak_error << " " << b.peak_error;
   EXPECT_EQ(a.switches, b.switches);
   EXPECT_EQ(a.specs, b.specs);
   EXPECT_EQ(a.reason, b.reason);
@@ -316,10 +320,11 @@ TEST(StudyWriter, LayoutAsTheCApiSeesIt) {
   }
   H5Handle type(H5Dget_type(ds.get()), H5Tclose);
   ASSERT_EQ(H5Tget_class(type.get()), H5T_COMPOUND);
-  const std::vector<std::string> want_names = {"sample",           "plant_a1",  "plant_b0", "sensor_noise_std",
-                                               "controller",       "case",      "status",   "settled",
-                                               "settling_time_s",  "overshoot", "iae",      "peak_abs_u",
-                                               "saturated_time_s", "switches",  "ts_ok",    "os_ok"};
+  const std::vector<std::string> want_names = {
+      "sample",     "plant_a1",         "plant_b0",  "sensor_noise_std", "controller", "case",
+      "segment",    "status",           "settled",   "settling_time_s",  "overshoot",  "iae",
+      "peak_abs_u", "saturated_time_s", "rms_error", "peak_error",       "switches",   "ts_ok",
+      "os_ok"};
   EXPECT_EQ(member_names(type.get()), want_names);
   // Packed: each member starts where the one before ends, and they fill the row.
   std::size_t offset = 0;
@@ -339,6 +344,8 @@ TEST(StudyWriter, LayoutAsTheCApiSeesIt) {
   EXPECT_TRUE(H5Tequal(member_type("iae").get(), H5T_IEEE_F64LE) > 0);
   EXPECT_TRUE(H5Tequal(member_type("settled").get(), H5T_STD_U8LE) > 0);
   EXPECT_TRUE(H5Tequal(member_type("switches").get(), H5T_STD_I32LE) > 0);
+  EXPECT_TRUE(H5Tequal(member_type("segment").get(), H5T_STD_U32LE) > 0);
+  EXPECT_TRUE(H5Tequal(member_type("rms_error").get(), H5T_IEEE_F64LE) > 0);
   EXPECT_TRUE(H5Tequal(member_type("os_ok").get(), H5T_STD_U8LE) > 0);
   for (const auto& [name, size] : {std::pair<const char*, std::size_t>{"controller", 15}, {"case", 11}}) {
     H5Handle s = member_type(name);
@@ -364,8 +371,9 @@ TEST(StudyWriter, LayoutAsTheCApiSeesIt) {
       H5free_memory(n);
     }
   }
-  EXPECT_EQ(string_attr(ds.get(), "units"), (std::vector<std::string>{"1", "1/s^2", "m/s^2", "m", "", "", "", "1", "s",
-                                                                      "1", "m*s", "m", "s", "count", "1", "1"}));
+  EXPECT_EQ(string_attr(ds.get(), "units"),
+            (std::vector<std::string>{"1", "1/s^2", "m/s^2", "m", "", "", "1", "", "1", "s", "1", "m*s", "m", "s", "m",
+                                      "m", "count", "1", "1"}));
   EXPECT_EQ(string_attr(ds.get(), "parameter_paths"), layout3x2().parameter_paths);
   EXPECT_EQ(string_attr(ds.get(), "spec_texts"), layout3x2().spec_texts);
   EXPECT_EQ(string_attr(ds.get(), "controllers"), layout3x2().controllers);
@@ -604,7 +612,17 @@ TEST(StudyWriter, NameCollisionsAndBadLayoutsThrowAtConstruction) {
          l.controllers = {"nsc", "nsc"};
        },
        "controller 1 'nsc' is a duplicate name"},
-      {[](StudyLayout& l) { l.cases.push_back("step_500nm"); }, "case 2 'step_500nm' is a duplicate name"},
+      {[](StudyLayout& l) { l.cases.push_back("step_500nm"); }, "case 2 'step_500nm' segment 0 is a duplicate cell"},
+      {[](StudyLayout& l) { l.segments = {0}; }, "1 segments for 2 cases"},
+      {[](StudyLayout& l) {
+         l.segments = {0, 1};
+         l.segment_kinds = {"step", "sine"};
+       },
+       "segment kind 'sine' is not step or stair"},
+      {[](StudyLayout& l) {
+         l.segment_durations_s = {0, -1e-3};
+       },
+       "a segment duration is negative"},
       {[](StudyLayout& l) { l.parameter_units.pop_back(); }, "2 parameter_units for 3 parameter_columns"},
       {[](StudyLayout& l) { l.parameter_paths.push_back("x"); }, "4 parameter_paths for 3 parameter_columns"},
       {[](StudyLayout& l) { l.parameter_distributions.clear(); }, "0 parameter_distributions for 3"},
@@ -745,13 +763,24 @@ TEST(StudyWriter, DamagedOrForeignFilesGiveOutputErrorNamingFileAndObject) {
          H5Adelete(ds.get(), "units");
          H5Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
          H5Tset_size(t.get(), 2);
-         const hsize_t dims[1] = {15};
+         const hsize_t dims[1] = {18};
          H5Handle sp(H5Screate_simple(1, dims, nullptr), H5Sclose);
          H5Handle a(H5Acreate2(ds.get(), "units", t.get(), sp.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-         std::vector<char> buf(30, '\0');
+         std::vector<char> buf(36, '\0');
          H5Awrite(a.get(), t.get(), buf.data());
        }),
-       {"/montecarlo/samples attribute units", "holds 15 strings, expected 16 (one per field)"}},
+       {"/montecarlo/samples attribute units", "holds 18 strings, expected 19 (one per field)"}},
+      {"segments of one cell too few",
+       edit([](hid_t f) {
+         H5Handle ds(H5Dopen2(f, "/montecarlo/samples", H5P_DEFAULT), H5Dclose);
+         H5Adelete(ds.get(), "segments");
+         const hsize_t dims[1] = {1};
+         H5Handle sp(H5Screate_simple(1, dims, nullptr), H5Sclose);
+         H5Handle a(H5Acreate2(ds.get(), "segments", H5T_STD_U64LE, sp.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+         const std::uint64_t v = 0;
+         H5Awrite(a.get(), H5T_NATIVE_UINT64, &v);
+       }),
+       {"/montecarlo/samples attribute segments", "holds 1 values, expected 2 (one per entry of cases)"}},
       {"controllers without pid_paper_long",
        edit([](hid_t f) {
          H5Handle ds(H5Dopen2(f, "/montecarlo/samples", H5P_DEFAULT), H5Dclose);
@@ -841,7 +870,21 @@ double from_hex(const std::string& s) { return std::strtod(s.c_str(), nullptr); 
 TEST(StudyWriter, H5pyReadsTheLayoutAndTheRowsAsWritten) {
   StudyDir d;
   const auto rows = rows_for_test(13);
-  write_study(d / "s.h5", rows, 7);
+  // Two stairs of one staircase case, as the cells of a study of it (segments 1 and 2).
+  StudyLayout stairs = layout3x2();
+  stairs.cases = {"stairs", "stairs"};
+  stairs.segments = {1, 2};
+  stairs.segment_kinds = {"stair", "stair"};
+  stairs.segment_durations_s = {6e-3, 4e-3};
+  write_study(d / "s.h5", rows, 7, 5, stairs);
+  {
+    const StudyTable t = read_study(d / "s.h5");
+    EXPECT_EQ(t.layout.segments, stairs.segments);
+    EXPECT_EQ(t.layout.segment_kinds, stairs.segment_kinds);
+    EXPECT_EQ(t.layout.segment_durations_s, stairs.segment_durations_s);
+    ASSERT_EQ(t.rows.size(), rows.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) expect_same_row(t.rows[i], rows[i], i);
+  }
   const std::string script = std::string(PZTSIM_SOURCE_DIR) + "/tests/reference/check_study_h5py.py";
   const fs::path err = d / "stderr.txt";
   const Shell r =
@@ -851,31 +894,33 @@ TEST(StudyWriter, H5pyReadsTheLayoutAndTheRowsAsWritten) {
   ASSERT_EQ(r.code, 0) << stderr_text << "(python3-h5py is installed by tools/install-deps.sh)";
   std::istringstream lines(r.out);
   std::size_t i = 0;
-  const StudyLayout l = layout3x2();
+  const StudyLayout& l = stairs;
   for (std::string line; std::getline(lines, line); ++i) {
     ASSERT_LT(i, rows.size()) << line;
     const StudyRow& w = rows[i];
     const auto c = split_tabs(line);
-    ASSERT_EQ(c.size(), 1u + 3 + 4 + 5 + 1 + 2 + 1) << line;
+    ASSERT_EQ(c.size(), 1u + 3 + 5 + 7 + 1 + 2 + 1) << line;
     SCOPED_TRACE("row " + std::to_string(i) + ": " + line);
     EXPECT_EQ(c[0], std::to_string(w.sample));
     for (std::size_t j = 0; j < 3; ++j) EXPECT_TRUE(same_bits(from_hex(c[1 + j]), w.parameters[j])) << j;
     EXPECT_EQ(c[4], l.controllers[w.controller]);
     EXPECT_EQ(c[5], l.cases[w.run_case]);
-    EXPECT_EQ(c[6], study_status_name(w.status));
-    EXPECT_EQ(c[7], w.settled ? "1" : "0");
-    const double metrics[] = {w.settling_time_s, w.overshoot, w.iae, w.peak_abs_u, w.saturated_time_s};
-    for (std::size_t m = 0; m < 5; ++m) {
-      const double v = from_hex(c[8 + m]);
+    EXPECT_EQ(c[6], std::to_string(l.segment(w.run_case)));
+    EXPECT_EQ(c[7], study_status_name(w.status));
+    EXPECT_EQ(c[8], w.settled ? "1" : "0");
+    const double metrics[] = {w.settling_time_s,  w.overshoot, w.iae,       w.peak_abs_u,
+                              w.saturated_time_s, w.rms_error, w.peak_error};
+    for (std::size_t m = 0; m < 7; ++m) {
+      const double v = from_hex(c[9 + m]);
       if (std::isnan(metrics[m]))
         EXPECT_TRUE(std::isnan(v)) << m;
       else
-        EXPECT_TRUE(same_bits(v, metrics[m])) << m << ": " << c[8 + m];
+        EXPECT_TRUE(same_bits(v, metrics[m])) << m << ": " << c[9 + m];
     }
-    EXPECT_EQ(c[13], std::to_string(w.switches));
-    EXPECT_EQ(c[14], std::to_string(w.specs[0]));
-    EXPECT_EQ(c[15], std::to_string(w.specs[1]));
-    EXPECT_EQ(c[16], w.reason);
+    EXPECT_EQ(c[16], std::to_string(w.switches));
+    EXPECT_EQ(c[17], std::to_string(w.specs[0]));
+    EXPECT_EQ(c[18], std::to_string(w.specs[1]));
+    EXPECT_EQ(c[19], w.reason);
   }
   EXPECT_EQ(i, rows.size());
 }

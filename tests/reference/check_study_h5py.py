@@ -34,7 +34,8 @@ import numpy as np
 
 STATUS = {"ok": 0, "failed": 1, "invalid_parameters": 2, "unstable": 3}
 METRICS = [("settling_time_s", "s"), ("overshoot", "1"), ("iae", "m*s"), ("peak_abs_u", "m"),
-           ("saturated_time_s", "s")]
+           ("saturated_time_s", "s"), ("rms_error", "m"), ("peak_error", "m")]
+FIXED = ["controller", "case", "segment", "status", "settled"]
 
 
 class CheckError(Exception):
@@ -89,10 +90,10 @@ def check(path, chunk):
         columns = names[1:1 + np_]
         for c in columns:
             expect(dt[c] == np.float64, f"parameter {c} is {dt[c]}")
-        fixed = names[1 + np_:1 + np_ + 4 + len(METRICS) + 1]
-        expect(fixed == ["controller", "case", "status", "settled"] + [m for m, _ in METRICS] + ["switches"],
-               f"fixed fields are {fixed}")
-        specs = names[1 + np_ + 4 + len(METRICS) + 1:]
+        nf = len(FIXED) + len(METRICS) + 1
+        fixed = names[1 + np_:1 + np_ + nf]
+        expect(fixed == FIXED + [m for m, _ in METRICS] + ["switches"], f"fixed fields are {fixed}")
+        specs = names[1 + np_ + nf:]
         controllers = strings(ds.attrs["controllers"])
         cases = strings(ds.attrs["cases"])
         for field, values in (("controller", controllers), ("case", cases)):
@@ -104,13 +105,22 @@ def check(path, chunk):
         expect(mapping == STATUS, f"status enum is {mapping}")
         expect(dt["status"] == np.uint8, f"status base is {dt['status']}")
         expect(dt["settled"] == np.uint8, "settled is not uint8")
+        expect(dt["segment"] == np.uint32, "segment is not uint32")
+        # The cells: one entry per case x segment in each of the four attributes.
+        segments = [int(v) for v in ds.attrs["segments"]]
+        kinds = strings(ds.attrs["segment_kinds"])
+        spans = [float(v) for v in ds.attrs["segment_durations_s"]]
+        expect(len(segments) == len(cases) == len(kinds) == len(spans), "the cell attributes differ in length")
+        expect(len(set(zip(cases, segments))) == len(cases), "a (case, segment) cell repeats")
+        expect(all(k == ("step" if j == 0 else "stair") for k, j in zip(kinds, segments)),
+               f"segment kinds {kinds} for segments {segments}")
         for m, _ in METRICS:
             expect(dt[m] == np.float64, f"{m} is not float64")
         expect(dt["switches"] == np.int32, "switches is not int32")
         for s in specs:
             expect(dt[s] == np.uint8, f"spec {s} is {dt[s]}")
 
-        want_units = (["1"] + param_units + ["", "", "", "1"] + [u for _, u in METRICS] + ["count"] +
+        want_units = (["1"] + param_units + ["", "", "1", "", "1"] + [u for _, u in METRICS] + ["count"] +
                       ["1"] * len(specs))
         units = strings(ds.attrs["units"])
         expect(units == want_units, f"units are {units}, expected {want_units}")
@@ -136,7 +146,9 @@ def check(path, chunk):
         for i, r in enumerate(table):
             cells = [str(int(r["sample"]))]
             cells += [float(r[c]).hex() for c in columns]
-            cells += [r["controller"].decode("utf-8"), r["case"].decode("utf-8"), name_of[int(r["status"])],
+            cell = (r["case"].decode("utf-8"), int(r["segment"]))
+            expect(cell in set(zip(cases, segments)), f"row {i}: (case, segment) {cell} is not a cell")
+            cells += [r["controller"].decode("utf-8"), cell[0], str(cell[1]), name_of[int(r["status"])],
                       str(int(r["settled"]))]
             cells += [float(r[m]).hex() for m, _ in METRICS]
             cells += [str(int(r["switches"]))]
