@@ -1,6 +1,7 @@
-// pztsim plot: draws a result file: step responses (output/plot_runs.py), the
-// hysteresis loops of open_loop runs (plot_hysteresis.py), a frequency response
-// (plot_bode.py).
+// pztsim plot: draws a result file: the responses of a run file (output/plot_runs.py:
+// steps, with the settling time against the step size, and staircases, triangle scans
+// and sines, with their per-segment metrics), the hysteresis loops of open_loop runs
+// (plot_hysteresis.py), a frequency response (plot_bode.py).
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
@@ -31,9 +32,10 @@ int cmd_plot(const Args& a) {
     std::cerr << a.file << ": error: not a file (pztsim plot draws a run file written by pztsim run)\n";
     return kExitUsage;
   }
-  // The script that draws this kind of file: step responses (plot_runs.py), the
-  // hysteresis loops of open_loop runs (plot_hysteresis.py), or a frequency
-  // response (plot_bode.py). Only step responses have cases to choose.
+  // The script that draws this kind of file: the responses of the runs to their
+  // cases, steps or beyond (plot_runs.py), the hysteresis loops of open_loop runs
+  // (plot_hysteresis.py), or a frequency response (plot_bode.py). Only the first
+  // have cases to choose.
   const std::string kind = output::result_file_kind(in);
   if (kind == "montecarlo") {
     std::cerr << "pztsim plot: error: " << a.file

@@ -97,10 +97,14 @@ int dispatch(int argc, char** argv) {
   bode->add_flag("-q,--quiet", a.quiet, "no progress output");
 
   auto* plot = app.add_subcommand(
-      "plot", "draw a result file as a PNG: step responses, hysteresis loops (open_loop runs) or a bode file");
+      "plot",
+      "draw a result file as a PNG: responses to steps, staircases, triangles and sines, hysteresis loops (open_loop "
+      "runs) or a bode file");
   plot->add_option("file", a.file, "result file written by pztsim run or pztsim bode (.h5)")->required();
   plot->add_option("-o,--output", a.output, "PNG to write (default: FILE with .png)");
-  plot->add_option("--cases", a.cases, "case names to draw (default: up to three representative steps)");
+  plot->add_option("--cases", a.cases,
+                   "case names to draw, steps or cases beyond a step (default: up to three "
+                   "representative steps and the first case of each other type)");
 
   auto* mc = app.add_subcommand(
       "montecarlo", "a robustness study: the scenario's montecarlo section, every sample x controller x case, to HDF5");

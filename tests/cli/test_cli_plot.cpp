@@ -8,6 +8,8 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "cli/cli_test_util.hpp"
@@ -210,6 +212,193 @@ TEST(CliPlot, SettlingPanelDrawsTheSettlingTimesOfTheFile) {
     }
   }
   EXPECT_EQ(drawn.at({"nsc", "step_500nm"})[3], "settled");
+}
+
+// Cases beyond a step: the per-segment panel, read back from what was drawn
+// (plot_runs.py --dump-segments), holds every segment of every controller with the
+// metrics of the HDF5 file (read by the C++ reader), and the column titles (read
+// from the figure, --dump-titles) name the case type.
+const char* kMixed = R"(name: plot_mixed
+description: two steps, a sine and a triangle on model (35)
+plant:
+  type: model35
+controllers:
+  - name: nsc
+    type: nsc
+  - name: pid_aw
+    type: pid_aw
+    anti_windup: back_calculation
+    kp: 0.5184
+    ki: "483.4 1/s"
+    kd: "1.091e-5 s"
+    tf: "5.011e-5 s"
+    tt: "2.722 ms"
+cases:
+  - 500 nm
+  - 2 um
+  - {type: sine, amplitude: 1 um, frequency: 200 Hz, cycles: 4}
+  - {type: triangle, amplitude: 2 um, line_rate: 100 Hz, lines: 1}
+duration: 20 ms
+)";
+
+struct Drawn {
+  std::map<std::string, std::string> titles;  // case: first line of its column title
+  // (controller, case, segment, quantity): {status, value}
+  std::map<std::tuple<std::string, std::string, int, std::string>, std::pair<std::string, std::string>> points;
+  std::vector<std::vector<std::string>> settling;  // --dump-settling rows, header first
+};
+
+/// Draws `h5` with plot_runs.py (`extra`: more options) and reads the dumps back.
+Drawn draw(const TempDir& d, const fs::path& h5, const std::string& extra = "") {
+  const std::string script = std::string(PZTSIM_SOURCE_DIR) + "/output/plot_runs.py";
+  const fs::path png = fs::path(h5).replace_extension(".png");
+  const auto r = shell("/usr/bin/python3 " + script + " " + h5.string() + " -o " + png.string() + " " + extra +
+                           " --dump-segments " + (d / "segments.csv").string() + " --dump-titles " +
+                           (d / "titles.csv").string() + " --dump-settling " + (d / "settling.csv").string(),
+                       d / "py_stderr.txt");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(is_png(png));
+  Drawn out;
+  const auto titles = csv_rows(slurp(d / "titles.csv"));
+  EXPECT_FALSE(titles.empty());
+  if (!titles.empty()) {
+    EXPECT_EQ(titles[0], (std::vector<std::string>{"case", "title"}));
+  }
+  for (std::size_t i = 1; i < titles.size(); ++i) {
+    EXPECT_EQ(titles[i].size(), 2u) << i;
+    if (titles[i].size() == 2) out.titles[titles[i][0]] = titles[i][1];
+  }
+  const auto rows = csv_rows(slurp(d / "segments.csv"));
+  EXPECT_FALSE(rows.empty());
+  if (!rows.empty()) {
+    EXPECT_EQ(rows[0], (std::vector<std::string>{"controller", "case", "case_type", "segment", "kind", "quantity",
+                                                 "status", "value"}));
+  }
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto& p = rows[i];
+    EXPECT_EQ(p.size(), 8u) << i;
+    if (p.size() != 8) continue;
+    EXPECT_TRUE(
+        out.points.emplace(std::make_tuple(p[0], p[1], std::stoi(p[3]), p[5]), std::make_pair(p[6], p[7])).second)
+        << "drawn twice: " << p[0] << " " << p[1] << " segment " << p[3] << " " << p[5];
+  }
+  out.settling = csv_rows(slurp(d / "settling.csv"));
+  return out;
+}
+
+/// Every segment of every run beyond a step of `h5` is on the panel with the file's
+/// metrics, and nothing else is; returns the number of points checked.
+std::size_t expect_segments_drawn(const fs::path& h5, const Drawn& drawn) {
+  std::size_t expected = 0;
+  const auto near = [](const std::string& shown, double value) {
+    return !shown.empty() && std::abs(std::stod(shown) - value) <= 1e-12 * std::abs(value);
+  };
+  for (const auto& run : pztsim::output::read_hdf5(h5)) {
+    if (run.case_type == "step") {
+      EXPECT_TRUE(run.segments.empty()) << run.id;
+      continue;
+    }
+    EXPECT_EQ(run.status, "ok") << run.id;
+    EXPECT_FALSE(run.segments.empty()) << run.id;
+    for (const auto& sg : run.segments) {
+      const auto at = [&](const std::string& q) {
+        const auto it = drawn.points.find({run.controller, run.case_name, sg.index, q});
+        return it == drawn.points.end() ? std::pair<std::string, std::string>{"missing", ""} : it->second;
+      };
+      if (run.case_type == "staircase") {
+        ++expected;
+        const auto p = at("settling_time_s");
+        if (sg.settled && std::isfinite(sg.settling_time_s)) {
+          EXPECT_EQ(p.first, "settled") << run.id << " stair " << sg.index;
+          EXPECT_TRUE(near(p.second, sg.settling_time_s)) << run.id << " stair " << sg.index << ": " << p.second;
+        } else {
+          EXPECT_EQ(p.first, "not_settled") << run.id << " stair " << sg.index;
+          EXPECT_EQ(p.second, "") << run.id << " stair " << sg.index;
+        }
+        continue;
+      }
+      for (const auto& [q, v] : {std::pair<std::string, double>{"rms_error", sg.rms_error},
+                                 std::pair<std::string, double>{"peak_error", sg.peak_error}}) {
+        ++expected;
+        const auto p = at(q);
+        EXPECT_EQ(p.first, "ok") << run.id << " segment " << sg.index << " " << q;
+        EXPECT_TRUE(near(p.second, v)) << run.id << " segment " << sg.index << " " << q << ": " << p.second;
+      }
+      if (run.case_type == "sine") {
+        for (const auto& [q, v] : {std::pair<std::string, double>{"gain", sg.gain},
+                                   std::pair<std::string, double>{"phase_deg", sg.phase_deg}}) {
+          ++expected;
+          const auto p = at(q);
+          EXPECT_EQ(p.first, "text") << run.id << " " << q;
+          EXPECT_TRUE(near(p.second, v)) << run.id << " " << q << ": " << p.second;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(drawn.points.size(), expected) << "points on the segment panel that are no segment of the file";
+  return expected;
+}
+
+TEST(CliPlot, SegmentPanelDrawsEverySegmentOfTheCasesBeyondAStep) {
+  TempDir d("cli_plot");
+  // The staircase (3 controllers, 5 stairs) and the raster scan (2 controllers, 1
+  // line at 10 Hz and 4 lines at 100 Hz: 2 and 8 segments).
+  const fs::path stairs = d / "stairs.h5", raster = d / "raster.h5";
+  auto r = run_pztsim("run " + example("staircase.yaml") + " -q -o " + stairs.string(), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  r = run_pztsim("run " + example("raster_scan.yaml") + " -q -o " + raster.string(), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+
+  Drawn drawn = draw(d, stairs);
+  EXPECT_EQ(expect_segments_drawn(stairs, drawn), 3u * 5u);
+  ASSERT_EQ(drawn.titles.size(), 1u);
+  EXPECT_EQ(drawn.titles.at("stairs"), "stairs  (staircase 5 stairs)");
+  EXPECT_EQ(drawn.settling.size(), 1u) << "no settling-time panel without a step";
+
+  drawn = draw(d, raster);  // the default cases: both scans
+  EXPECT_EQ(expect_segments_drawn(raster, drawn), 2u * 2u * (2u + 8u));
+  ASSERT_EQ(drawn.titles.size(), 2u);
+  EXPECT_EQ(drawn.titles.at("scan_10Hz"), "scan_10Hz  (triangle 10 µm 10 Hz)");
+  EXPECT_EQ(drawn.titles.at("scan_100Hz"), "scan_100Hz  (triangle 10 µm 100 Hz)");
+  // One column chosen by name: the panel still has every segment of the file.
+  drawn = draw(d, raster, "--case scan_100Hz");
+  EXPECT_EQ(expect_segments_drawn(raster, drawn), 40u);
+  ASSERT_EQ(drawn.titles.size(), 1u);
+  EXPECT_EQ(drawn.titles.count("scan_100Hz"), 1u);
+
+  // pztsim plot: by default and with --cases naming a case beyond a step.
+  r = run_pztsim("plot " + raster.string() + " -o " + (d / "one.png").string() + " --cases scan_10Hz", d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("1 case(s), 2 controller(s)"), std::string::npos) << r.out;
+  EXPECT_TRUE(is_png(d / "one.png"));
+  r = run_pztsim("plot " + stairs.string(), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(is_png(d / "stairs.png"));
+  r = run_pztsim("plot " + stairs.string() + " -o " + (d / "x.png").string() + " --cases stair", d);
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("no case 'stair'; did you mean 'stairs'?"), std::string::npos) << r.err;
+}
+
+TEST(CliPlot, AFileOfStepsAndOtherCasesHasBothPanels) {
+  TempDir d("cli_plot");
+  write_file(d / "m.yaml", kMixed);
+  const fs::path h5 = d / "m.h5";
+  const auto r = run_pztsim("run " + (d / "m.yaml").string() + " -q -o " + h5.string(), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  // Default: the 500 nm step (no 5 um or 10 um one), then the first case of each
+  // other type.
+  const Drawn drawn = draw(d, h5);
+  EXPECT_EQ(expect_segments_drawn(h5, drawn), 2u * (2u + 2u + 2u * 2u));
+  ASSERT_EQ(drawn.titles.size(), 3u);
+  EXPECT_EQ(drawn.titles.at("step_500nm").rfind("step_500nm  (step 500 nm)", 0), 0u) << drawn.titles.at("step_500nm");
+  EXPECT_EQ(drawn.titles.at("sine_200Hz"), "sine_200Hz  (sine 1 µm 200 Hz)");
+  EXPECT_EQ(drawn.titles.at("triangle_100Hz"), "triangle_100Hz  (triangle 2 µm 100 Hz)");
+  // The settling-time panel keeps the step cases, every controller on each.
+  ASSERT_EQ(drawn.settling.size(), 1u + 2u * 2u);
+  for (std::size_t i = 1; i < drawn.settling.size(); ++i) {
+    ASSERT_GE(drawn.settling[i].size(), 2u);
+    EXPECT_EQ(drawn.settling[i][1].rfind("step_", 0), 0u) << drawn.settling[i][1];
+  }
 }
 
 }  // namespace
