@@ -43,8 +43,8 @@ settling time of each stair (from the stair's start) per controller, a stair
 that has not settled by its end an open marker on the "not settled" line; and,
 beside it when the file has both, the rms (filled markers, the controller's
 line) and peak (open markers, dotted) tracking error of each trace, retrace
-and sine over its measured window, with the gain and phase of each sine as
-text over its segment. A failed run's segments are × on a "failed" line. A
+and sine over its measured window (a log axis when they differ more than
+20-fold), with the gain and phase of each sine as text at its top left. A failed run's segments are × on a "failed" line. A
 file of steps only has the settling-time panel, a file without steps the
 segment panel only, a file with both the two, one under the other.
 --dump-segments writes the points of the segment panel, read back from what was
@@ -493,12 +493,12 @@ def _label_groups(ax, groups, ref_of, tick_label):
         ax.set_xlim(groups[0][1] - 0.6, groups[-1][2] + 0.6)
 
 
-def _no_value_lines(ax, top, any_ns, any_fail, ns_label, unit_fmt=lambda t: f"{t:g}"):
+def _no_value_lines(ax, top, any_ns, any_fail, ns_label):
     """y ticks of the values and, above them, the lines of the points without a value."""
     y_ns, y_fail = 1.12 * top, 1.24 * top
     ax.set_ylim(0, (y_fail if any_fail else y_ns if any_ns else top) * 1.06)
     ticks = [t for t in matplotlib.ticker.MaxNLocator(nbins=6).tick_values(0, top) if 0 <= t <= top * 1.02]
-    labels = [unit_fmt(t) for t in ticks]
+    labels = [f"{t:g}" for t in ticks]
     for used, y, label in ((any_ns, y_ns, ns_label), (any_fail, y_fail, "failed")):
         if used:
             ax.axhline(y, color="0.6", ls=":", lw=0.9, zorder=1)
@@ -574,7 +574,7 @@ def stair_panel(ax, runs, controllers, style, fig):
 def error_panel(ax, runs, controllers, style, fig):
     """rms and peak tracking error of every segment of every triangle and sine case,
     per controller (rms: filled markers on the controller's line, peak: open markers
-    on a thin dotted line); gain and phase of the sines as text over their segment.
+    on a thin dotted line); gain and phase of the sines as text at the top left.
     Returns the artists as stair_panel does, the text of the sines among them with
     the values it shows."""
     pos, groups, ref_of = _segment_positions(runs, ("triangle", "sine"))
@@ -585,8 +585,7 @@ def error_panel(ax, runs, controllers, style, fig):
     artists = []
     any_fail = False
     n = len(controllers)
-    above = matplotlib.transforms.blended_transform_factory(ax.transData, ax.transAxes)
-    sine_line = {}  # case: text lines drawn so far
+    sine_lines = 0  # text lines of the sines drawn so far
     for k, ctrl in enumerate(controllers):
         dx = 4.0 * (k - (n - 1) / 2)
         shift = matplotlib.transforms.offset_copy(ax.transData, fig=fig, x=dx, y=0, units="points")
@@ -626,25 +625,23 @@ def error_panel(ax, runs, controllers, style, fig):
                 a, = ax.plot(fail[0], fail[1], ls="none", marker="x", ms=8, color=c, markeredgewidth=1.8,
                              zorder=style.zorder(ctrl) + 1, transform=shift, clip_on=False)
                 artists.append((ctrl, "rms_error", "failed", a, fail[2]))
-        # The sines' gain and phase, one line per controller over the segment.
-        for case, first, _ in groups:
+        # The sines' gain and phase, one line per controller and sine, top left.
+        for case, _, _ in groups:
             for r in (r for r in runs if r.case == case and r.controller == ctrl and r.case_type == "sine"):
                 for seg in r.segments():
                     g, ph = seg["gain"], seg["phase_deg"]
                     if r.status != "ok" or not (math.isfinite(g) and math.isfinite(ph)):
                         continue
-                    line = sine_line.get(case, 0)
-                    sine_line[case] = line + 1
-                    t = ax.text(pos[(case, seg["index"])], 0.97 - 0.075 * line,
-                                f"{ctrl}: gain {g:.4g}, phase {ph:+.2f}°", transform=above, ha="center",
-                                va="top", fontsize=7.5, color=c,
+                    t = ax.text(0.008, 0.97 - 0.075 * sine_lines, f"{case}, {ctrl}: gain {g:.4g}, phase {ph:+.2f}°",
+                                transform=ax.transAxes, ha="left", va="top", fontsize=7.5, color=c,
                                 bbox=dict(facecolor="white", edgecolor="none", alpha=0.7, pad=0.5))
+                    sine_lines += 1
                     key = (case, r.case_type, seg["index"], seg["kind"])
                     artists.append((ctrl, "gain", "text", t, [key], [g]))
                     artists.append((ctrl, "phase_deg", "text", t, [key], [ph]))
     _label_groups(ax, groups, ref_of, lambda seg: f"{seg['index']}\n{seg['kind']}")
     low = min((v for v in values if v > 0), default=top)
-    room = 1 + 0.09 * max(sine_line.values(), default=0)  # for the text over the points
+    room = 1 + 0.09 * sine_lines  # for the text over the points
     if top > 20 * low:  # errors of different sizes (line rates, controllers): a log axis
         ax.set_yscale("log")
         ax.yaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
@@ -666,7 +663,7 @@ def error_panel(ax, runs, controllers, style, fig):
     ax.set_ylabel("tracking error |y − r| [nm]" + (" (log)" if ax.get_yscale() == "log" else ""))
     ax.set_title("tracking error of each segment over its measured window, every triangle and sine case\n"
                  "(filled, line: rms; open, dotted: peak" + ("; ×: failed" if any_fail else "")
-                 + (", sine: gain and phase of y to r" if sine_line else "") + ")", fontsize=9.5)
+                 + (", sine: gain and phase of y to r" if sine_lines else "") + ")", fontsize=9.5)
     ax.grid(True, color="0.9", lw=0.6)
     return artists
 
