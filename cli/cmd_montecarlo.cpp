@@ -94,13 +94,21 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
   const std::size_t nk = layout.cases.size();
   std::cout << "study '" << s.name << "': " << samples << " samples x " << s.controllers.size() << " controllers x "
             << s.cases.size() << " cases";
-  if (nk != s.cases.size()) std::cout << " (" << nk << " rows per controller: a staircase has one per stair, #j)";
+  if (nk != s.cases.size())
+    std::cout << " (" << nk
+              << " rows per controller: a staircase has one per stair, a triangle per trace and retrace, #j)";
   std::cout << ", method " << s.montecarlo.method << ", seed " << plan.seed << "\n";
   std::cout << "settling time: p50 and p95 (Hyndman-Fan type 7; a run that did not settle counts as settling after "
                "the end of the run, shown as > "
             << ms(s.duration);
-  if (nk != s.cases.size()) std::cout << ", or a stair after the end of the stair, from the stair's start";
-  std::cout << ")\n";
+  bool any_stair = false;
+  for (std::size_t k = 0; k < nk; ++k) any_stair = any_stair || layout.kind(k) == "stair";
+  if (any_stair) std::cout << ", or a stair after the end of the stair, from the stair's start";
+  std::cout << ")";
+  bool any_tracking = false;
+  for (std::size_t k = 0; k < nk; ++k) any_tracking = any_tracking || layout.tracking(k);
+  if (any_tracking) std::cout << "; a scan line or a sine: the p50 and p95 of its rms tracking error";
+  std::cout << "\n";
   char line[400];
   std::snprintf(line, sizeof line, "%-12s %-14s %8s %8s %12s %12s", "controller", "case", "runs", "failed", "p50",
                 "p95");
@@ -112,6 +120,14 @@ void print_summary(const scenario::Scenario& s, const scenario::StudyPlan& plan,
       const output::GroupSummary g = output::summarize(tallies[ci * nk + ki]);
       const unsigned long long failed_runs = g.failed + g.invalid + g.unstable;
       const auto pct = [&](std::size_t j) -> std::string {
+        if (g.tracking) {
+          // A trace, retrace or sine: its rms tracking error, in nm.
+          const double v = j == 1 ? g.rms_p50 : g.rms_p95;
+          if (!std::isfinite(v)) return "-";
+          char b[48];
+          std::snprintf(b, sizeof b, "rms %.4g nm", v * 1e9);
+          return b;
+        }
         if (g.percentiles.empty()) return "-";
         const PercentileEstimate& e = g.percentiles[j].estimate;
         return e.censored ? "> " + ms(e.value) : ms(e.value);
@@ -337,7 +353,8 @@ int cmd_montecarlo(const Args& a) {
   const std::size_t nk = layout.cases.size();  // the cells: a step case, or a stair
   std::vector<output::GroupTally> tallies;
   for (std::size_t c = 0; c < s.controllers.size(); ++c)
-    for (std::size_t k = 0; k < nk; ++k) tallies.emplace_back(plan->specs.size(), layout.censor_time(k, s.duration));
+    for (std::size_t k = 0; k < nk; ++k)
+      tallies.emplace_back(plan->specs.size(), layout.censor_time(k, s.duration), layout.tracking(k));
   // Every row, recovered or run, goes to the file, the summary and the stop rule alike.
   scenario::StopRule stop_rule(*plan, s.controllers.size(), nk);
   const auto take = [&](std::span<const output::StudyRow> rows) {

@@ -141,6 +141,9 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
       censor(static_cast<Eigen::Index>(k)) = L.censor_time(k, r.duration_s);
     }
     j.member("cases", cells);
+    std::vector<std::string> kinds;
+    for (std::size_t k = 0; k < L.cases.size(); ++k) kinds.push_back(L.kind(k));
+    j.member("cell_kinds", kinds);
     // s, per cell: where a run that did not settle is censored (a stair: its end).
     j.member("censor_s", censor);
   }
@@ -193,6 +196,17 @@ std::string json_report(const StudyReport& r, const std::string& file, const Nom
     j.member("failed", static_cast<double>(g.failed));
     j.member("invalid_parameters", static_cast<double>(g.invalid));
     j.member("unstable", static_cast<double>(g.unstable));
+    j.member("tracking", g.tracking);
+    if (g.tracking) {  // m, and a sine's gain and phase (degrees)
+      j.member("rms_error_p50", g.rms_p50);
+      j.member("rms_error_p95", g.rms_p95);
+      j.member("rms_error_max", g.rms_max);
+      j.member("peak_error_p50", g.peak_p50);
+      j.member("peak_error_p95", g.peak_p95);
+      j.member("peak_error_max", g.peak_max);
+      j.member("gain_p50", g.gain_p50);
+      j.member("phase_deg_p50", g.phase_p50);
+    }
     j.key("percentiles");
     j.begin_array();
     for (const auto& p : g.percentiles) {
@@ -440,19 +454,24 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
     o << "\n";
   }
 
-  o << "## Settling time\n\n"
-    << "Per controller and case (a staircase: per stair, \"case #j\", its settling time from the stair's start), in "
-       "ms. Percentiles are Hyndman and Fan's definition 7 (NumPy's and R's default); "
-       "each has its distribution-free 95 % interval from order statistics. A run that did not settle, or "
-       "failed, counts as settling after the end of the run (censored at "
-    << T << "): a percentile that reaches such runs reads \"> " << T << "\". The mean counts them at " << T
-    << " and is then a lower bound (≥)."
-    << (stairs ? " A stair that did not settle is censored at the end of the stair instead (its dwell)." : "")
-    << "\n\n";
-  o << row({"controller", "case", "runs", "settled", "not settled", "failed / invalid / unstable", "p5 [95 % CI]",
-            "p50 [95 % CI]", "p95 [95 % CI]", "max", "mean"})
-    << rule(11);
+  bool any_settling = false, any_tracking = false;
+  for (const auto& g : r.groups) (g.tracking ? any_tracking : any_settling) = true;
+  if (any_settling)
+    o << "## Settling time\n\n"
+      << "Per controller and case (a staircase: per stair, \"case #j\", its settling time from the stair's start), in "
+         "ms. Percentiles are Hyndman and Fan's definition 7 (NumPy's and R's default); "
+         "each has its distribution-free 95 % interval from order statistics. A run that did not settle, or "
+         "failed, counts as settling after the end of the run (censored at "
+      << T << "): a percentile that reaches such runs reads \"> " << T << "\". The mean counts them at " << T
+      << " and is then a lower bound (≥)."
+      << (stairs ? " A stair that did not settle is censored at the end of the stair instead (its dwell)." : "")
+      << "\n\n";
+  if (any_settling)
+    o << row({"controller", "case", "runs", "settled", "not settled", "failed / invalid / unstable", "p5 [95 % CI]",
+              "p50 [95 % CI]", "p95 [95 % CI]", "max", "mean"})
+      << rule(11);
   for (const auto& g : r.groups) {
+    if (g.tracking) continue;
     std::vector<std::string> c = {
         g.controller,
         output::cell_text(g.run_case, g.segment),
@@ -469,7 +488,27 @@ std::string markdown_report(const StudyReport& r, const std::string& file, const
     }
     o << row(c);
   }
-  o << "\n";
+  if (any_settling) o << "\n";
+  if (any_tracking) {
+    const auto nm = [](double v) { return std::isfinite(v) ? fmt("%.4g", v * 1e9) : std::string("-"); };
+    const auto num = [](double v, const char* f) { return std::isfinite(v) ? fmt(f, v) : std::string("-"); };
+    o << "## Tracking error\n\n"
+      << "Per controller and segment of a triangle scan (its traces and retraces, \"case #j\") or a sine: the rms and "
+         "the peak of y − r over the segment's measured window (the linear part of a line, the whole periods after "
+         "the settle-in cycles of a sine), in nm, over the runs of status ok; a sine's gain |Y|/|R| and phase at its "
+         "frequency (medians). Percentiles are definition 7.\n\n"
+      << row({"controller", "case", "runs", "failed / invalid / unstable", "rms p50", "rms p95", "rms max", "peak p50",
+              "peak p95", "peak max", "gain p50", "phase p50 (°)"})
+      << rule(12);
+    for (const auto& g : r.groups) {
+      if (!g.tracking) continue;
+      o << row({g.controller, output::cell_text(g.run_case, g.segment), std::to_string(g.runs),
+                std::to_string(g.failed) + " / " + std::to_string(g.invalid) + " / " + std::to_string(g.unstable),
+                nm(g.rms_p50), nm(g.rms_p95), nm(g.rms_max), nm(g.peak_p50), nm(g.peak_p95), nm(g.peak_max),
+                num(g.gain_p50, "%.4g"), num(g.phase_p50, "%.3g")});
+    }
+    o << "\n";
+  }
   if (nb.present) o << bound_section(r, nb);
   bool any_failure = false;
   for (const auto& g : r.groups) any_failure |= !g.reasons.empty();

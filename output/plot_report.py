@@ -92,9 +92,17 @@ def bound_of(d, case):
     return None
 
 
+def settling_cases(d):
+    """The cells judged by settling: steps and stairs (not the lines of a scan or a sine)."""
+    kinds = d.get("cell_kinds", ["step"] * len(d["cases"]))
+    return [c for c, k in zip(d["cases"], kinds) if k in ("step", "stair")]
+
+
 def plot_cdf(rows, d, out):
     T = d["duration_s"]
-    cases = d["cases"]
+    cases = settling_cases(d)
+    if not cases:
+        return
     cols, nrows = panels(len(cases))
     fig, axes = plt.subplots(nrows, cols, figsize=(width(cols), 3.6 * nrows), squeeze=False, constrained_layout=True)
     for k, case in enumerate(cases):
@@ -165,7 +173,9 @@ def plot_scatter(rows, d, out):
     top = d["parameter_ranking"][0]
     unit = next(p["unit"] for p in d["parameters"] if p["column"] == top)
     T = d["duration_s"]
-    cases = d["cases"]
+    cases = settling_cases(d)
+    if not cases:
+        return
     cols, nrows = panels(len(cases))
     fig, axes = plt.subplots(nrows, cols, figsize=(width(cols), 3.6 * nrows), squeeze=False, constrained_layout=True)
     for k, case in enumerate(cases):
@@ -197,6 +207,8 @@ def plot_convergence(d, out):
     T = d["duration_s"] * 1e3
     for j, c in enumerate(conv):
         pts = c["points"]
+        if not pts:  # a scan line or a sine: no settling time to converge
+            continue
         n = np.array([p["samples"] for p in pts])
         label = c["controller"] if len(d["cases"]) == 1 else "%s, %s" % (c["controller"], cell(c))
         p95 = np.array([p["p95"] for p in pts]) * 1e3
@@ -236,11 +248,13 @@ def plot_grid(rows, d, out):
         return
     T = d["duration_s"]
     cols_p = [p["column"] for p in d["parameters"]]
-    case = d["cases"][0]
+    if not settling_cases(d):
+        return
+    case = settling_cases(d)[0]
     if len(cols_p) == 1:
         fig, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
         for j, c in enumerate(d["controllers"]):
-            for case in d["cases"]:
+            for case in settling_cases(d):
                 sel = (rows["controller"] == c) & (rows["case"] == case)
                 t, cens = settling_ms(rows[sel], T)
                 x = rows[sel][cols_p[0]]

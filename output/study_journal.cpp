@@ -17,7 +17,7 @@
 namespace pztsim::output {
 namespace {
 
-/// Version 2: rows carry rms_error and peak_error (the segment columns).
+/// Version 2: rows carry rms_error, peak_error, gain and phase_deg (the segment columns).
 constexpr char kMagic[8] = {'P', 'Z', 'T', 'S', 'J', 'R', 'N', '2'};
 constexpr std::uint32_t kRecordTag = 0x4C504D53u;  // "SMPL" read as little-endian bytes
 constexpr std::size_t kRecordHead = 4 + 8 + 4 + 4;
@@ -81,7 +81,8 @@ void put_row(std::string& b, const StudyRow& r) {
   put<std::uint32_t>(b, r.run_case);
   put<std::uint8_t>(b, static_cast<std::uint8_t>(r.status));
   put<std::uint8_t>(b, r.settled ? 1 : 0);
-  for (double v : {r.settling_time_s, r.overshoot, r.iae, r.peak_abs_u, r.saturated_time_s, r.rms_error, r.peak_error})
+  for (double v : {r.settling_time_s, r.overshoot, r.iae, r.peak_abs_u, r.saturated_time_s, r.rms_error, r.peak_error,
+                   r.gain, r.phase_deg})
     put<double>(b, v);
   put<std::int32_t>(b, r.switches);
   put<std::uint32_t>(b, static_cast<std::uint32_t>(r.parameters.size()));
@@ -110,6 +111,8 @@ bool get_row(Cursor& c, std::uint64_t sample, StudyRow& r) {
   r.saturated_time_s = c.get<double>();
   r.rms_error = c.get<double>();
   r.peak_error = c.get<double>();
+  r.gain = c.get<double>();
+  r.phase_deg = c.get<double>();
   r.switches = c.get<std::int32_t>();
   const auto np = c.get<std::uint32_t>();
   if (!c.ok() || np > c.left() / sizeof(double)) return false;

@@ -39,6 +39,8 @@ double metric_of(const StudyRow& r, const std::string& metric, double duration) 
   if (metric == "peak_abs_u") return r.peak_abs_u;
   if (metric == "rms_error") return r.rms_error;
   if (metric == "peak_error") return r.peak_error;
+  if (metric == "gain") return r.gain;
+  if (metric == "phase_deg") return r.phase_deg;
   return r.saturated_time_s;
 }
 
@@ -73,6 +75,11 @@ void GroupTally::add(const StudyRow& r) {
   invalid += r.status == StudyStatus::invalid_parameters;
   unstable += r.status == StudyStatus::unstable;
   for (std::size_t j = 0; j < r.specs.size() && j < passed.size(); ++j) passed[j] += r.specs[j];
+  if (tracking && r.status == StudyStatus::ok) {
+    for (const auto& [v, to] : {std::pair{r.rms_error, &rms}, std::pair{r.peak_error, &peak}, std::pair{r.gain, &gain},
+                                std::pair{r.phase_deg, &phase}})
+      if (std::isfinite(v)) to->push_back(v);
+  }
   if (r.status != StudyStatus::ok) {
     const std::string why = std::string(study_status_name(r.status)) + ": " + r.reason.substr(0, 160);
     auto it = std::find_if(reasons.begin(), reasons.end(), [&](const auto& p) { return p.first == why; });
@@ -101,6 +108,21 @@ GroupSummary summarize(const GroupTally& t, double confidence) {
     s.wilson = n > 0 ? wilson_interval(static_cast<std::int64_t>(k), n, confidence) : Interval{0, 1};
     g.specs.push_back(s);
   }
+  g.tracking = t.tracking;
+  if (t.tracking) {
+    const auto pct = [](const std::vector<double>& v, double p) {
+      return v.empty() ? NaN : percentile(std::span<const double>(v), p);
+    };
+    g.rms_p50 = pct(t.rms, 50);
+    g.rms_p95 = pct(t.rms, 95);
+    g.rms_max = pct(t.rms, 100);
+    g.peak_p50 = pct(t.peak, 50);
+    g.peak_p95 = pct(t.peak, 95);
+    g.peak_max = pct(t.peak, 100);
+    g.gain_p50 = pct(t.gain, 50);
+    g.phase_p50 = pct(t.phase, 50);
+    return g;
+  }
   if (t.settling.empty()) return g;
   const std::span<const Observation> obs(t.settling);
   for (const double p : {5.0, 50.0, 95.0})
@@ -117,8 +139,14 @@ void WorstSamples::add(std::span<const StudyRow> rows) {
   if (rows.empty() || keep_ == 0) return;
   const std::uint64_t i = rows.front().sample;
   std::vector<double> key(per_.size(), -kInf);
-  for (const auto& r : rows)
-    if (r.controller < key.size()) key[r.controller] = std::max(key[r.controller], settling_key(r));
+  for (const auto& r : rows) {
+    if (r.controller >= key.size()) continue;
+    const bool tracking = r.run_case < tracking_.size() && tracking_[r.run_case] != 0;
+    if (tracking && !by_rms_) continue;
+    const double k =
+        !tracking ? settling_key(r) : (r.status == StudyStatus::ok && std::isfinite(r.rms_error) ? r.rms_error : kInf);
+    key[r.controller] = std::max(key[r.controller], k);
+  }
   for (std::size_t c = 0; c < per_.size(); ++c) {
     if (key[c] == -kInf) continue;
     auto& v = per_[c];
@@ -161,8 +189,10 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
   std::vector<double> censor(nk);
   for (std::size_t k = 0; k < nk; ++k) censor[k] = L.censor_time(k, T);
   std::vector<GroupTally> tallies;
+  std::vector<char> tracking(nk);
+  for (std::size_t k = 0; k < nk; ++k) tracking[k] = L.tracking(k) ? 1 : 0;
   for (std::size_t c = 0; c < nc; ++c)
-    for (std::size_t k = 0; k < nk; ++k) tallies.emplace_back(L.spec_names.size(), censor[k]);
+    for (std::size_t k = 0; k < nk; ++k) tallies.emplace_back(L.spec_names.size(), censor[k], tracking[k] != 0);
   for (const auto& r : t.rows) tallies[r.controller * nk + r.run_case].add(r);
   for (std::size_t c = 0; c < nc; ++c)
     for (std::size_t k = 0; k < nk; ++k) {
@@ -181,9 +211,9 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
     for (std::size_t r = ranges[s].first; r < ranges[s].second; ++r)
       at[s][t.rows[r].controller * nk + t.rows[r].run_case] = r;
 
-  // Paired differences.
+  // Paired differences (of the settling time: not for a tracking cell).
   for (std::size_t k = 0; k < nk; ++k)
-    for (std::size_t a = 0; a < nc; ++a)
+    for (std::size_t a = 0; a < nc && !tracking[k]; ++a)
       for (std::size_t b = a + 1; b < nc; ++b) {
         PairedDifference d;
         d.run_case = L.cases[k];
@@ -213,7 +243,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
       }
 
   // Worst samples.
-  WorstSamples worst(o.worst, nc);
+  WorstSamples worst(o.worst, nc, tracking);
   for (const auto& [r0, r1] : ranges) worst.add(std::span<const StudyRow>(t.rows.data() + r0, r1 - r0));
   rep.worst.resize(nc);
   for (std::size_t c = 0; c < nc; ++c)
@@ -227,7 +257,8 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
       if (it != ranges.end())
         for (std::size_t r = it->first; r < it->second; ++r) {
           const StudyRow& row = t.rows[r];
-          if (row.controller != c || settling_key(row) != kInf) continue;
+          const bool untimed = row.status != StudyStatus::ok || (!tracking[row.run_case] && !row.settled);
+          if (row.controller != c || !untimed) continue;
           if (!w.why.empty()) w.why += "; ";
           w.why += "case " + L.cell_label(row.run_case) + ": " +
                    (row.status == StudyStatus::ok
@@ -239,13 +270,17 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
 
   // Sensitivity.
   rep.metrics = {"settling_time_s", "overshoot", "iae", "peak_abs_u", "saturated_time_s"};
-  // The stairs' tracking error, when the table has stairs.
-  if (std::any_of(L.segment_kinds.begin(), L.segment_kinds.end(), [](const std::string& k) { return k == "stair"; }))
+  // The segments' tracking error, when the table has segments; a sine's gain and phase.
+  if (std::any_of(L.segments.begin(), L.segments.end(), [](std::uint32_t j) { return j > 0; }))
     rep.metrics.insert(rep.metrics.end(), {"rms_error", "peak_error"});
+  if (std::any_of(L.segment_kinds.begin(), L.segment_kinds.end(), [](const std::string& k) { return k == "sine"; }))
+    rep.metrics.insert(rep.metrics.end(), {"gain", "phase_deg"});
   if (np > 0)
     for (std::size_t c = 0; c < nc; ++c)
       for (std::size_t k = 0; k < nk; ++k)
         for (const std::string& m : rep.metrics) {
+          // A tracking cell has no settling time or overshoot.
+          if (tracking[k] && (m == "settling_time_s" || m == "overshoot")) continue;
           Sensitivity sv;
           sv.controller = L.controllers[c];
           sv.run_case = L.cases[k];
@@ -280,7 +315,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
     const std::uint64_t groups = lay.complete_groups(ranges.size());
     for (std::size_t c = 0; c < nc; ++c)
       for (std::size_t k = 0; k < nk; ++k)
-        for (const char* m : {"settling_time_s", "iae"}) {
+        for (const char* m : {tracking[k] ? "rms_error" : "settling_time_s", "iae"}) {
           SobolReport sr;
           sr.controller = L.controllers[c];
           sr.run_case = L.cases[k];
@@ -330,6 +365,7 @@ StudyReport make_report(const StudyTable& t, const ReportOptions& o) {
   for (std::uint64_t n = 16; n < ranges.size(); n *= 2) marks.push_back(n);
   if (!ranges.empty()) marks.push_back(ranges.size());
   for (std::size_t g = 0; g < nc * nk; ++g) {
+    if (tracking[g % nk]) continue;  // the convergence of the settling time's p95
     GroupTally run(L.spec_names.size(), censor[g % nk]);
     std::size_t next = 0;
     for (std::size_t s = 0; s < ranges.size() && next < marks.size(); ++s) {

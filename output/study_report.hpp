@@ -52,6 +52,7 @@
 /// Convergence: at n = 16, 32, 64, … and at the last sample, p95 with its interval and
 /// each spec's pass rate with its Wilson interval over samples 0 … n − 1.
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -82,7 +83,13 @@ struct GroupTally {
   std::vector<std::pair<std::string, std::uint64_t>> reasons;  ///< distinct reasons, in first-seen order
   double duration_s = std::numeric_limits<double>::quiet_NaN();
 
-  GroupTally(std::size_t specs, double duration) : passed(specs, 0), duration_s(duration) {}
+  /// A trace, retrace or sine: judged by its tracking error. Its rows of status ok
+  /// give rms_error, peak_error (m), and a sine's gain and phase_deg.
+  bool tracking = false;
+  std::vector<double> rms, peak, gain, phase;
+
+  GroupTally(std::size_t specs, double duration, bool tracking_cell = false)
+      : passed(specs, 0), duration_s(duration), tracking(tracking_cell) {}
   void add(const StudyRow& row);
   /// Runs that did not settle, of status ok.
   std::uint64_t not_settled() const { return runs - settled - failed - invalid - unstable; }
@@ -105,6 +112,12 @@ struct GroupSummary {
   };
   std::vector<Spec> specs;
   std::vector<std::pair<std::string, std::uint64_t>> reasons;  ///< most frequent first
+  /// A tracking cell (GroupTally::tracking): the percentiles p50, p95 and the max of
+  /// rms_error and peak_error (m), and the medians of gain and phase_deg, over its
+  /// rows of status ok (NaN when none, or not a sine).
+  bool tracking = false;
+  double rms_p50 = NaN, rms_p95 = NaN, rms_max = NaN, peak_p50 = NaN, peak_p95 = NaN, peak_max = NaN;
+  double gain_p50 = NaN, phase_p50 = NaN;
 };
 GroupSummary summarize(const GroupTally& t, double confidence = 0.95);
 
@@ -133,7 +146,13 @@ struct WorstSample {
 /// The worst samples per controller, fed rows in sample order (see the file comment).
 class WorstSamples {
  public:
-  WorstSamples(std::size_t keep, std::size_t controllers) : keep_(keep), per_(controllers) {}
+  /// `tracking`: per cell, 1 for a trace, retrace or sine. Those are left out of the
+  /// key when the table has a step or stair; a table of tracking cells only is ranked
+  /// by the largest rms_error instead (+∞ for a row not ok).
+  WorstSamples(std::size_t keep, std::size_t controllers, std::vector<char> tracking = {})
+      : keep_(keep), per_(controllers), tracking_(std::move(tracking)) {
+    by_rms_ = !tracking_.empty() && std::all_of(tracking_.begin(), tracking_.end(), [](char t) { return t != 0; });
+  }
   /// The rows of one sample.
   void add(std::span<const StudyRow> rows);
   /// Per controller, worst first.
@@ -142,6 +161,8 @@ class WorstSamples {
  private:
   std::size_t keep_;
   std::vector<std::vector<std::pair<double, std::uint64_t>>> per_;
+  std::vector<char> tracking_;
+  bool by_rms_ = false;
 };
 
 struct SobolReport {

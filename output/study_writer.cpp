@@ -51,9 +51,9 @@ constexpr StudyStatus kStatuses[] = {StudyStatus::ok, StudyStatus::failed, Study
 constexpr std::size_t kNumStatuses = sizeof kStatuses / sizeof kStatuses[0];
 
 /// The float64 metrics of a row, in the order of the table, with their units.
-constexpr const char* kMetricNames[] = {"settling_time_s",  "overshoot", "iae",       "peak_abs_u",
-                                        "saturated_time_s", "rms_error", "peak_error"};
-constexpr const char* kMetricUnits[] = {"s", "1", "m*s", "m", "s", "m", "m"};
+constexpr const char* kMetricNames[] = {"settling_time_s", "overshoot",  "iae",  "peak_abs_u", "saturated_time_s",
+                                        "rms_error",       "peak_error", "gain", "phase_deg"};
+constexpr const char* kMetricUnits[] = {"s", "1", "m*s", "m", "s", "m", "m", "1", "deg"};
 constexpr std::size_t kNumMetrics = sizeof kMetricNames / sizeof kMetricNames[0];
 /// The metrics that a file of an older pztsim (no segment column) has: the first five.
 constexpr std::size_t kNumMetricsBeforeSegments = 5;
@@ -62,11 +62,15 @@ constexpr std::size_t kNumMetricsBeforeSegments = 5;
 constexpr const char* kFixedFields[] = {"sample",        "controller",    "case",          "segment",
                                         "status",        "settled",       "switches",      kMetricNames[0],
                                         kMetricNames[1], kMetricNames[2], kMetricNames[3], kMetricNames[4],
-                                        kMetricNames[5], kMetricNames[6]};
+                                        kMetricNames[5], kMetricNames[6], kMetricNames[7], kMetricNames[8]};
+
+bool is_cell_kind(const std::string& k) {
+  return k == "step" || k == "stair" || k == "trace" || k == "retrace" || k == "sine";
+}
 
 double* metric_field(StudyRow& r, std::size_t k) {
-  double* const fields[kNumMetrics] = {&r.settling_time_s,  &r.overshoot, &r.iae,       &r.peak_abs_u,
-                                       &r.saturated_time_s, &r.rms_error, &r.peak_error};
+  double* const fields[kNumMetrics] = {&r.settling_time_s, &r.overshoot,  &r.iae,  &r.peak_abs_u, &r.saturated_time_s,
+                                       &r.rms_error,       &r.peak_error, &r.gain, &r.phase_deg};
   return fields[k];
 }
 double metric_value(const StudyRow& r, std::size_t k) { return *metric_field(const_cast<StudyRow&>(r), k); }
@@ -288,7 +292,7 @@ void validate_layout(const StudyLayout& l, std::size_t chunk_rows) {
     }
   }
   for (const auto& k : l.segment_kinds)
-    if (k != "step" && k != "stair") throw OutputError("segment kind '" + k + "' is not step or stair");
+    if (!is_cell_kind(k)) throw OutputError("segment kind '" + k + "' is not step, stair, trace, retrace or sine");
   for (const auto* list : {&l.parameter_units, &l.parameter_paths, &l.parameter_distributions, &l.spec_texts})
     for (const auto& s : *list)
       if (s.find('\0') != std::string::npos) throw OutputError("the layout holds a string with a NUL character");
@@ -821,8 +825,9 @@ StudyTable read_study_file(const std::string& f) {
                         std::to_string(layout.segment_durations_s.size()) + " values, expected " +
                         std::to_string(layout.cases.size()) + " (one per entry of cases)");
     for (const auto& k : layout.segment_kinds)
-      if (k != "step" && k != "stair")
-        throw OutputError(s.what_attr("segment_kinds") + " holds '" + k + "', expected step or stair");
+      if (!is_cell_kind(k))
+        throw OutputError(s.what_attr("segment_kinds") + " holds '" + k +
+                          "', expected step, stair, trace, retrace or sine");
   }
   std::map<std::string, std::uint32_t> ctrl_index;
   std::map<std::pair<std::string, std::uint32_t>, std::uint32_t> case_index;

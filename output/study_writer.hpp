@@ -22,7 +22,7 @@
 ///                            status            enum uint8 {ok, failed, invalid_parameters, unstable}
 ///                            settled           uint8 (1: settled in the band by the end)
 ///                            settling_time_s, overshoot, iae, peak_abs_u, saturated_time_s,
-///                            rms_error, peak_error  float64
+///                            rms_error, peak_error, gain, phase_deg  float64
 ///                            switches          int32
 ///                            <spec>            uint8 per spec (1: passed)
 ///                          attributes: units (one per field, "" for text), parameter
@@ -69,12 +69,14 @@ struct StudyLayout {
   std::vector<std::string> parameter_paths;          ///< plant.a1
   std::vector<std::string> parameter_units;          ///< SI symbols, "1" for dimensionless
   std::vector<std::string> parameter_distributions;  ///< describe() of each distribution, or "levels [...]"
-  std::vector<std::string> controllers;              ///< names, scenario order
-  /// The cells of the table, one per case × segment, in scenario order then segment
+  std::vector<std::string>
+      controllers;  ///< names, scenario order
+                    /// The cells of the table, one per case × segment, in scenario order then segment
   /// order: the case's name (repeated over its segments), its segment (0: a step case,
-  /// the whole run; 1, 2, …: the segments of a staircase), and the segment's kind
-  /// ("step", "stair"). A row's run_case indexes these. Empty segments / segment_kinds
-  /// mean 0 / "step" for every cell.
+  /// the whole run; 1, 2, …: the stairs of a staircase, the lines of a triangle, the
+  /// sine), and the segment's kind ("step", "stair", "trace", "retrace", "sine"). A
+  /// row's run_case indexes these. Empty segments / segment_kinds mean 0 / "step" for
+  /// every cell.
   std::vector<std::string> cases;
   std::vector<std::uint32_t> segments;
   std::vector<std::string> segment_kinds;
@@ -92,6 +94,11 @@ struct StudyLayout {
   std::uint32_t segment(std::size_t cell) const { return cell < segments.size() ? segments[cell] : 0; }
   /// "step" unless segment_kinds says otherwise.
   std::string kind(std::size_t cell) const { return cell < segment_kinds.size() ? segment_kinds[cell] : "step"; }
+  /// A cell judged by its tracking error (a trace, retrace or sine), not by settling.
+  bool tracking(std::size_t cell) const {
+    const std::string k = kind(cell);
+    return k == "trace" || k == "retrace" || k == "sine";
+  }
   /// The cell as people read it: the case's name, with " #j" for segment j > 0.
   std::string cell_label(std::size_t cell) const;
   std::vector<std::string> spec_names;  ///< field names (unique, distinct from the other fields)
@@ -124,6 +131,8 @@ struct StudyRow {
   double settling_time_s = NaN, overshoot = NaN, iae = NaN, peak_abs_u = NaN, saturated_time_s = NaN;
   /// The tracking error over the segment's window (output/segment_metrics.hpp), m: NaN for a step cell.
   double rms_error = NaN, peak_error = NaN;
+  /// A sine cell: |Y|/|R| and arg Y − arg R (degrees) at its frequency; NaN otherwise.
+  double gain = NaN, phase_deg = NaN;
   std::int32_t switches = 0;
   std::vector<double> parameters;   ///< one per StudyLayout::parameter_columns
   std::vector<std::uint8_t> specs;  ///< one per spec, 1 = passed

@@ -64,6 +64,8 @@ void fill_metrics(output::StudyRow& row, const output::Metrics& m, std::uint32_t
   row.iae = seg != nullptr ? seg->iae : output::NaN;
   row.rms_error = seg != nullptr ? seg->rms_error : output::NaN;
   row.peak_error = seg != nullptr ? seg->peak_error : output::NaN;
+  row.gain = seg != nullptr ? seg->gain : output::NaN;
+  row.phase_deg = seg != nullptr ? seg->phase_deg : output::NaN;
 }
 
 double metric_value(const output::StudyRow& row, const std::string& metric) {
@@ -74,6 +76,8 @@ double metric_value(const output::StudyRow& row, const std::string& metric) {
   if (metric == "saturated_time_s") return row.saturated_time_s;
   if (metric == "rms_error") return row.rms_error;
   if (metric == "peak_error") return row.peak_error;
+  if (metric == "gain") return row.gain;
+  if (metric == "phase_deg") return row.phase_deg;
   return static_cast<double>(row.switches);
 }
 
@@ -130,13 +134,14 @@ Study::Study(const Scenario& s, StudyPlan plan) : nominal_(s), plan_(std::move(p
       cell_kinds_.emplace_back("step");
       cell_durations_.push_back(0);
     } else {
-      // compile_study takes step and staircase cases only.
+      // A stair, a trace or retrace of a triangle, a sine.
       const std::vector<output::SegmentPlan> segs = segment_plan(k);
       for (std::size_t j = 0; j < segs.size(); ++j) {
         cell_cases_.push_back(k.name);
         cell_segments_.push_back(static_cast<std::uint32_t>(j + 1));
         cell_kinds_.push_back(segs[j].kind);
-        cell_durations_.push_back(segs[j].t_end - segs[j].t_start);
+        // Where a stair that did not settle is censored; a tracking cell has no settling.
+        cell_durations_.push_back(segs[j].kind == "stair" ? segs[j].t_end - segs[j].t_start : 0.0);
       }
     }
     cells_of_case_.emplace_back(first, static_cast<std::uint32_t>(cell_cases_.size()) - first);
@@ -240,7 +245,11 @@ void Study::evaluate(Worker& w, std::uint64_t i, std::vector<output::StudyRow>& 
         fill_metrics(row, rec.metrics, segment,
                      segment > 0 && segment <= rec.segments.size() ? &rec.segments[segment - 1] : nullptr);
         std::fill(row.specs.begin(), row.specs.end(), 0);
-        if (row.status == output::StudyStatus::ok && row.settled)
+        // A step or stair passes a spec only once settled; a trace, retrace or sine
+        // is judged on its metric alone.
+        const std::string& kind = cell_kinds_[first_cell + c];
+        const bool tracking = kind == "trace" || kind == "retrace" || kind == "sine";
+        if (row.status == output::StudyStatus::ok && (row.settled || tracking))
           for (std::size_t sj = 0; sj < plan_.specs.size(); ++sj)
             row.specs[sj] = plan_.specs[sj].passes(metric_value(row, plan_.specs[sj].metric)) ? 1 : 0;
         rows.push_back(row);

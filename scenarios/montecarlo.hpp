@@ -6,10 +6,12 @@
 /// One sample i is one draw of the perturbed parameters (StudyPlan::draw), run with
 /// every controller on every case of the scenario; it gives one row per controller ×
 /// cell (output::StudyRow), in scenario order. A cell is a step case (segment 0: the
-/// run's metrics), or one stair j = 1, 2, … of a staircase case (the stair's metrics,
+/// run's metrics), or one segment j = 1, 2, … of a case beyond a step: a stair of a
+/// staircase, a trace or retrace of a triangle, a sine (the segment's metrics,
 /// output/segment_metrics.hpp; the run's peak |u|, time on the limits and switches),
-/// so one run of a staircase gives one row per stair, with the run's status. A
-/// sample is a pure function of i:
+/// so one run of a staircase gives one row per stair, with the run's status. A step
+/// or stair passes a spec once settled and within its bound; a trace, retrace or
+/// sine when its metric is within the bound. A sample is a pure function of i:
 ///   - its parameter values come from the design of experiments, keyed by (seed, i);
 ///   - its sensor noise is keyed by (seed, i, block): the scenario's seed is replaced
 ///     by the study's, and Scenario::noise_sample = i; every controller and case of the

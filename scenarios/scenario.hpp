@@ -721,9 +721,11 @@ struct StudyParameterSpec {
 };
 
 /// The metrics a specification can bound: the columns of a study's table.
-/// rms_error and peak_error are the stairs' (a staircase case's rows).
-inline constexpr std::array<std::string_view, 8> kStudyMetrics{
-    "settling_time_s", "overshoot", "iae", "peak_abs_u", "saturated_time_s", "switches", "rms_error", "peak_error"};
+/// rms_error and peak_error are those of the segments of a case beyond a step (a
+/// stair, a line, a sine); gain and phase_deg a sine's.
+inline constexpr std::array<std::string_view, 10> kStudyMetrics{
+    "settling_time_s", "overshoot", "iae",        "peak_abs_u", "saturated_time_s",
+    "switches",        "rms_error", "peak_error", "gain",       "phase_deg"};
 
 /// A named specification of a study (montecarlo.specs[i]), tested per run: the
 /// metric at most `max` or at least `min` (texts in the metric's unit; overshoot also
@@ -2077,11 +2079,7 @@ void visit(V& v, Scenario& s) {
         return "= " + k.type + " (case '" + k.name +
                "'), but comparison.bound is true: the time-optimal bound is defined for step cases only";
       });
-      v.check(s.montecarlo.parameters.empty() || k.type == "staircase", at + ".type", [&] {
-        return "= " + k.type + " (case '" + k.name +
-               "'), but the scenario is a Monte Carlo study (montecarlo.parameters): its rows hold the metrics of "
-               "a step or of each stair, so a study takes step and staircase cases";
-      });
+
       v.check(s.tune.controller.empty(), at + ".type", [&] {
         return "= " + k.type + " (case '" + k.name + "'), but tune.controller = " + s.tune.controller +
                ": pztsim tune minimises step metrics, so it takes step cases only";

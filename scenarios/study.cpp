@@ -252,6 +252,7 @@ std::string_view metric_unit(std::string_view metric) {
   if (metric == "iae") return "m*s";
   if (metric == "peak_abs_u" || metric == "rms_error" || metric == "peak_error") return "m";
   if (metric == "switches") return "count";
+  if (metric == "phase_deg") return "deg";
   return "1";
 }
 
@@ -308,16 +309,22 @@ StudyPlan compile_study(const Scenario& s, const StudyOverrides& overrides) {
   }
   for (std::size_t i = 0; i < m.specs.size(); ++i) {
     plan.specs.push_back(resolve_spec(m.specs[i], i));
+    // A spec holds on every row: its metric must be one that every case's rows have.
     const std::string& metric = m.specs[i].metric;
-    if (metric != "rms_error" && metric != "peak_error") continue;
-    // The tracking error is measured on the stairs: a step case's row has none.
-    for (const CaseSpec& k : s.cases)
-      if (k.type == "step") {
-        const std::string at = kSection + ".specs[" + std::to_string(i) + "].metric";
-        throw ConfigIssue(at, at + " = " + metric + ", but case '" + k.name +
-                                  "' is a step: the tracking error is measured on the stairs of a staircase "
-                                  "case, and a step's row has none (bound settling_time_s, overshoot or iae)");
-      }
+    const std::string at = kSection + ".specs[" + std::to_string(i) + "].metric";
+    for (const CaseSpec& k : s.cases) {
+      const auto refuse = [&](const std::string& why) {
+        throw ConfigIssue(at, at + " = " + metric + ", but case '" + k.name + "' is a " + k.type + ": " + why);
+      };
+      if ((metric == "rms_error" || metric == "peak_error") && k.type == "step")
+        refuse(
+            "the tracking error is measured on the segments of a staircase, triangle or sine, and a step's row "
+            "has none (bound settling_time_s, overshoot or iae)");
+      if ((metric == "gain" || metric == "phase_deg") && k.type != "sine")
+        refuse("gain and phase_deg are a sine's, at its frequency");
+      if ((metric == "settling_time_s" || metric == "overshoot") && (k.type == "triangle" || k.type == "sine"))
+        refuse("a scan line or a sine does not settle: bound rms_error or peak_error");
+    }
   }
   const auto d = static_cast<std::int64_t>(plan.parameters.size());
   try {

@@ -144,7 +144,7 @@ TEST(CliMonteCarloSegments, AStaircaseStudyHasOneRowPerStairThatItsReplayReprodu
   EXPECT_FALSE(contains(md, "[> 30")) << md;
 }
 
-TEST(CliMonteCarloSegments, ATrackingSpecOnAStepOrAScanCaseExitsTwoAtTheKey) {
+TEST(CliMonteCarloSegments, ASpecOnAMetricThatACaseLacksExitsTwoAtTheKey) {
   TempDir dir("mcseg");
   // rms_error is measured on stairs: a study of steps refuses a spec on it.
   const auto step = run_pztsim("montecarlo " + example("paper_robustness.yaml") +
@@ -155,16 +155,113 @@ TEST(CliMonteCarloSegments, ATrackingSpecOnAStepOrAScanCaseExitsTwoAtTheKey) {
   EXPECT_TRUE(contains(step.err, "montecarlo.specs[0].metric")) << step.err;
   EXPECT_TRUE(contains(step.err, "is a step")) << step.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "s.h5"));
-  // A raster scan is no study case (yet): a positioned error at the case's type.
+  // A raster scan does not settle: the settling spec of the staircase study is refused.
   const auto scan = run_pztsim("montecarlo " + example("staircase_robustness.yaml") +
                                    " -n 4 -q --set 'cases=[{name: scan, type: triangle, amplitude: 1 um, line_rate: "
                                    "100 Hz, lines: 1}]' -o " +
                                    (dir / "t.h5").string(),
                                dir);
   EXPECT_EQ(scan.code, 2) << scan.err;
-  EXPECT_TRUE(contains(scan.err, "cases[0].type")) << scan.err;
-  EXPECT_TRUE(contains(scan.err, "step and staircase cases")) << scan.err;
+  EXPECT_TRUE(contains(scan.err, "montecarlo.specs[0].metric = settling_time_s")) << scan.err;
+  EXPECT_TRUE(contains(scan.err, "does not settle")) << scan.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "t.h5"));
+  // gain and phase are a sine's.
+  const auto gain = run_pztsim("montecarlo " + example("staircase_robustness.yaml") +
+                                   " -n 4 -q --set 'montecarlo.specs=[{name: g, metric: gain, min: 0.9}]' -o " +
+                                   (dir / "g.h5").string(),
+                               dir);
+  EXPECT_EQ(gain.code, 2) << gain.err;
+  EXPECT_TRUE(contains(gain.err, "montecarlo.specs[0].metric = gain")) << gain.err;
+  EXPECT_TRUE(contains(gain.err, "a sine's")) << gain.err;
+}
+
+}  // namespace
+
+namespace {
+
+// A study of a triangle scan and a sine: one row per trace, retrace and sine, each
+// holding its segment's tracking error (and the sine's gain and phase) as the
+// sample's replay has it, judged by the spec on its metric alone (a scan line does
+// not settle); the report has a tracking table and no settling table.
+TEST(CliMonteCarloSegments, AScanAndASineStudyHasOneRowPerLineAndPerSine) {
+  TempDir dir("mcseg");
+  const std::string scen = example("scan_robustness.yaml") + " -n 5";
+  const auto mc = run_pztsim("montecarlo " + scen + " -q --threads 2 -o " + (dir / "s.h5").string(), dir);
+  ASSERT_EQ(mc.code, 0) << mc.err;
+  const auto t = pztsim::output::read_study(dir / "s.h5");
+  const auto& L = t.layout;
+  ASSERT_EQ(L.cases, (std::vector<std::string>{"scan", "scan", "wave"}));
+  EXPECT_EQ(L.segments, (std::vector<std::uint32_t>{1, 2, 1}));
+  EXPECT_EQ(L.segment_kinds, (std::vector<std::string>{"trace", "retrace", "sine"}));
+  ASSERT_EQ(t.rows.size(), 5u * 2u * 3u);
+  for (const char* w : {"scan #2", "wave #1", "rms "}) EXPECT_TRUE(contains(mc.out, w)) << w << "\n" << mc.out;
+
+  const auto rep = run_pztsim("montecarlo " + scen + " -q --replay 4 -o " + (dir / "r.h5").string(), dir);
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  const auto runs = pztsim::output::read_hdf5(dir / "r.h5");
+  ASSERT_EQ(runs.size(), 4u);  // lq × (scan, wave), pid_aw × (scan, wave)
+  int passed = 0, failed = 0;
+  for (std::size_t c = 0; c < 2; ++c)
+    for (std::size_t k = 0; k < 3; ++k) {
+      SCOPED_TRACE("controller " + std::to_string(c) + " cell " + std::to_string(k));
+      const auto& row = t.rows[4 * 6 + c * 3 + k];
+      const auto& run = runs[c * 2 + (k < 2 ? 0 : 1)];
+      const auto& seg = run.segments.at(k < 2 ? k : 0);
+      EXPECT_EQ(row.status, pztsim::output::StudyStatus::ok);
+      EXPECT_FALSE(row.settled);
+      EXPECT_TRUE(std::isnan(row.settling_time_s));
+      EXPECT_TRUE(same_bits(row.rms_error, seg.rms_error));
+      EXPECT_TRUE(same_bits(row.peak_error, seg.peak_error));
+      EXPECT_TRUE(same_bits(row.gain, seg.gain));
+      EXPECT_TRUE(same_bits(row.phase_deg, seg.phase_deg));
+      EXPECT_EQ(std::isfinite(row.gain), k == 2);
+      // Judged on its metric alone: passes exactly when the rms is within 300 nm.
+      EXPECT_EQ(row.specs[0], row.rms_error <= 300e-9 ? 1 : 0);
+      (row.specs[0] ? passed : failed)++;
+    }
+  EXPECT_GT(passed, 0);
+  EXPECT_GT(failed, 0);
+
+  const auto report = run_pztsim("report " + (dir / "s.h5").string() + " -o " + (dir / "rep").string(), dir);
+  ASSERT_EQ(report.code, 0) << report.err;
+  const std::string md = slurp(dir / "rep" / "report.md");
+  EXPECT_TRUE(contains(md, "## Tracking error")) << md;
+  EXPECT_TRUE(contains(md, "| lq | wave #1 | 5 |")) << md;
+  EXPECT_FALSE(contains(md, "## Settling time")) << md;
+}
+
+}  // namespace
+
+namespace {
+
+// A study file of an earlier pztsim (no segment, rms_error, peak_error, gain,
+// phase_deg members, no cell attributes; rewritten so by h5py) reads as step cells
+// with NaN, row for row, and pztsim report takes it.
+TEST(CliMonteCarloSegments, AStudyFileOfAnEarlierPztsimReadsAsStepCells) {
+  TempDir dir("mcseg");
+  const auto mc =
+      run_pztsim("montecarlo " + example("paper_robustness.yaml") + " -n 8 -q -o " + (dir / "new.h5").string(), dir);
+  ASSERT_EQ(mc.code, 0) << mc.err;
+  const std::string script = std::string(PZTSIM_SOURCE_DIR) + "/tests/reference/make_older_study.py";
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " '" + (dir / "new.h5").string() + "' '" +
+                         (dir / "old.h5").string() + "'")
+                            .c_str()),
+            0);
+  const auto a = pztsim::output::read_study(dir / "new.h5");
+  const auto b = pztsim::output::read_study(dir / "old.h5");
+  EXPECT_EQ(a.layout.segments, (std::vector<std::uint32_t>{0}));
+  EXPECT_TRUE(b.layout.segments.empty());
+  EXPECT_EQ(b.layout.cases, a.layout.cases);
+  ASSERT_EQ(b.rows.size(), a.rows.size());
+  for (std::size_t r = 0; r < a.rows.size(); ++r) {
+    const auto &x = a.rows[r], &y = b.rows[r];
+    EXPECT_TRUE(x.sample == y.sample && x.controller == y.controller && x.run_case == y.run_case &&
+                x.status == y.status && same_bits(x.settling_time_s, y.settling_time_s) && same_bits(x.iae, y.iae) &&
+                x.specs == y.specs && std::isnan(y.rms_error) && std::isnan(y.gain))
+        << "row " << r;
+  }
+  const auto rep = run_pztsim("report " + (dir / "old.h5").string() + " -o " + (dir / "rep").string(), dir);
+  EXPECT_EQ(rep.code, 0) << rep.err;
 }
 
 }  // namespace

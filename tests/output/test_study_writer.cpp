@@ -43,7 +43,7 @@ fs::path partial_of(const fs::path& p) { return fs::path(p) += ".partial"; }
 /// The bytes of one row of layout3x2(): sample 8, 3 parameters 24, controller 15
 /// ("pid_paper_long" + 1), case 11 ("step_500nm" + 1), status 1, settled 1, 5 metrics
 /// 40, switches 4, 2 specs 2.
-constexpr std::size_t kRowBytes = 8 + 3 * 8 + 15 + 11 + 4 + 1 + 1 + 7 * 8 + 4 + 2;
+constexpr std::size_t kRowBytes = 8 + 3 * 8 + 15 + 11 + 4 + 1 + 1 + 9 * 8 + 4 + 2;
 
 StudyLayout layout3x2() {
   StudyLayout l;
@@ -94,6 +94,8 @@ std::vector<StudyRow> rows_for_test(std::uint64_t samples) {
         r.switches = static_cast<std::int32_t>(rows.size() % 4) - 1;
         r.rms_error = (rows.size() % 3 == 0) ? std::numeric_limits<double>::quiet_NaN() : 2e-8 * i;
         r.peak_error = 3e-8 * i;
+        r.gain = (rows.size() % 4 == 1) ? 0.5 + 1e-3 * i : std::numeric_limits<double>::quiet_NaN();
+        r.phase_deg = (rows.size() % 4 == 1) ? -10.0 - i : std::numeric_limits<double>::quiet_NaN();
         r.specs = {static_cast<std::uint8_t>(r.settled ? 1 : 0), static_cast<std::uint8_t>(s % 2)};
         if (r.status != StudyStatus::ok)
           r.reason = std::string(study_status_name(r.status)) + " at sample " + std::to_string(s) +
@@ -125,6 +127,8 @@ void expect_same_row(const StudyRow& a, const StudyRow& b, std::size_t i) {
   EXPECT_TRUE(same_bits(a.saturated_time_s, b.saturated_time_s)) << a.saturated_time_s << " " << b.saturated_time_s;
   EXPECT_TRUE(same_bits(a.rms_error, b.rms_error)) << a.rms_error << " " << b.rms_error;
   EXPECT_TRUE(same_bits(a.peak_error, b.peak_error)) << a.peak_error << " " << b.peak_error;
+  EXPECT_TRUE(same_bits(a.gain, b.gain)) << a.gain << " " << b.gain;
+  EXPECT_TRUE(same_bits(a.phase_deg, b.phase_deg)) << a.phase_deg << " " << b.phase_deg;
   EXPECT_EQ(a.switches, b.switches);
   EXPECT_EQ(a.specs, b.specs);
   EXPECT_EQ(a.reason, b.reason);
@@ -321,9 +325,10 @@ TEST(StudyWriter, LayoutAsTheCApiSeesIt) {
   H5Handle type(H5Dget_type(ds.get()), H5Tclose);
   ASSERT_EQ(H5Tget_class(type.get()), H5T_COMPOUND);
   const std::vector<std::string> want_names = {
-      "sample",     "plant_a1",         "plant_b0",  "sensor_noise_std", "controller", "case",
-      "segment",    "status",           "settled",   "settling_time_s",  "overshoot",  "iae",
-      "peak_abs_u", "saturated_time_s", "rms_error", "peak_error",       "switches",   "ts_ok",
+      "sample",     "plant_a1", "plant_b0",   "sensor_noise_std", "controller",
+      "case",       "segment",  "status",     "settled",          "settling_time_s",
+      "overshoot",  "iae",      "peak_abs_u", "saturated_time_s", "rms_error",
+      "peak_error", "gain",     "phase_deg",  "switches",         "ts_ok",
       "os_ok"};
   EXPECT_EQ(member_names(type.get()), want_names);
   // Packed: each member starts where the one before ends, and they fill the row.
@@ -372,8 +377,8 @@ TEST(StudyWriter, LayoutAsTheCApiSeesIt) {
     }
   }
   EXPECT_EQ(string_attr(ds.get(), "units"),
-            (std::vector<std::string>{"1", "1/s^2", "m/s^2", "m", "", "", "1", "", "1", "s", "1", "m*s", "m", "s", "m",
-                                      "m", "count", "1", "1"}));
+            (std::vector<std::string>{"1",   "1/s^2", "m/s^2", "m", "",  "",  "1",   "",      "1", "s", "1",
+                                      "m*s", "m",     "s",     "m", "m", "1", "deg", "count", "1", "1"}));
   EXPECT_EQ(string_attr(ds.get(), "parameter_paths"), layout3x2().parameter_paths);
   EXPECT_EQ(string_attr(ds.get(), "spec_texts"), layout3x2().spec_texts);
   EXPECT_EQ(string_attr(ds.get(), "controllers"), layout3x2().controllers);
@@ -616,9 +621,9 @@ TEST(StudyWriter, NameCollisionsAndBadLayoutsThrowAtConstruction) {
       {[](StudyLayout& l) { l.segments = {0}; }, "1 segments for 2 cases"},
       {[](StudyLayout& l) {
          l.segments = {0, 1};
-         l.segment_kinds = {"step", "sine"};
+         l.segment_kinds = {"step", "ramp"};
        },
-       "segment kind 'sine' is not step or stair"},
+       "segment kind 'ramp' is not step, stair, trace, retrace or sine"},
       {[](StudyLayout& l) {
          l.segment_durations_s = {0, -1e-3};
        },
@@ -763,13 +768,13 @@ TEST(StudyWriter, DamagedOrForeignFilesGiveOutputErrorNamingFileAndObject) {
          H5Adelete(ds.get(), "units");
          H5Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
          H5Tset_size(t.get(), 2);
-         const hsize_t dims[1] = {18};
+         const hsize_t dims[1] = {20};
          H5Handle sp(H5Screate_simple(1, dims, nullptr), H5Sclose);
          H5Handle a(H5Acreate2(ds.get(), "units", t.get(), sp.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-         std::vector<char> buf(36, '\0');
+         std::vector<char> buf(40, '\0');
          H5Awrite(a.get(), t.get(), buf.data());
        }),
-       {"/montecarlo/samples attribute units", "holds 18 strings, expected 19 (one per field)"}},
+       {"/montecarlo/samples attribute units", "holds 20 strings, expected 21 (one per field)"}},
       {"segments of one cell too few",
        edit([](hid_t f) {
          H5Handle ds(H5Dopen2(f, "/montecarlo/samples", H5P_DEFAULT), H5Dclose);
@@ -899,7 +904,7 @@ TEST(StudyWriter, H5pyReadsTheLayoutAndTheRowsAsWritten) {
     ASSERT_LT(i, rows.size()) << line;
     const StudyRow& w = rows[i];
     const auto c = split_tabs(line);
-    ASSERT_EQ(c.size(), 1u + 3 + 5 + 7 + 1 + 2 + 1) << line;
+    ASSERT_EQ(c.size(), 1u + 3 + 5 + 9 + 1 + 2 + 1) << line;
     SCOPED_TRACE("row " + std::to_string(i) + ": " + line);
     EXPECT_EQ(c[0], std::to_string(w.sample));
     for (std::size_t j = 0; j < 3; ++j) EXPECT_TRUE(same_bits(from_hex(c[1 + j]), w.parameters[j])) << j;
@@ -908,19 +913,19 @@ TEST(StudyWriter, H5pyReadsTheLayoutAndTheRowsAsWritten) {
     EXPECT_EQ(c[6], std::to_string(l.segment(w.run_case)));
     EXPECT_EQ(c[7], study_status_name(w.status));
     EXPECT_EQ(c[8], w.settled ? "1" : "0");
-    const double metrics[] = {w.settling_time_s,  w.overshoot, w.iae,       w.peak_abs_u,
-                              w.saturated_time_s, w.rms_error, w.peak_error};
-    for (std::size_t m = 0; m < 7; ++m) {
+    const double metrics[] = {w.settling_time_s, w.overshoot,  w.iae,  w.peak_abs_u, w.saturated_time_s,
+                              w.rms_error,       w.peak_error, w.gain, w.phase_deg};
+    for (std::size_t m = 0; m < 9; ++m) {
       const double v = from_hex(c[9 + m]);
       if (std::isnan(metrics[m]))
         EXPECT_TRUE(std::isnan(v)) << m;
       else
         EXPECT_TRUE(same_bits(v, metrics[m])) << m << ": " << c[9 + m];
     }
-    EXPECT_EQ(c[16], std::to_string(w.switches));
-    EXPECT_EQ(c[17], std::to_string(w.specs[0]));
-    EXPECT_EQ(c[18], std::to_string(w.specs[1]));
-    EXPECT_EQ(c[19], w.reason);
+    EXPECT_EQ(c[18], std::to_string(w.switches));
+    EXPECT_EQ(c[19], std::to_string(w.specs[0]));
+    EXPECT_EQ(c[20], std::to_string(w.specs[1]));
+    EXPECT_EQ(c[21], w.reason);
   }
   EXPECT_EQ(i, rows.size());
 }

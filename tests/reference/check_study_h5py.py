@@ -34,7 +34,7 @@ import numpy as np
 
 STATUS = {"ok": 0, "failed": 1, "invalid_parameters": 2, "unstable": 3}
 METRICS = [("settling_time_s", "s"), ("overshoot", "1"), ("iae", "m*s"), ("peak_abs_u", "m"),
-           ("saturated_time_s", "s"), ("rms_error", "m"), ("peak_error", "m")]
+           ("saturated_time_s", "s"), ("rms_error", "m"), ("peak_error", "m"), ("gain", "1"), ("phase_deg", "deg")]
 FIXED = ["controller", "case", "segment", "status", "settled"]
 
 

@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Rewrites a study file of pztsim montecarlo as an earlier pztsim wrote it: the
-table /montecarlo/samples without its members segment, rms_error and peak_error,
-its units without theirs, and without the attributes segments, segment_kinds and
-segment_durations_s. Needs h5py and numpy.
+table /montecarlo/samples without its members segment, rms_error, peak_error, gain
+and phase_deg, its units without theirs, and without the attributes segments,
+segment_kinds and segment_durations_s. Needs h5py and numpy.
 
     /usr/bin/python3 tests/reference/make_older_study.py STUDY.h5 OLD.h5
 """
@@ -13,7 +13,7 @@ import sys
 import h5py
 import numpy as np
 
-DROPPED = ("segment", "rms_error", "peak_error")
+DROPPED = ("segment", "rms_error", "peak_error", "gain", "phase_deg")
 
 
 def main():
