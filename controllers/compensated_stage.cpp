@@ -1,6 +1,8 @@
 #include "controllers/compensated_stage.hpp"
 
 #include <memory>
+#include <string>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -24,6 +26,21 @@ class CommandGain : public Block {
   double k_;
 };
 
+/// Puts `compensator` (an inverse hysteresis: inputs v and vdot from `amplifier`, output u)
+/// in front of drive_block.drive_port, which becomes the compensator's input "u_lin".
+/// Returns the compensator's name.
+std::string insert_inverse_hysteresis(Diagram& dg, std::shared_ptr<const Block> compensator,
+                                      const std::string& amplifier, std::string& drive_block, std::string& drive_port) {
+  std::string name = compensator->name();
+  dg.add(std::move(compensator));
+  dg.connect(amplifier, "v", name, "v");
+  dg.connect(amplifier, "vdot", name, "vdot");
+  dg.connect(name, "u", drive_block, drive_port);
+  drive_block = name;
+  drive_port = "u_lin";
+  return name;
+}
+
 }  // namespace
 
 CompensatedStagePorts add_compensated_stage(Diagram& dg, const CompensatedStageParams& p, const std::string& prefix) {
@@ -46,24 +63,15 @@ CompensatedStagePorts add_compensated_stage(Diagram& dg, const CompensatedStageP
   if (p.inverse_prandtl_ishlinskii) {
     std::string pic = prefix;
     pic.append("pic");
-    dg.add(std::make_shared<PrandtlIshlinskiiCompensator>(pic, p.pi_compensator));
-    dg.connect(ports.chain.amplifier, "v", pic, "v");
-    dg.connect(ports.chain.amplifier, "vdot", pic, "vdot");
-    dg.connect(pic, "u", drive_block, drive_port);
-    drive_block = pic;
-    drive_port = "u_lin";
-    ports.hysteresis = pic;
+    ports.hysteresis =
+        insert_inverse_hysteresis(dg, std::make_shared<PrandtlIshlinskiiCompensator>(pic, p.pi_compensator),
+                                  ports.chain.amplifier, drive_block, drive_port);
   }
   if (p.inverse_bouc_wen) {
     std::string hc = prefix;
     hc.append("hc");
-    dg.add(std::make_shared<HysteresisCompensator>(hc, p.hysteresis));
-    dg.connect(ports.chain.amplifier, "v", hc, "v");
-    dg.connect(ports.chain.amplifier, "vdot", hc, "vdot");
-    dg.connect(hc, "u", drive_block, drive_port);
-    drive_block = hc;
-    drive_port = "u_lin";
-    ports.hysteresis = hc;
+    ports.hysteresis = insert_inverse_hysteresis(dg, std::make_shared<HysteresisCompensator>(hc, p.hysteresis),
+                                                 ports.chain.amplifier, drive_block, drive_port);
   }
   if (p.irc && p.inner_loop) {
     std::string irc = prefix;

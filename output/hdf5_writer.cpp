@@ -296,23 +296,26 @@ struct SummaryValue {
   int i = 0;
 };
 
+void put(SummaryValue& v, const std::string& s) { v.s = s; }
+void put(SummaryValue& v, double d) { v.d = d; }
+void put(SummaryValue& v, int i) { v.i = i; }
+
+/// A row of a table of N fields from its values in the fields' order, each kept in the
+/// member its type names (a string in s, a double in d, an int in i).
+template <std::size_t N, class... T>
+std::vector<SummaryValue> row_of(const T&... values) {
+  static_assert(sizeof...(T) == N, "one value per field");
+  std::vector<SummaryValue> row(N);
+  std::size_t k = 0;
+  (put(row[k++], values), ...);
+  return row;
+}
+
 std::vector<SummaryValue> summary_row(const RunRecord& run) {
   const Metrics& m = run.metrics;
-  std::vector<SummaryValue> v(kNumSummaryFields);
-  v[0].s = run.id;
-  v[1].s = run.controller;
-  v[2].s = run.controller_type;
-  v[3].s = run.case_name;
-  v[4].d = run.step_m;
-  v[5].s = run.status;
-  v[6].d = m.settling_time_s;
-  v[7].i = m.settled ? 1 : 0;
-  v[8].d = m.overshoot;
-  v[9].d = m.iae;
-  v[10].d = m.peak_abs_u;
-  v[11].d = m.saturated_time_s;
-  v[12].i = m.switches;
-  return v;
+  return row_of<kNumSummaryFields>(run.id, run.controller, run.controller_type, run.case_name, run.step_m, run.status,
+                                   m.settling_time_s, m.settled ? 1 : 0, m.overshoot, m.iae, m.peak_abs_u,
+                                   m.saturated_time_s, m.switches);
 }
 
 /// Writes the compound dataset `name` of root: one row per entry of rows, the
@@ -425,26 +428,11 @@ constexpr SummaryField kSegmentFields[] = {
 void write_segment_summary(const Loc& root, const std::vector<RunRecord>& runs) {
   std::vector<std::vector<SummaryValue>> rows;
   for (const auto& run : runs)
-    for (const auto& sg : run.segments) {
-      std::vector<SummaryValue> v(std::size(kSegmentFields));
-      v[0].s = run.id;
-      v[1].s = run.controller;
-      v[2].s = run.case_name;
-      v[3].s = run.case_type;
-      v[4].i = sg.index;
-      v[5].s = sg.kind;
-      v[6].d = sg.t_start;
-      v[7].d = sg.t_end;
-      v[8].d = sg.settling_time_s;
-      v[9].i = sg.settled ? 1 : 0;
-      v[10].d = sg.overshoot;
-      v[11].d = sg.iae;
-      v[12].d = sg.rms_error;
-      v[13].d = sg.peak_error;
-      v[14].d = sg.gain;
-      v[15].d = sg.phase_deg;
-      rows.push_back(std::move(v));
-    }
+    for (const auto& sg : run.segments)
+      rows.push_back(row_of<std::size(kSegmentFields)>(run.id, run.controller, run.case_name, run.case_type, sg.index,
+                                                       sg.kind, sg.t_start, sg.t_end, sg.settling_time_s,
+                                                       sg.settled ? 1 : 0, sg.overshoot, sg.iae, sg.rms_error,
+                                                       sg.peak_error, sg.gain, sg.phase_deg));
   bool any = false;
   for (const auto& run : runs) any = any || run.case_type != "step";
   if (any) write_rows(root, "segment_summary", kSegmentFields, std::size(kSegmentFields), rows);

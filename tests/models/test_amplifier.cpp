@@ -15,25 +15,19 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
-#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/amplifier.hpp"
 #include "models/reference.hpp"
 #include "tests/core/test_blocks.hpp"
+#include "tests/models/amplifier_harness.hpp"
+#include "tests/models/model_test_util.hpp"
 
 using namespace pztsim;
 
 namespace {
 
 using pztsim::testing_util::expect_message;
-
-SolverOptions tight(SolverMethod method) {
-  SolverOptions o;
-  o.method = method;
-  o.rtol = 1e-11;
-  o.atol_scale = 1e-10;
-  return o;
-}
+using namespace pztsim::testing_amplifier;
 
 /// y = c0 + a t (V).
 class AffineSource : public Block {
@@ -47,56 +41,6 @@ class AffineSource : public Block {
  private:
   double c0_, a_;
 };
-
-/// Sampled (a DSP with a ZOH): outputs values[k] from tick k on (the last one after the list).
-class HeldCommand : public Block {
- public:
-  HeldCommand(std::string n, double ts, std::vector<double> v) : Block(std::move(n)), v_(std::move(v)) {
-    declare_sample_period(ts);
-    declare_discrete({"value", "V", 0.0});
-    declare_output({"y", 1, "V"});
-  }
-  std::string kind() const override { return "test_held_command"; }
-  void outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const override { y[0] = d[0]; }
-  EventEffect on_tick(std::int64_t k, double, MutVec, MutVec d, const Inputs&) const override {
-    const double next = v_[std::min<std::size_t>(static_cast<std::size_t>(k), v_.size() - 1)];
-    const bool changed = next != d[0];
-    d[0] = next;
-    return {changed, false};
-  }
-
- private:
-  std::vector<double> v_;
-};
-
-struct Event {
-  double t;
-  int block, guard, direction;
-};
-
-class Trace : public Observer {
- public:
-  void sample(const Diagram&, const Context& c, SampleKind k) override {
-    if (k != SampleKind::Grid) return;
-    t.push_back(c.t);
-    sig.push_back(c.signals);
-    x.push_back(c.x);
-    d.push_back(c.d);
-  }
-  void guard_event(const Diagram&, const Context& c, int b, int g, int dir) override {
-    events.push_back({c.t, b, g, dir});
-  }
-  std::vector<Event> of_block(int b) const {
-    std::vector<Event> out;
-    for (const auto& e : events)
-      if (e.block == b) out.push_back(e);
-    return out;
-  }
-  std::vector<double> t;
-  std::vector<std::vector<double>> sig, x, d;
-  std::vector<Event> events;
-};
-
 
 /// An independent piecewise-analytic solution of the amplifier for a piecewise-constant
 /// drive target c(t) = G u(t) (a list of (t_k, c_k), t_0 = 0): in each constant segment
@@ -181,36 +125,6 @@ struct Oracle {
   }
 };
 
-struct AmpRun {
-  Diagram dg;
-  Trace tr;
-  SimulationResult res;
-  int amp = -1;
-  SignalRef v, vdot, limited;
-  std::size_t xv = 0, mode = 0;
-};
-
-/// Wires `source.y → amp.u` and runs it.
-std::unique_ptr<AmpRun> run(std::shared_ptr<const Block> source, const AmplifierParams& p, double t_end,
-                         double grid_dt, SolverMethod method) {
-  auto r = std::make_unique<AmpRun>();
-  const std::string src = source->name();
-  r->dg.add(std::move(source));
-  r->amp = r->dg.add(std::make_shared<Amplifier>("amp", p));
-  r->dg.connect(src, "y", "amp", "u");
-  r->dg.finalize();
-  r->res = simulate(r->dg, r->dg.make_context(), t_end, grid_dt, tight(method), &r->tr);
-  r->v = r->dg.signal("amp", "v");
-  r->vdot = r->dg.signal("amp", "vdot");
-  r->limited = r->dg.signal("amp", "limited");
-  r->xv = static_cast<std::size_t>(r->dg.state_index("amp", "v"));
-  r->mode = static_cast<std::size_t>(r->dg.discrete_index("amp", "mode"));
-  return r;
-}
-
-/// A source with the constant output `y`.
-std::shared_ptr<const Block> constant(double y) { return std::make_shared<testing_blocks::Constant>("src", y); }
-
 class AmplifierSolvers : public ::testing::TestWithParam<SolverMethod> {};
 
 // A step small enough not to slew: v = G u (1 − e^{−t/τ}), no event, not limited.
@@ -218,7 +132,7 @@ TEST_P(AmplifierSolvers, SmallSignalStepIsFirstOrder) {
   const AmplifierParams p;
   const double u = 0.1, tau = 1.0 / (2 * std::numbers::pi * p.f_bw);
   ASSERT_LT(p.gain * u, tau * p.i_max / p.c_p);  // below the slew threshold
-  auto r = run(constant(u), p, 10 * tau, tau / 4, GetParam());
+  auto r = run(constant(u), "y", p, 10 * tau, tau / 4, GetParam());
   EXPECT_EQ(r->res.stats.guard_events, 0);
   ASSERT_EQ(r->tr.t.size(), 41u);
   for (std::size_t i = 0; i < r->tr.t.size(); ++i) {
@@ -242,7 +156,7 @@ TEST_P(AmplifierSolvers, LargeStepSlewsThenRelaxes) {
     const double c = sign > 0 ? 50.0 : -15.0, u = c / p.gain;  // inside the range
     const double t1 = (std::abs(c) - s) / S;
     const double t_end = t1 + 8 * tau;
-    auto r = run(constant(u), p, t_end, 1e-5, GetParam());
+    auto r = run(constant(u), "y", p, t_end, 1e-5, GetParam());
     const auto ev = r->tr.of_block(r->amp);
     ASSERT_EQ(ev.size(), 1u) << "sign " << sign;
     EXPECT_EQ(r->res.stats.guard_events, 1);
@@ -278,7 +192,7 @@ TEST_P(AmplifierSolvers, RangeLimitHeldExactlyAndLeftWhenDriveTurnsInward) {
   const double c0 = 150.0, b = 1e4;
   const double t_a = p.v_max / S, t_b = (c0 - p.v_max) / b, t_end = 5e-3;
   ASSERT_GT(c0 - b * t_a - p.v_max, tau * S);  // still slewing when V_max is reached
-  auto r = run(std::make_shared<AffineSource>("src", c0 / p.gain, -b / p.gain), p, t_end, 5e-5, GetParam());
+  auto r = run(std::make_shared<AffineSource>("src", c0 / p.gain, -b / p.gain), "y", p, t_end, 5e-5, GetParam());
   const auto ev = r->tr.of_block(r->amp);
   ASSERT_EQ(ev.size(), 2u);
   EXPECT_EQ(r->res.stats.guard_events, 2);
@@ -391,7 +305,7 @@ TEST_P(AmplifierSolvers, DspTicksReselectModesAndMatchPiecewiseSolution) {
   for (std::size_t k = 0; k < u.size(); ++k) cmd.push_back({static_cast<double>(k) * ts, p.gain * u[k]});
   const double t_end = static_cast<double>(u.size()) * ts;
   const Oracle oracle(cmd, t_end, p);
-  auto r = run(std::make_shared<HeldCommand>("src", ts, u), p, t_end, ts / 5, GetParam());
+  auto r = run(std::make_shared<HeldCommand>("src", ts, u), "y", p, t_end, ts / 5, GetParam());
 
   const auto ev = r->tr.of_block(r->amp);
   ASSERT_EQ(ev.size(), oracle.events.size());
@@ -462,14 +376,14 @@ TEST_P(AmplifierSolvers, OffsetMovesTheRestAndNotTheResponse) {
   p.offset = 50.0;
   p.v0 = 50.0;
   const double u = -0.1, tau = 1.0 / (2 * std::numbers::pi * p.f_bw);
-  auto r = run(constant(u), p, 10 * tau, tau / 4, GetParam());
+  auto r = run(constant(u), "y", p, 10 * tau, tau / 4, GetParam());
   EXPECT_EQ(r->res.stats.guard_events, 0);
   for (std::size_t i = 0; i < r->tr.t.size(); ++i) {
     const double t = r->tr.t[i];
     EXPECT_NEAR(r->tr.sig[i][r->v.offset], 50.0 + p.gain * u * (1 - std::exp(-t / tau)), 1e-7) << "t = " << t;
   }
   // At rest (u = 0) it stays at V_off exactly.
-  auto rest = run(constant(0.0), p, 10 * tau, tau, GetParam());
+  auto rest = run(constant(0.0), "y", p, 10 * tau, tau, GetParam());
   for (std::size_t i = 0; i < rest->tr.t.size(); ++i) EXPECT_EQ(rest->tr.sig[i][rest->v.offset], 50.0);
 }
 

@@ -26,6 +26,7 @@
 #include "models/amplifier.hpp"
 #include "models/reference.hpp"
 #include "tests/core/test_blocks.hpp"
+#include "tests/models/amplifier_harness.hpp"
 #include "tests/models/model_test_util.hpp"
 
 using namespace pztsim;
@@ -33,95 +34,7 @@ using namespace pztsim;
 namespace {
 
 using pztsim::testing_util::expect_message;
-
-SolverOptions tight(SolverMethod method) {
-  SolverOptions o;
-  o.method = method;
-  o.rtol = 1e-11;
-  o.atol_scale = 1e-10;
-  return o;
-}
-
-/// Sampled (a DSP with a ZOH): outputs values[k] from tick k on (the last one after the list).
-class TickCommand : public Block {
- public:
-  TickCommand(std::string n, double ts, std::vector<double> v) : Block(std::move(n)), v_(std::move(v)) {
-    declare_sample_period(ts);
-    declare_discrete({"value", "V", 0.0});
-    declare_output({"y", 1, "V"});
-  }
-  std::string kind() const override { return "test_tick_command"; }
-  void outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const override { y[0] = d[0]; }
-  EventEffect on_tick(std::int64_t k, double, MutVec, MutVec d, const Inputs&) const override {
-    const double next = v_[std::min<std::size_t>(static_cast<std::size_t>(k), v_.size() - 1)];
-    const bool changed = next != d[0];
-    d[0] = next;
-    return {changed, false};
-  }
-
- private:
-  std::vector<double> v_;
-};
-
-struct Event {
-  double t;
-  int block, guard, direction;
-};
-
-class Trace : public Observer {
- public:
-  void sample(const Diagram&, const Context& c, SampleKind k) override {
-    if (k != SampleKind::Grid) return;
-    t.push_back(c.t);
-    sig.push_back(c.signals);
-    x.push_back(c.x);
-    d.push_back(c.d);
-  }
-  void guard_event(const Diagram&, const Context& c, int b, int g, int dir) override {
-    events.push_back({c.t, b, g, dir});
-  }
-  std::vector<Event> of_block(int b) const {
-    std::vector<Event> out;
-    for (const auto& e : events)
-      if (e.block == b) out.push_back(e);
-    return out;
-  }
-  std::vector<double> t;
-  std::vector<std::vector<double>> sig, x, d;
-  std::vector<Event> events;
-};
-
-struct Run {
-  Diagram dg;
-  Trace tr;
-  SimulationResult res;
-  int amp = -1;
-  SignalRef v, vdot;
-  std::size_t xv = 0, xb = 0, mode = 0, level = 0;
-};
-
-/// Wires `source.<port> → amp.u` and runs it.
-std::unique_ptr<Run> run(std::shared_ptr<const Block> source, const std::string& port, const AmplifierParams& p,
-                         double t_end, double grid_dt, SolverMethod method) {
-  auto r = std::make_unique<Run>();
-  const std::string src = source->name();
-  r->dg.add(std::move(source));
-  r->amp = r->dg.add(std::make_shared<Amplifier>("amp", p));
-  r->dg.connect(src, port, "amp", "u");
-  r->dg.finalize();
-  r->res = simulate(r->dg, r->dg.make_context(), t_end, grid_dt, tight(method), &r->tr);
-  r->v = r->dg.signal("amp", "v");
-  r->vdot = r->dg.signal("amp", "vdot");
-  r->xv = static_cast<std::size_t>(r->dg.state_index("amp", "v"));
-  r->mode = static_cast<std::size_t>(r->dg.discrete_index("amp", "mode"));
-  if (p.i_peak) {
-    r->xb = static_cast<std::size_t>(r->dg.state_index("amp", "budget"));
-    r->level = static_cast<std::size_t>(r->dg.discrete_index("amp", "budget_level"));
-  }
-  return r;
-}
-
-std::shared_ptr<const Block> constant(double y) { return std::make_shared<testing_blocks::Constant>("src", y); }
+using namespace pztsim::testing_amplifier;
 
 /// The stage used below: C_p = 10 µF, I_max = 0.3 A (S = 3e4 V/s), I_pk = 1 A
 /// (S_pk = 1e5 V/s), T_pk = 0.5 ms, τ = 1/(2π 4.97 kHz) ≈ 32 µs.
@@ -374,7 +287,7 @@ TEST_P(AmplifierPeakSolvers, ATickReversingAnExhaustedSlewKeepsTheAverageLimit) 
   const Hand h(p);
   const double T = p.t_peak, ts = 0.4e-3, t_k = 2 * ts;
   const double v_k = h.S_pk * T + h.S * (t_k - T), t_e = t_k + (v_k - h.s) / h.S;
-  auto r = run(std::make_shared<TickCommand>("src", ts, std::vector<double>{10.0, 10.0, 0.0}), "y", p, t_e + 0.5e-3,
+  auto r = run(std::make_shared<HeldCommand>("src", ts, std::vector<double>{10.0, 10.0, 0.0}), "y", p, t_e + 0.5e-3,
                ts / 20, GetParam());
   const auto ev = r->tr.of_block(r->amp);
   ASSERT_EQ(ev.size(), 2u);
