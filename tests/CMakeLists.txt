@@ -23,9 +23,17 @@ foreach(area core models controllers scenarios output cli reproduction)
       target_compile_definitions(test_${area} PRIVATE PZTSIM_INSTRUMENTED=1)
     endif()
     add_dependencies(test_${area} pztsim)
+    # The tests of the CLI run pztsim in processes of their own, seconds each (pztsim
+    # tune's a minute): COST 1 starts them before the others (COST 0, mostly
+    # milliseconds), which then fill the end of a parallel ctest.
+    if(area STREQUAL "cli")
+      set(_cost 1)
+    else()
+      set(_cost 0)
+    endif()
     # PZTSIM_CACHE_DIR=off: every test computes its bounds (no answer from an earlier
     # run's cache on disk); the tests of that cache set their own directory.
-    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 COST ${_cost}
       ENVIRONMENT PZTSIM_CACHE_DIR=off)
   endif()
 endforeach()
@@ -119,3 +127,18 @@ get_property(_script_tests DIRECTORY PROPERTY TESTS)
 if(_script_tests)
   set_tests_properties(${_script_tests} PROPERTIES ENVIRONMENT PZTSIM_CACHE_DIR=off)
 endif()
+
+# ctest -j starts the tests of the highest COST first. Without the times of an earlier
+# run (a fresh build directory has none) it would start these, the longest, last:
+# they come after the gtests, and bound_vs_runs.shootout alone then ran for two minutes
+# on one core after every other test had ended. COST is about their seconds on two
+# busy cores; once ctest has run, the times it measured take over.
+set_tests_properties(bound_vs_runs.shootout PROPERTIES COST 120)
+set_tests_properties(bound_vs_runs.paper_table1_plant1 PROPERTIES COST 30)
+set_tests_properties(acceptance.bode PROPERTIES COST 25)
+set_tests_properties(bound_vs_runs.paper_table1 bound_vs_runs.paper_table1_tuned PROPERTIES COST 20)
+set_tests_properties(bound_vs_runs.paper_table1_printed_bound acceptance.pi_loop PROPERTIES COST 15)
+set_tests_properties(bound_replay.paper_table1 bound_vs_runs.double_integrator_lag
+  bound_vs_runs.double_integrator PROPERTIES COST 8)
+set_tests_properties(bound_vs_runs.paper_robustness bound_vs_runs.omega_sweep acceptance.hysteresis_loop
+  PROPERTIES COST 4)

@@ -41,6 +41,7 @@ TEST(TimeOptimal, DoubleIntegratorMatchesTheClosedFormWithTheBand) {
     const TimeOptimalProblem p = double_integrator(b, u_bar, r, delta, t_end);
     TimeOptimalOptions o;
     o.tolerance = 0.5e-6;
+    o.keep_trajectory = false;  // T* only: the kept input is tested below
     const TimeOptimalResult res = time_optimal_bound(p, o);
     const double exact = double_integrator_t_star(b * u_bar, r, delta, t_end);
     ASSERT_TRUE(res.reachable);
@@ -64,6 +65,7 @@ TEST(TimeOptimal, DoubleIntegratorEndOfRunAllowsAFasterEntry) {
   ASSERT_LT(t_end - exact, 2 * std::sqrt(delta / a));
   TimeOptimalOptions o;
   o.tolerance = 0.25e-6;
+  o.keep_trajectory = false;  // T* only
   const TimeOptimalResult res = time_optimal_bound(double_integrator(b, u_bar, r, delta, t_end), o);
   ASSERT_TRUE(res.reachable);
   EXPECT_NEAR(res.t_star, exact, o.tolerance);
@@ -85,6 +87,7 @@ TEST(TimeOptimal, FirstOrderLagMatchesTheClosedForm) {
     p.step = r;
     TimeOptimalOptions o;
     o.tolerance = 0.5e-6;
+    o.keep_trajectory = false;  // T* only
     const TimeOptimalResult res = time_optimal_bound(p, o);
     EXPECT_TRUE(res.converged);
     const double exact = -std::log(1 - alpha * (std::abs(r) - delta) / (beta * u_bar)) / alpha;
