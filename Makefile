@@ -69,10 +69,16 @@ coverage:
 	@tail -n 3 build-coverage/ctest.log
 	@python3 tools/coverage.py build-coverage
 
+# Each Google Benchmark executable also writes its JSON (results/bench_<name>.json),
+# merged into results/bench.json with the machine's description.
 bench: deps
 	@cmake -S . -B $(BUILD_DIR) $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DPZTSIM_BUILD_BENCH=ON >/dev/null
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
-	@for b in $(BUILD_DIR)/bench/bench_*; do $$b; done
+	@mkdir -p results
+	@for b in $(BUILD_DIR)/bench/bench_*; do \
+	  $$b --benchmark_out=results/$$(basename $$b).json --benchmark_out_format=json || exit 1; done
+	@/usr/bin/python3 bench/merge_results.py results/bench.json $$(for b in $(BUILD_DIR)/bench/bench_*; do \
+	  echo results/$$(basename $$b).json; done)
 	@/usr/bin/python3 bench/study_throughput.py $(BUILD_DIR)/cli/pztsim
 
 # The fuzz build: clang with libFuzzer, ASan and UBSan, the libraries the targets
