@@ -508,6 +508,20 @@ def _no_value_lines(ax, top, any_ns, any_fail, ns_label):
     ax.set_yticklabels(labels)
 
 
+def _segment_points(groups, runs, ctrl, pos):
+    """Per case of `groups`, the segments of `ctrl`'s runs that have a place on the
+    panel's axis (`pos`), as (x, key, run, segment), key = (case, case type, segment
+    index, kind): the points of one line, which breaks between cases."""
+    for case, _, _ in groups:
+        points = []
+        for r in (r for r in runs if r.case == case and r.controller == ctrl):
+            for seg in r.segments():
+                x = pos.get((case, seg["index"]))
+                if x is not None:
+                    points.append((x, (case, r.case_type, seg["index"], seg["kind"]), r, seg))
+        yield points
+
+
 def stair_panel(ax, runs, controllers, style, fig):
     """Settling time of every stair of every staircase case, per controller. Returns
     the drawn artists as (controller, quantity, status, artist, keys), keys aligned
@@ -525,25 +539,20 @@ def stair_panel(ax, runs, controllers, style, fig):
         shift = matplotlib.transforms.offset_copy(ax.transData, fig=fig, x=dx, y=0, units="points")
         xs, ys, keys = [], [], []
         ns, fail = ([], [], []), ([], [], [])
-        for case, _, _ in groups:
-            for r in (r for r in runs if r.case == case and r.controller == ctrl):
-                for seg in r.segments():
-                    x = pos.get((case, seg["index"]))
-                    if x is None:
-                        continue
-                    key = (case, r.case_type, seg["index"], seg["kind"])
-                    if r.status == "ok" and seg["settled"] and math.isfinite(seg["settling_time_s"]):
-                        xs.append(x)
-                        ys.append(seg["settling_time_s"] * 1e3)
-                        keys.append(key)
-                        continue
-                    target = ns if r.status == "ok" else fail
-                    target[0].append(x)
-                    target[1].append(y_ns if r.status == "ok" else y_fail)
-                    target[2].append(key)
-                    xs.append(np.nan)
-                    ys.append(np.nan)
-                    keys.append(None)
+        for points in _segment_points(groups, runs, ctrl, pos):
+            for x, key, r, seg in points:
+                if r.status == "ok" and seg["settled"] and math.isfinite(seg["settling_time_s"]):
+                    xs.append(x)
+                    ys.append(seg["settling_time_s"] * 1e3)
+                    keys.append(key)
+                    continue
+                target = ns if r.status == "ok" else fail
+                target[0].append(x)
+                target[1].append(y_ns if r.status == "ok" else y_fail)
+                target[2].append(key)
+                xs.append(np.nan)
+                ys.append(np.nan)
+                keys.append(None)
             xs.append(np.nan)  # no line from one case to the next
             ys.append(np.nan)
             keys.append(None)
@@ -593,22 +602,17 @@ def error_panel(ax, runs, controllers, style, fig):
         for quantity, open_marker in (("rms_error", False), ("peak_error", True)):
             xs, ys, keys = [], [], []
             fail = ([], [], [])
-            for case, _, _ in groups:
-                for r in (r for r in runs if r.case == case and r.controller == ctrl):
-                    for seg in r.segments():
-                        x = pos.get((case, seg["index"]))
-                        if x is None:
-                            continue
-                        key = (case, r.case_type, seg["index"], seg["kind"])
-                        v = seg[quantity]
-                        if r.status == "ok" and math.isfinite(v):
-                            xs.append(x)
-                            ys.append(v * 1e9)
-                            keys.append(key)
-                        elif r.status != "ok" and quantity == "rms_error":
-                            fail[0].append(x)
-                            fail[1].append(y_fail)
-                            fail[2].append(key)
+            for points in _segment_points(groups, runs, ctrl, pos):
+                for x, key, r, seg in points:
+                    v = seg[quantity]
+                    if r.status == "ok" and math.isfinite(v):
+                        xs.append(x)
+                        ys.append(v * 1e9)
+                        keys.append(key)
+                    elif r.status != "ok" and quantity == "rms_error":
+                        fail[0].append(x)
+                        fail[1].append(y_fail)
+                        fail[2].append(key)
                 xs.append(np.nan)
                 ys.append(np.nan)
                 keys.append(None)
