@@ -146,33 +146,27 @@ TEST(CliMonteCarloSegments, AStaircaseStudyHasOneRowPerStairThatItsReplayReprodu
 
 TEST(CliMonteCarloSegments, ASpecOnAMetricThatACaseLacksExitsTwoAtTheKey) {
   TempDir dir("mcseg");
-  // rms_error is measured on stairs: a study of steps refuses a spec on it.
-  const auto step = run_pztsim("montecarlo " + example("paper_robustness.yaml") +
-                                   " -n 4 -q --set 'montecarlo.specs=[{name: r, metric: rms_error, max: 1 um}]' -o " +
-                                   (dir / "s.h5").string(),
-                               dir);
-  EXPECT_EQ(step.code, 2) << step.err;
-  EXPECT_TRUE(contains(step.err, "montecarlo.specs[0].metric")) << step.err;
-  EXPECT_TRUE(contains(step.err, "is a step")) << step.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "s.h5"));
+  // Each: the example, its --set, and what the message must say; no file is written.
+  const auto refused = [&](const std::string& scen, const std::string& set, const std::string& key,
+                           const std::string& why) {
+    SCOPED_TRACE(set);
+    const fs::path out = dir / "x.h5";
+    const auto r = run_pztsim("montecarlo " + example(scen) + " -n 4 -q --set '" + set + "' -o " + out.string(), dir);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, key)) << r.err;
+    EXPECT_TRUE(contains(r.err, why)) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  };
+  // rms_error is measured on the segments of a case beyond a step: a study of steps refuses it.
+  refused("paper_robustness.yaml", "montecarlo.specs=[{name: r, metric: rms_error, max: 1 um}]",
+          "montecarlo.specs[0].metric", "is a step");
   // A raster scan does not settle: the settling spec of the staircase study is refused.
-  const auto scan = run_pztsim("montecarlo " + example("staircase_robustness.yaml") +
-                                   " -n 4 -q --set 'cases=[{name: scan, type: triangle, amplitude: 1 um, line_rate: "
-                                   "100 Hz, lines: 1}]' -o " +
-                                   (dir / "t.h5").string(),
-                               dir);
-  EXPECT_EQ(scan.code, 2) << scan.err;
-  EXPECT_TRUE(contains(scan.err, "montecarlo.specs[0].metric = settling_time_s")) << scan.err;
-  EXPECT_TRUE(contains(scan.err, "does not settle")) << scan.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "t.h5"));
+  refused("staircase_robustness.yaml",
+          "cases=[{name: scan, type: triangle, amplitude: 1 um, line_rate: 100 Hz, lines: 1}]",
+          "montecarlo.specs[0].metric = settling_time_s", "does not settle");
   // gain and phase are a sine's.
-  const auto gain = run_pztsim("montecarlo " + example("staircase_robustness.yaml") +
-                                   " -n 4 -q --set 'montecarlo.specs=[{name: g, metric: gain, min: 0.9}]' -o " +
-                                   (dir / "g.h5").string(),
-                               dir);
-  EXPECT_EQ(gain.code, 2) << gain.err;
-  EXPECT_TRUE(contains(gain.err, "montecarlo.specs[0].metric = gain")) << gain.err;
-  EXPECT_TRUE(contains(gain.err, "a sine's")) << gain.err;
+  refused("staircase_robustness.yaml", "montecarlo.specs=[{name: g, metric: gain, min: 0.9}]",
+          "montecarlo.specs[0].metric = gain", "a sine's");
 }
 
 }  // namespace
