@@ -1016,21 +1016,14 @@ def main(argv=None):
             fig.savefig(args.output, dpi=args.dpi)
         except OSError as e:
             die(f"cannot write {args.output}: {e}", 2)
-        if args.dump_settling:
-            try:
-                dump_settling(artists, args.dump_settling)
-            except OSError as e:
-                die(f"cannot write {args.dump_settling}: {e}", 2)
-        if args.dump_segments:
-            try:
-                dump_segments(seg_artists, args.dump_segments)
-            except OSError as e:
-                die(f"cannot write {args.dump_segments}: {e}", 2)
-        if args.dump_titles:
-            try:
-                dump_titles(titles, args.dump_titles)
-            except OSError as e:
-                die(f"cannot write {args.dump_titles}: {e}", 2)
+        for path, dump, drawn in ((args.dump_settling, dump_settling, artists),
+                                  (args.dump_segments, dump_segments, seg_artists),
+                                  (args.dump_titles, dump_titles, titles)):
+            if path:
+                try:
+                    dump(drawn, path)
+                except OSError as e:
+                    die(f"cannot write {path}: {e}", 2)
     if "-" not in (args.dump_settling, args.dump_segments, args.dump_titles):
         print(f"wrote {args.output} ({len(cases)} case(s), {len(controllers)} controller(s))")
     return 0
