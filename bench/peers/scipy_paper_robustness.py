@@ -12,6 +12,7 @@ resolved scenario the study file holds.
 
     /usr/bin/python3 bench/peers/scipy_paper_robustness.py PZTSIM [--method LSODA|RK45]
         [--samples 20] [--seed S] [--repeat 5] [--json FILE] [--check] [--study FILE.h5]
+        [--compare N [--compare-repeat 3]]
 
 Runs `PZTSIM montecarlo scenarios/examples/paper_robustness.yaml -n N --seed S
 --threads 1 -q -o STUDY` (STUDY a temporary file unless --study is given), reads each
@@ -25,9 +26,15 @@ in-process (the imports, the pztsim calls and the reading of the study file
 excluded). With --check, each row's settled flag and settling time are compared with
 the study table's (exit 1 when a flag differs or a settling time differs by more than
 1 % relative); the other metrics' largest differences are printed for information.
---json writes {peer, workload, samples, seed, median_s, per_sample_s, times_s, repeat,
-runs, checked, check_passed, max_rel_settling_diff, max_rel_diff (per metric),
-scipy_version}.
+The CPU time (time.process_time) is measured beside the wall time, for a busy machine.
+--compare N also times pztsim's own study of N samples at --threads 1, whole process
+(start-up, designs and file included, as bench/study_throughput.py), the median of
+--compare-repeat runs, and prints the ratio of the costs per sample (SciPy / pztsim).
+--json writes {peer, workload, samples, seed, median_s, per_sample_s, times_s,
+cpu_per_sample_s, cpu_times_s, repeat, runs, checked, check_passed,
+max_rel_settling_diff, max_rel_diff (per metric), switches_differ, scipy_version,
+pztsim (with --compare: its median_s, per_sample_s, times_s, cpu_per_sample_s, ...),
+ratio, ratio_cpu}.
 """
 import argparse
 import json
@@ -154,6 +161,28 @@ def check(results, rows, ctrls):
     return bad, max_ts, other, sw_diff
 
 
+def pztsim_cost(pztsim, n, repeat):
+    """pztsim's own study of n samples on one thread, as bench/study_throughput.py times
+    it: the whole process (start-up, designs, the file), the median of `repeat` runs;
+    its CPU time (user + system) beside it."""
+    walls, cpus = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "ref.h5")
+        cmd = [pztsim, "montecarlo", SCENARIO, "-n", str(n), "--threads", "1", "-q", "-o", out]
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
+            _, status, usage = os.wait4(p.pid, 0)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(usage.ru_utime + usage.ru_stime)
+            if os.waitstatus_to_exitcode(status) != 0:
+                raise SystemExit("%s exited %d" % (" ".join(cmd), os.waitstatus_to_exitcode(status)))
+            os.remove(out)
+    med = statistics.median(walls)
+    return {"samples": n, "threads": 1, "median_s": med, "per_sample_s": med / n, "times_s": walls,
+            "cpu_per_sample_s": statistics.median(cpus) / n, "cpu_times_s": cpus, "command": " ".join(cmd)}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("pztsim")
@@ -163,6 +192,9 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", help="write the timings (and the check's result) to this file")
     ap.add_argument("--check", action="store_true", help="compare every row with the study table (exit 1 beyond 1 %%)")
+    ap.add_argument("--compare", type=int, metavar="N",
+                    help="also time pztsim's own study of N samples at --threads 1 (whole process)")
+    ap.add_argument("--compare-repeat", type=int, default=3)
     ap.add_argument("--study", help="keep pztsim's study file here (default: a temporary file)")
     a = ap.parse_args()
 
@@ -180,14 +212,24 @@ def main():
     assert len(rows) == a.samples * ncells, (len(rows), a.samples)
     params = [(float(r["plant_a1"]), float(r["plant_a2"]), float(r["plant_b_tilde"])) for r in rows[::ncells]]
 
-    times = []
+    times, cpus = [], []
     for _ in range(a.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         results = study(nominal, ctrls, params, a.method, limit)
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     med = statistics.median(times)
-    print("scipy %s: %d samples x %d runs (%s), median %.3f s over %d (min %.3f s): %.2f ms per sample" % (
-        a.method, a.samples, ncells, case, med, a.repeat, min(times), med / a.samples * 1e3))
+    print("scipy %s: %d samples x %d runs (%s), median %.3f s over %d (min %.3f s): %.2f ms per sample "
+          "(CPU %.2f ms)" % (a.method, a.samples, ncells, case, med, a.repeat, min(times), med / a.samples * 1e3,
+                             statistics.median(cpus) / a.samples * 1e3))
+    ref = None
+    if a.compare:
+        ref = pztsim_cost(a.pztsim, a.compare, a.compare_repeat)
+        print("pztsim --threads 1: %d samples, median %.3f s over %d (whole process): %.3f ms per sample "
+              "(CPU %.3f ms); scipy / pztsim = %.1f (CPU %.1f)" % (
+                  a.compare, ref["median_s"], a.compare_repeat, ref["per_sample_s"] * 1e3,
+                  ref["cpu_per_sample_s"] * 1e3, med / a.samples / ref["per_sample_s"],
+                  statistics.median(cpus) / a.samples / ref["cpu_per_sample_s"]))
 
     bad, max_ts, other, sw_diff = None, None, None, None
     if a.check:
@@ -201,10 +243,15 @@ def main():
         with open(a.json, "w") as f:
             json.dump({"peer": "scipy-" + a.method, "workload": "paper_robustness", "samples": a.samples,
                        "seed": a.seed, "median_s": med, "per_sample_s": med / a.samples, "times_s": times,
+                       "cpu_per_sample_s": statistics.median(cpus) / a.samples, "cpu_times_s": cpus,
                        "repeat": a.repeat, "runs": a.samples * ncells, "checked": a.check,
                        "check_passed": (bad == 0) if a.check else None,
                        "max_rel_settling_diff": max_ts, "max_rel_diff": other,
-                       "switches_differ": sw_diff, "scipy_version": scipy.__version__}, f, indent=1)
+                       "switches_differ": sw_diff, "scipy_version": scipy.__version__,
+                       "pztsim": ref,
+                       "ratio": med / a.samples / ref["per_sample_s"] if ref else None,
+                       "ratio_cpu": statistics.median(cpus) / a.samples / ref["cpu_per_sample_s"] if ref else None},
+                      f, indent=1)
             f.write("\n")
     return 1 if bad else 0
 
