@@ -5,6 +5,8 @@
 #   bash tools/install-deps.sh lint       + clang-format, clang-tidy (make lint)
 #   bash tools/install-deps.sh fuzz       + clang and its runtime libraries (make fuzz)
 #   bash tools/install-deps.sh coverage   + gcovr (make coverage)
+#   bash tools/install-deps.sh bench      + GNU Octave and its control package
+#                                         (the peers of bench/peers/, not make test)
 # Idempotent: packages already present are not touched, and apt-get runs only
 # when something is missing.
 set -euo pipefail
@@ -25,7 +27,10 @@ for group in "$@"; do
     # --no-install-recommends would leave it out.
     fuzz) packages+=(clang libclang-rt-14-dev) ;;
     coverage) packages+=(gcovr) ;;
-    *) echo "install-deps: unknown group '$group' (known: lint, fuzz, coverage)" >&2; exit 2 ;;
+    # octave-cli runs bench/peers/octave_paper_table1.m: ode45, and care() of
+    # the control package; HDF5 output is built into Octave.
+    bench) packages+=(octave octave-control) ;;
+    *) echo "install-deps: unknown group '$group' (known: lint, fuzz, coverage, bench)" >&2; exit 2 ;;
   esac
 done
 
