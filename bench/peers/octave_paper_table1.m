@@ -450,14 +450,14 @@ function ref = read_pztsim_csv (path)
     error ("octave_paper_table1: '%s' is not a pztsim run CSV (needs case, controller, status, settled, settling_time_ms)", path);
   endif
   ref = struct ();
-  ref.keys = {}; ref.ts = [];
+  ref.keys = {}; ref.ts = [];   # ts: s; NaN not settled; -Inf failed
   while (true)
     ln = fgetl (fid);
     if (! ischar (ln)) break; endif
     if (isempty (strtrim (ln))) continue; endif
     f = strsplit (ln, ",");   # the columns used come before any quoted text
     if (! strcmp (f{ist}, "ok"))
-      v = NaN;   # a failed run: never matches a run that settled
+      v = -Inf;  # a failed run (or a missing one): matches nothing
     elseif (strcmp (f{is}, "1"))
       v = str2double (f{it}) * 1e-3;
     else
@@ -549,37 +549,42 @@ function rc = main (args)
   endfor
   [steps, o] = sort (steps); cases = cases(o);
 
+  if (! isempty (check))
+    ref = read_pztsim_csv (check);   # before the runs: a bad path fails at once
+  endif
   outdir = fileparts (out);
   if (! isempty (outdir) && ! exist (outdir, "dir"))
     mkdir (outdir);
   endif
   warning ("off", "integrate_adaptive:unexpected_termination");
-  times = zeros (1, repeat);
+  times = zeros (1, repeat); cpu = zeros (1, repeat);
   for k = 1:repeat
-    t0 = tic ();
+    t0 = tic (); c0 = cputime ();
     runs = table1 (designs, steps, cases, c);
     save_runs (out, runs);
-    times(k) = toc (t0);
+    times(k) = toc (t0); cpu(k) = cputime () - c0;
   endfor
   nev = numel (vertcat (runs.t_events));
-  printf ("octave %s ode45: %d runs (%d events), median %.3f s over %d (min %.3f s)\n", ...
-          version (), numel (runs), nev, median (times), repeat, min (times));
+  printf ("octave %s ode45: %d runs (%d events), median %.3f s over %d (min %.3f s; CPU median %.3f s)\n", ...
+          version (), numel (runs), nev, median (times), repeat, min (times), median (cpu));
 
   checked = ! isempty (check);
   maxrel = NaN; nok = 0;
   if (checked)
-    ref = read_pztsim_csv (check);
     bad = 0; maxrel = 0;
     for k = 1:numel (runs)
       rr = runs(k);
       mine = settling_time (rr.t, rr.y, rr.step_m, c.band);
       q = find (strcmp (ref.keys, [rr.controller "/" rr.case]));
       if (isempty (q))
-        theirs = NaN; missing = true;
+        theirs = -Inf;
       else
-        theirs = ref.ts(q(1)); missing = false;
+        theirs = ref.ts(q(1));
       endif
-      if (isnan (mine) && isnan (theirs) && ! missing)
+      missing = isinf (theirs);
+      if (missing)
+        same = false;
+      elseif (isnan (mine) && isnan (theirs))   # settled in neither
         same = true;
       elseif (isnan (mine) || isnan (theirs))
         same = false;
@@ -590,7 +595,7 @@ function rc = main (args)
       endif
       bad += ! same; nok += same;
       printf ("%-7s %-13s octave %8s  pztsim %8s  %s\n", rr.controller, rr.case, fmt_ms (mine), ...
-              ifelse_str (missing, "missing", fmt_ms (theirs)), ifelse_str (same, "ok", "DIFFERS"));
+              ifelse_str (missing, "failed/missing", fmt_ms (theirs)), ifelse_str (same, "ok", "DIFFERS"));
     endfor
     printf ("settling times: %d of %d within 1 %% of pztsim's (max relative difference %.3g)\n", ...
             nok, numel (runs), maxrel);
@@ -601,8 +606,11 @@ function rc = main (args)
   if (! isempty (jsonf))
     j = struct ("peer", "octave-ode45", "workload", "paper_table1", "median_s", median (times), ...
                 "times_s", times, "repeat", repeat, "runs", numel (runs), "checked", checked, ...
-                "max_rel_settling_diff", maxrel, "octave_version", version ());
-    if (repeat == 1) j.times_s = {times}; endif   # a list, also of one
+                "max_rel_settling_diff", maxrel, "octave_version", version (), ...
+                "cpu_times_s", cpu);
+    if (repeat == 1)   # a list, also of one
+      j.times_s = {times}; j.cpu_times_s = {cpu};
+    endif
     fid = fopen (jsonf, "w");
     if (fid < 0)
       error ("octave_paper_table1: cannot write '%s'", jsonf);
