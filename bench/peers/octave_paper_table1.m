@@ -6,10 +6,11 @@
 ##       [--out FILE.h5] [--check PZTSIM_RUN.csv] [--json FILE.json]
 ##
 ## PZTSIM is the pztsim binary; `PZTSIM design SCENARIO --json` gives, per
-## controller and case, Q, r, H, u_s_bar and the levels' rho (and P, K, mu, which
-## are only used to check the gains computed here with the control package's
-## care()). The loop is simulated with ode45 from event to event, the traces are
-## saved with `save -hdf5`, the in-process wall time of the whole table (Octave's
+## controller and case, omega, zeta, r, the levels' rho and the initial level.
+## H, u_s_bar, Q and every level's P, K and mu are computed here (care() of the
+## control package) and checked against the same JSON (K, P, mu to 1e-6
+## relative; a difference is an error, exit 2). The loop is simulated with ode45
+## from event to event, the traces are saved with `save -hdf5`, the in-process wall time of the whole table (Octave's
 ## start, `pkg load control`, the design call and the care() designs excluded;
 ## the simulations and the save included, as in the SciPy peer) is printed as the
 ## median of --repeat runs. --check compares every settling time with pztsim's
@@ -60,6 +61,10 @@
 ## output-time vector (more than two times) it calls the event function at those
 ## output times only. It also ignores the terminal flag of an event found in the first
 ## step, and reports only the lowest-numbered of several events found in one step.
+## (Taken as ode45 gives them, these lose the NSC's saturation corner at
+## 0.42448 ms on the 5 um step, 1 us before its guard in the same step, and put
+## the guards 5e-8 to 1.6e-7 s late; the settling times then still agree with
+## pztsim's to 2e-5 relative, against 7e-7 with the refinement below.)
 ## So each segment is integrated over [t0, T_END] (events checked at every step,
 ## the steps returned), and then:
 ##  - the first event reported (time and index) is taken, the steps after it dropped
@@ -72,6 +77,9 @@
 ##    steps (values and slopes M z + c at the steps), an O(h^4) interpolant.
 ## Tolerances as the scenario: RelTol 1e-10, AbsTol 1e-9 x typical magnitude
 ## (1 um, 1 cm/s; the PIDs' I 1 nm s, w 1 um).
+##
+## Exit status: 0 done (and checked, with --check); 1 a settling time differs;
+## 2 a usage, design or solver error (the message says which).
 ##
 ## Settling time (as the SciPy peer): the last time |y - r| leaves the 30 nm band
 ## on the output grid, by linear interpolation; NaN when the run ends outside it.
