@@ -70,7 +70,8 @@
 ##  - the first event reported (time and index) is taken, the steps after it dropped
 ##    (whether ode45 stopped there or not);
 ##  - the event time is refined by Newton's method on g(z(t)), z(t) by a one-step
-##    ode45 from the last step before it (g' = grad g . (M z + c)), and any other
+##    ode45 from the last step before it (g' = grad g . (M z + c); the last, small
+##    correction by a Taylor step), and any other
 ##    event that fired before the refined time in that step is refined and taken
 ##    if earlier;
 ##  - the 10 us output grid is filled by cubic Hermite interpolation between the
@@ -242,19 +243,24 @@ function [tev, zev, kev] = refine_event (f, M, cc, Gq, Gl, g0, dir, tk, zk, tau0
 endfunction
 
 function [tau, zt] = newton (f, M, cc, Gq, Gl, g0, k, tk, zk, tau, atol, c)
+  ## Once a correction dtau is so small that the Taylor step z + dtau z' is exact
+  ## to a tenth of atol (1/2 dtau^2 |z''| <= atol/10, z'' = M z'), it is taken
+  ## instead of one more flow.
   zt = flow (f, tk, zk, tau, atol, c);
   for it = 1:20
     gv = evalg (Gq, Gl, g0, zt);
-    dtau = -gv(k) / evaldg (Gq, Gl, k, zt, M * zt + cc);
+    zdot = M * zt + cc;
+    dtau = -gv(k) / evaldg (Gq, Gl, k, zt, zdot);
     tau += dtau;
     if (! (tau > 0))
       error ("octave_paper_table1: the refinement of event %d at t = %.9g s left the step (tau = %g)",
              k, tk, tau);
     endif
-    zt = flow (f, tk, zk, tau, atol, c);
-    if (abs (dtau) <= 1e-15 + 1e-10 * tau)
+    if (all (0.5 * dtau^2 * abs (M * zdot) <= 0.1 * atol(:)))
+      zt += dtau * zdot;
       return;
     endif
+    zt = flow (f, tk, zk, tau, atol, c);
   endfor
   error ("octave_paper_table1: Newton did not converge on event %d at t = %.9g s", k, tk);
 endfunction
