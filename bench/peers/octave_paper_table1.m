@@ -180,6 +180,10 @@ function tr = simulate (m, z0, c)
       ## The first event in time (ode45 lists them in order; take the least anyway).
       [te1, q] = min (te); k1 = ie(q);
       kk = find (ts < te1, 1, "last");      # the last step before the event
+      if (isempty (kk))
+        error ("octave_paper_table1: ode45 reported event %d at t = %.9g s, not after the segment's start",
+               k1, te1);
+      endif
       ts = ts(1:kk); zs = zs(1:kk, :);
       [tev, zev, kev] = refine_event (f, M, cc, Gq, Gl, g0, dir, ts(kk), zs(kk, :)', ...
                                       te1 - ts(kk), k1, m.atol, c);
