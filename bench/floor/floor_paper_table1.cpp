@@ -980,9 +980,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < times.size(); ++i) std::fprintf(f, "%s%.9g", i ? "," : "", times[i]);
     std::fprintf(f, "],\"repeat\":%d,\"runs\":%zu,\"checked\":%s,", repeat, nr, check.empty() ? "false" : "true");
     if (check.empty())
-      std::fprintf(f, "\"max_rel_settling_diff\":null,");
+      std::fprintf(f, "\"check_passed\":null,\"max_rel_settling_diff\":null,");
     else
-      std::fprintf(f, "\"max_rel_settling_diff\":%.9g,", max_rel);
+      std::fprintf(f, "\"check_passed\":%s,\"max_rel_settling_diff\":%.9g,", bad ? "false" : "true", max_rel);
     std::fprintf(f, "\"design_median_s\":%.9g,\"sim_median_s\":%.9g,\"write_median_s\":%.9g}\n", median(t_design),
                  median(t_sim), median(t_write));
     std::fclose(f);
