@@ -468,6 +468,12 @@ struct Table {
 };
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+/// The process's CPU time (s): on a loaded machine, wall time counts the other jobs too.
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 void run_table(Table& tab) {
   const double t0 = now();
@@ -914,9 +920,10 @@ int main(int argc, char** argv) {
   if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
   const std::string csv = (outp.parent_path() / outp.stem()).string() + ".csv";
 
-  std::vector<double> times, t_design, t_sim, t_write;
+  std::vector<double> times, cpu, t_design, t_sim, t_write;
   Table tab;
   for (int k = 0; k < repeat; ++k) {
+    const double c0 = cpu_now();
     const double t0 = now();
     run_table(tab);
     const double t1 = now();
@@ -924,6 +931,7 @@ int main(int argc, char** argv) {
     write_csv(csv, tab);
     const double t2 = now();
     times.push_back(t2 - t0);
+    cpu.push_back(cpu_now() - c0);
     t_design.push_back(tab.t_design), t_sim.push_back(tab.t_sim), t_write.push_back(t2 - t1);
   }
   const std::size_t nr = tab.runs.size();
@@ -962,9 +970,9 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "floor: %zu runs, whole table median %.3f ms over %d (min %.3f ms): %.1f us per run "
-      "(designs %.3f ms, runs %.3f ms, HDF5 + CSV %.3f ms)\n",
+      "(designs %.3f ms, runs %.3f ms, HDF5 + CSV %.3f ms); CPU time median %.3f ms\n",
       nr, med * 1e3, repeat, *std::min_element(times.begin(), times.end()) * 1e3, med / static_cast<double>(nr) * 1e6,
-      median(t_design) * 1e3, median(t_sim) * 1e3, median(t_write) * 1e3);
+      median(t_design) * 1e3, median(t_sim) * 1e3, median(t_write) * 1e3, median(cpu) * 1e3);
   if (!check.empty())
     std::printf("check against %s: %s, max relative settling difference %.3g\n", check.c_str(),
                 bad ? "DIFFERS" : "all within 1 %", max_rel);
@@ -983,8 +991,11 @@ int main(int argc, char** argv) {
       std::fprintf(f, "\"check_passed\":null,\"max_rel_settling_diff\":null,");
     else
       std::fprintf(f, "\"check_passed\":%s,\"max_rel_settling_diff\":%.9g,", bad ? "false" : "true", max_rel);
-    std::fprintf(f, "\"design_median_s\":%.9g,\"sim_median_s\":%.9g,\"write_median_s\":%.9g}\n", median(t_design),
+    std::fprintf(f, "\"design_median_s\":%.9g,\"sim_median_s\":%.9g,\"write_median_s\":%.9g,", median(t_design),
                  median(t_sim), median(t_write));
+    std::fprintf(f, "\"cpu_median_s\":%.9g,\"cpu_times_s\":[", median(cpu));
+    for (std::size_t i = 0; i < cpu.size(); ++i) std::fprintf(f, "%s%.9g", i ? "," : "", cpu[i]);
+    std::fprintf(f, "]}\n");
     std::fclose(f);
   }
   return bad ? 1 : 0;
