@@ -920,13 +920,14 @@ int main(int argc, char** argv) {
   if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
   const std::string csv = (outp.parent_path() / outp.stem()).string() + ".csv";
 
-  std::vector<double> times, cpu, t_design, t_sim, t_write;
+  std::vector<double> times, cpu, cpu_table, t_design, t_sim, t_write;
   Table tab;
   for (int k = 0; k < repeat; ++k) {
     const double c0 = cpu_now();
     const double t0 = now();
     run_table(tab);
     const double t1 = now();
+    cpu_table.push_back(cpu_now() - c0);
     write_hdf5(out, tab, scenario, read_text(scenario));
     write_csv(csv, tab);
     const double t2 = now();
@@ -970,9 +971,9 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "floor: %zu runs, whole table median %.3f ms over %d (min %.3f ms): %.1f us per run "
-      "(designs %.3f ms, runs %.3f ms, HDF5 + CSV %.3f ms); CPU time median %.3f ms\n",
+      "(designs %.3f ms, runs %.3f ms, HDF5 + CSV %.3f ms); CPU time median %.3f ms (designs and runs %.3f ms)\n",
       nr, med * 1e3, repeat, *std::min_element(times.begin(), times.end()) * 1e3, med / static_cast<double>(nr) * 1e6,
-      median(t_design) * 1e3, median(t_sim) * 1e3, median(t_write) * 1e3, median(cpu) * 1e3);
+      median(t_design) * 1e3, median(t_sim) * 1e3, median(t_write) * 1e3, median(cpu) * 1e3, median(cpu_table) * 1e3);
   if (!check.empty())
     std::printf("check against %s: %s, max relative settling difference %.3g\n", check.c_str(),
                 bad ? "DIFFERS" : "all within 1 %", max_rel);
@@ -993,7 +994,8 @@ int main(int argc, char** argv) {
       std::fprintf(f, "\"check_passed\":%s,\"max_rel_settling_diff\":%.9g,", bad ? "false" : "true", max_rel);
     std::fprintf(f, "\"design_median_s\":%.9g,\"sim_median_s\":%.9g,\"write_median_s\":%.9g,", median(t_design),
                  median(t_sim), median(t_write));
-    std::fprintf(f, "\"cpu_median_s\":%.9g,\"cpu_times_s\":[", median(cpu));
+    std::fprintf(f, "\"table_cpu_median_s\":%.9g,\"cpu_median_s\":%.9g,\"cpu_times_s\":[", median(cpu_table),
+                 median(cpu));
     for (std::size_t i = 0; i < cpu.size(); ++i) std::fprintf(f, "%s%.9g", i ? "," : "", cpu[i]);
     std::fprintf(f, "]}\n");
     std::fclose(f);
