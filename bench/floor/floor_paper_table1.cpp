@@ -44,7 +44,18 @@
 // --repeat repetitions of the whole table: designs, runs, metrics, the HDF5 file and
 // its CSV, as `pztsim run` does them). --check compares the settling times with the
 // CSV that `pztsim run ... -o X.h5` writes as X.csv (exit 1 beyond 1 % relative).
+// The file has every object of pztsim's (docs/hdf5-format.md), with these differences:
+// `solver` is "expm" (outside the reader's closed list, so `pztsim plot` refuses it),
+// `scenario` is the scenario file's text (not the resolved YAML), `software_version`
+// is "floor", the solver_stats count grid steps and root evaluations, and the CSV has
+// the first eleven columns only.
+// Known limits: a guard that crosses and crosses back within one 10 µs step is not
+// seen (pztsim's CVODE steps are longer still); σ_p of the nsc/lq loop is a clip of the
+// recorded u, not a mode, so the second pair pztsim can record when the rounding of
+// ū_s + H r puts the command a hair above ū (lq at 8 µm) does not appear here.
+#include <fcntl.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -62,18 +73,10 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
 #include "controllers/nsc_design.hpp"
-
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wshadow"
-#include <unsupported/Eigen/MatrixFunctions>
-#pragma GCC diagnostic pop
-
-#include <fcntl.h>
-#include <unistd.h>
 
 namespace {
 
@@ -920,6 +923,8 @@ int main(int argc, char** argv) {
   if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
   const std::string csv = (outp.parent_path() / outp.stem()).string() + ".csv";
 
+  std::map<std::pair<std::string, std::string>, double> ref;  // read first: a bad path fails before any run
+  if (!check.empty()) ref = read_pztsim_csv(check);
   std::vector<double> times, cpu, cpu_table, t_design, t_sim, t_write;
   Table tab;
   for (int k = 0; k < repeat; ++k) {
@@ -938,8 +943,6 @@ int main(int argc, char** argv) {
   const std::size_t nr = tab.runs.size();
   const double med = median(times);
 
-  std::map<std::pair<std::string, std::string>, double> ref;
-  if (!check.empty()) ref = read_pztsim_csv(check);
   int bad = 0;
   double max_rel = 0;
   for (const Run& r : tab.runs) {
