@@ -45,7 +45,7 @@
 // its CSV, as `pztsim run` does them). --check compares the settling times with the
 // CSV that `pztsim run ... -o X.h5` writes as X.csv (exit 1 beyond 1 % relative).
 // The file has every object of pztsim's (docs/hdf5-format.md), with these differences:
-// `solver` is "expm" (outside the reader's closed list, so `pztsim plot` refuses it),
+// `solver` is "exact" (the method of pztsim's solver.type: exact, so `pztsim plot` reads it),
 // `scenario` is the scenario file's text (not the resolved YAML), `software_version`
 // is "floor", the solver_stats count grid steps and root evaluations, and the CSV has
 // the first eleven columns only.
@@ -773,7 +773,7 @@ void write_hdf5(const std::string& path, const Table& tab, const std::string& sc
     attr_str(g, "message", "");
     attr_strs(g, "warnings", {});
     attr_str(g, "end_limit", "");
-    attr_str(g, "solver", "expm");
+    attr_str(g, "solver", "exact");
     attr_f64(g, "wall_time_s", r.wall);
     const hsize_t n = r.t.size();
     ds_f64(g, "t", r.t, {n}, std::string("s"));
