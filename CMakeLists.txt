@@ -22,6 +22,25 @@ find_package(Boost 1.74 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(HDF5 1.10 REQUIRED COMPONENTS C)
+# Start-up (docs/performance.md): Debian's shared libhdf5 links libcurl (for its
+# read-only S3 driver), which loads GnuTLS, Kerberos, LDAP and some 30 more shared
+# libraries: about 9 ms of CPU at every process start here, more than the 32 runs of
+# paper_table1 take with the exact solver. The static archive of the same package
+# (libhdf5-dev) brings only the objects pztsim calls, and no curl. pztsim_hdf5 is
+# the HDF5 that pztsim's code links: that archive when it is there, else HDF5::HDF5.
+option(PZTSIM_STATIC_HDF5 "Link the static archive of HDF5 (faster start-up)" ON)
+add_library(pztsim_hdf5 INTERFACE)
+string(REGEX REPLACE "\\.so$" ".a" PZTSIM_HDF5_ARCHIVE "${HDF5_C_LIBRARY_hdf5}")
+if(PZTSIM_STATIC_HDF5 AND EXISTS "${PZTSIM_HDF5_ARCHIVE}" AND NOT PZTSIM_HDF5_ARCHIVE STREQUAL HDF5_C_LIBRARY_hdf5)
+  find_package(Threads REQUIRED)
+  target_include_directories(pztsim_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+  target_compile_definitions(pztsim_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+  target_link_libraries(pztsim_hdf5 INTERFACE "${PZTSIM_HDF5_ARCHIVE}" ${HDF5_C_LIBRARY_sz} ${HDF5_C_LIBRARY_z}
+    ${HDF5_C_LIBRARY_m} ${CMAKE_DL_LIBS} Threads::Threads)
+  message(STATUS "pztsim: HDF5 linked statically from ${PZTSIM_HDF5_ARCHIVE}")
+else()
+  target_link_libraries(pztsim_hdf5 INTERFACE HDF5::HDF5)
+endif()
 find_package(LAPACK REQUIRED)
 find_package(BLAS REQUIRED)
 # OpenMPI (Debian libopenmpi-dev, openmpi-bin) for `mpirun pztsim montecarlo`; the

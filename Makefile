@@ -8,11 +8,14 @@
 #   make coverage        line coverage of the suite, per folder (build-coverage/)
 #   make fuzz            builds the libFuzzer targets with clang in build-fuzz and runs each
 #                        for FUZZ_SECONDS (default 60); fails on any crash, leak, timeout or OOM
+# Speed (docs/performance.md):
+#   make bench           the Google Benchmark suite, merged into results/bench.json
+#   make compare         pztsim against SciPy, Octave and the hand-written floor: the ratios
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 PZTSIM := $(BUILD_DIR)/cli/pztsim
 
-.PHONY: all deps configure build pztsim demo test test-sanitize test-tsan lint coverage fuzz bench clean
+.PHONY: all deps configure build pztsim demo test test-sanitize test-tsan lint coverage fuzz bench compare clean
 
 all: build
 
@@ -80,6 +83,16 @@ bench: deps
 	@/usr/bin/python3 bench/merge_results.py results/bench.json $$(for b in $(BUILD_DIR)/bench/bench_*; do \
 	  echo results/$$(basename $$b).json; done)
 	@/usr/bin/python3 bench/study_throughput.py $(BUILD_DIR)/cli/pztsim
+
+# pztsim side by side with its peers (bench/compare.py, docs/performance.md): the SciPy
+# and Octave peers of bench/peers/ (Octave from the bench group of install-deps.sh) and
+# the hand-written floor, run alternately; prints the ratios, writes results/compare.json.
+COMPARE_ROUNDS ?= 5
+compare: deps
+	@bash tools/install-deps.sh bench
+	@cmake -S . -B $(BUILD_DIR) $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DPZTSIM_BUILD_BENCH=ON >/dev/null
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target pztsim floor_paper_table1 bench_paper_table1 bench_hifi_step
+	@/usr/bin/python3 bench/compare.py $(BUILD_DIR) --rounds $(COMPARE_ROUNDS)
 
 # The fuzz build: clang with libFuzzer, ASan and UBSan, the libraries the targets
 # link and the targets only (tests/fuzz/). Crash inputs are kept under FUZZ_DIR.

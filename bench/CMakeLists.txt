@@ -9,5 +9,5 @@ endforeach()
 # The floor of the Table-1 workload (issue 13): the same 32 runs hand-written, exact
 # exponentials between located events, its own HDF5 writer (bench/floor/).
 add_executable(floor_paper_table1 floor/floor_paper_table1.cpp)
-target_link_libraries(floor_paper_table1 PRIVATE pztsim_controllers HDF5::HDF5 pztsim_warnings)
+target_link_libraries(floor_paper_table1 PRIVATE pztsim_controllers pztsim_hdf5 pztsim_warnings)
 target_compile_definitions(floor_paper_table1 PRIVATE PZTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

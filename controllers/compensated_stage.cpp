@@ -19,6 +19,7 @@ class CommandGain : public Block {
     declare_parameter({"k_p_hat", k_, "m/V", "nominal stage gain per volt at the amplifier input"});
   }
   std::string kind() const override { return "command_gain"; }
+  bool affine_between_events() const override { return true; }
   using Block::outputs;
   void outputs(double, ConstVec, ConstVec, const Inputs& u, MutVec y) const override { y[0] = u.scalar(0) / k_; }
 

@@ -108,6 +108,7 @@ class Irc : public Block {
   Irc(std::string name, IrcParams p);
 
   std::string kind() const override { return "irc"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int port) const override { return port == InputUr; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

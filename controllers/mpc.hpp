@@ -215,6 +215,7 @@ class MpcController : public Block {
   MpcController(std::string name, MpcDesign design);
 
   std::string kind() const override { return "mpc"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

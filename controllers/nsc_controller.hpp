@@ -83,6 +83,7 @@ class NscController : public Block {
   NscController(std::string name, nsc::Design design, NscControllerOptions options);
 
   std::string kind() const override { return opt_.kind; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return opt_.sample_period <= 0 || opt_.state_feedthrough; }
   const nsc::Design& design() const { return design_; }
   int order() const { return n_; }

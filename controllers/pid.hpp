@@ -120,6 +120,7 @@ class Pid : public Block {
   Pid(std::string name, PidConfig config);
 
   std::string kind() const override { return cfg_.anti_windup == AntiWindup::None ? "pid" : "pid_aw"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int port) const override;
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

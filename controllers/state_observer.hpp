@@ -198,6 +198,7 @@ class StateObserver : public Block {
                 const StateObserverOptions& options = {});
 
   std::string kind() const override { return "state_observer"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

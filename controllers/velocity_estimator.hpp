@@ -29,6 +29,7 @@ class VelocityEstimator : public Block {
   VelocityEstimator(std::string name, double cutoff_hz, double sample_period);
 
   std::string kind() const override { return "velocity_estimator"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return ts_ <= 0; }
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;
@@ -43,6 +44,7 @@ class Mux : public Block {
  public:
   Mux(std::string name, int n);
   std::string kind() const override { return "mux"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
 };
 

@@ -114,6 +114,13 @@ class Block {
   int input_index(const std::string& port) const;
   int output_index(const std::string& port) const;
 
+  /// True when, at fixed discrete state, the block's outputs and derivatives are
+  /// affine in (t, x, u) jointly: a linear system, a saturation in a fixed region, a
+  /// controller in a fixed mode, a held sample. Guards may be any function. The
+  /// exact solver (core/exact_integrator.hpp) takes only diagrams whose every block
+  /// says so; the default is false.
+  virtual bool affine_between_events() const { return false; }
+
   /// True when output values depend on input `port` at the same instant.
   virtual bool direct_feedthrough(int port) const {
     (void)port;

@@ -14,12 +14,22 @@ HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& di
       cached_x_(static_cast<std::size_t>(diagram.num_states())),
       cached_d_(discrete.size()) {}
 
-void HybridSystem::evaluate_outputs(double t, const double* x) {
+bool HybridSystem::cache_matches(double t, const double* x) const {
   const std::size_t nx = cached_x_.size(), nd = d_.size();
-  if (cached_ && t == cached_t_ && cached_d_.size() == nd &&
-      (nx == 0 || std::memcmp(cached_x_.data(), x, nx * sizeof(double)) == 0) &&
-      (nd == 0 || std::memcmp(cached_d_.data(), d_.data(), nd * sizeof(double)) == 0))
-    return;
+  return cached_ && t == cached_t_ && cached_d_.size() == nd &&
+         (nx == 0 || std::memcmp(cached_x_.data(), x, nx * sizeof(double)) == 0) &&
+         (nd == 0 || std::memcmp(cached_d_.data(), d_.data(), nd * sizeof(double)) == 0);
+}
+
+bool HybridSystem::cached_signals(double t, const double* x, double* signals) const {
+  if (!cache_matches(t, x)) return false;
+  std::copy(signals_.begin(), signals_.end(), signals);
+  return true;
+}
+
+void HybridSystem::evaluate_outputs(double t, const double* x) {
+  if (cache_matches(t, x)) return;
+  const std::size_t nx = cached_x_.size();
   cached_ = false;  // stays false if evaluate throws
   diagram_.evaluate(t, x, d_.data(), signals_.data());
   cached_t_ = t;

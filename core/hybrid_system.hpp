@@ -27,6 +27,12 @@ class HybridSystem {
   /// Absolute tolerances: atol_scale × typical magnitude.
   std::vector<double> abs_tolerances(double atol_scale) const;
 
+  /// Copies the diagram's signals into `signals` when the last evaluation was at
+  /// bitwise this t, x and the current discrete state, and returns true; else false
+  /// (nothing copied). The simulator's samples at the end of a step then reuse the
+  /// evaluation its guard check made there.
+  bool cached_signals(double t, const double* x, double* signals) const;
+
   /// A masked (latched) guard reads +1 and never crosses.
   void mask_guard(int global_guard) { mask_[global_guard] = 1; }
   bool masked(int global_guard) const { return mask_[global_guard] != 0; }
@@ -37,6 +43,7 @@ class HybridSystem {
   /// of them): an explicit Runge–Kutta step ends with the derivative at its end point,
   /// and the guards are then checked at that same point.
   void evaluate_outputs(double t, const double* x);
+  bool cache_matches(double t, const double* x) const;
 
   const Diagram& diagram_;
   const std::vector<double>& d_;

@@ -10,6 +10,7 @@
 #include "core/checks.hpp"
 #include "core/cvode_integrator.hpp"
 #include "core/error.hpp"
+#include "core/exact_integrator.hpp"
 #include "core/hybrid_system.hpp"
 #include "core/interrupt.hpp"
 #include "core/odeint_integrator.hpp"
@@ -34,8 +35,9 @@ bool SolverOptions::validate(std::string* error) const {
   const auto at_least_one = [&](const char* name, long x) {
     check(x >= 1, name, std::to_string(x), std::string(name) + " >= 1");
   };
-  check(method == SolverMethod::cvode || method == SolverMethod::odeint, "method",
-        std::to_string(static_cast<int>(method)), "method is SolverMethod::cvode or SolverMethod::odeint");
+  check(method == SolverMethod::cvode || method == SolverMethod::odeint || method == SolverMethod::exact, "method",
+        std::to_string(static_cast<int>(method)),
+        "method is SolverMethod::cvode, SolverMethod::odeint or SolverMethod::exact");
   positive("rtol", rtol);
   positive("atol_scale", atol_scale);
   check(max_step >= 0.0 && std::isfinite(max_step), "max_step", value_text(max_step),
@@ -87,6 +89,9 @@ class Driver {
       case SolverMethod::odeint:
         integ_ = make_odeint_integrator(sys_, opt);
         break;
+      case SolverMethod::exact:
+        integ_ = make_exact_integrator(sys_, opt);
+        break;
     }
   }
 
@@ -115,7 +120,7 @@ class Driver {
       EventEffect effect;
       bool sampled_pair = false;
       if (out.root) {
-        dg_.evaluate(ctx_);
+        evaluate_here();
         sample(SampleKind::EventBefore);
         effect |= apply_guards();
         sampled_pair = true;
@@ -125,7 +130,7 @@ class Driver {
         ctx_.t = t_tick;
         // The integrator stopped here: bring the signals up to date before the
         // sampled blocks read them (after an event they already are).
-        if (!out.root) dg_.evaluate(ctx_);
+        if (!out.root) evaluate_here();
         effect |= apply_due_ticks();
       }
       if (out.root || at_tick) effect |= refresh_modes();
@@ -133,7 +138,7 @@ class Driver {
       if (same_instant(ctx_.t, t_grid)) {
         if (!sampled_pair) {
           ctx_.t = t_grid;
-          if (!at_tick) dg_.evaluate(ctx_);
+          if (!at_tick) evaluate_here();
           sample(SampleKind::Grid);
         }
         ++j;
@@ -148,6 +153,12 @@ class Driver {
   }
 
  private:
+  /// The signals at the integrator's stopping point: the evaluation of its last guard
+  /// check when that was at this very (t, x, d), else a fresh one (bitwise the same).
+  void evaluate_here() {
+    if (!sys_.cached_signals(ctx_.t, ctx_.x.data(), ctx_.signals.data())) dg_.evaluate(ctx_);
+  }
+
   double next_tick() const {
     double t = std::numeric_limits<double>::infinity();
     for (const auto& c : clocks_) t = std::min(t, c.next_time());

@@ -58,10 +58,11 @@ inline constexpr EnumNames<ChatterPolicy, 2> kChatterPolicyNames{{ChatterPolicy:
 enum class SolverMethod {
   cvode,   ///< SUNDIALS CVODE: BDF, Newton iteration, dense linear solver
   odeint,  ///< Boost.Odeint: Dormand–Prince 5(4) with dense output
+  exact,   ///< matrix exponentials between events, for loops affine between events
 };
 /// Their names in scenario files (solver.type), run records and HDF5 attributes.
-inline constexpr EnumNames<SolverMethod, 2> kSolverMethodNames{{SolverMethod::cvode, SolverMethod::odeint},
-                                                               {"cvode", "odeint"}};
+inline constexpr EnumNames<SolverMethod, 3> kSolverMethodNames{
+    {SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact}, {"cvode", "odeint", "exact"}};
 inline std::ostream& operator<<(std::ostream& os, SolverMethod m) { return os << kSolverMethodNames.name(m); }
 
 /// Options of simulate(). validate() states the rules; simulate() checks them before

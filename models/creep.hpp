@@ -72,6 +72,7 @@ class Creep : public Block {
   explicit Creep(std::string name, CreepParams params = {});
 
   std::string kind() const override { return "creep"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return true; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

@@ -95,6 +95,7 @@ class DspDac : public Block {
   DspDac(std::string name, DspParams p = {});
 
   std::string kind() const override { return "dsp_dac"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

@@ -56,6 +56,7 @@ class Flexure : public Block {
   explicit Flexure(std::string name, FlexureParams params = {});
 
   std::string kind() const override { return "flexure"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

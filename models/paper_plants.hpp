@@ -42,6 +42,7 @@ class Plant1 : public Block {
   Plant1(std::string name, double tau0 = kPaperTau0, double tau1 = kPaperTau1, double typical = 1e-6);
 
   std::string kind() const override { return "plant1"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
@@ -85,6 +86,7 @@ class Model35 : public Block {
           double position_typical = 1e-6, double velocity_typical = 1e-2);
 
   std::string kind() const override { return "model35"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

@@ -49,6 +49,7 @@ class Reference : public Block {
   static std::shared_ptr<Reference> step(std::string name, double value, double at = 0.0);
 
   std::string kind() const override { return "step_reference"; }
+  bool affine_between_events() const override { return true; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;
@@ -99,6 +100,8 @@ class CaseReference : public Block {
   CaseReference(std::string name, Params p, std::string unit = "m");
 
   std::string kind() const override { return "case_reference"; }
+  /// A staircase is constant and a triangle affine in t between events; a sine is neither.
+  bool affine_between_events() const override { return p_.shape != Shape::sine; }
   using Block::outputs;
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;

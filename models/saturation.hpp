@@ -50,6 +50,7 @@ class Saturation : public Block {
   Saturation(std::string name, double u_bar, const std::string& unit = "m");
 
   std::string kind() const override { return "saturation"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return true; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

@@ -70,6 +70,7 @@ class Sensor : public Block {
   Sensor(std::string name, SensorParams p = {});
 
   std::string kind() const override { return "sensor"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

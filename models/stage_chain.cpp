@@ -15,6 +15,7 @@ class RestOffset : public Block {
     declare_parameter({"x_rest", x_rest_, "m", "stroke at rest, d V_rest - h0"});
   }
   std::string kind() const override { return "rest_offset"; }
+  bool affine_between_events() const override { return true; }
   using Block::outputs;
   void outputs(double, ConstVec, ConstVec, const Inputs& u, MutVec y) const override { y[0] = u.scalar(0) - x_rest_; }
 

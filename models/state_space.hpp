@@ -66,6 +66,7 @@ class StateSpace : public Block {
              StateSpaceOptions options = {});
 
   std::string kind() const override { return "state_space"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int port) const override;
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;

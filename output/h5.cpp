@@ -369,6 +369,19 @@ void Loc::write_double_attrs(const std::string& name, const std::vector<double>&
 }
 
 Id Loc::create_group(const std::string& name, hid_t gcpl) const {
+  // Attributes stay in the group's object header (compact storage) up to
+  // kCompactAttributes: HDF5 1.8's default moves them to dense storage (a fractal heap
+  // and a B-tree of names) beyond 8, and a run's group has about 50. Compact storage
+  // is the same file format, read by every HDF5 >= 1.8, at a third of the cost to
+  // write (docs/performance.md).
+  constexpr unsigned kCompactAttributes = 1024;
+  Id own;
+  if (gcpl == H5P_DEFAULT) {
+    own = make(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, "H5Pcreate", what(name));
+    gcpl = own.get();
+  }
+  check(H5Pset_attr_phase_change(gcpl, kCompactAttributes, kCompactAttributes - 1), "H5Pset_attr_phase_change",
+        what(name));
   return make(H5Gcreate2(id_, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), H5Gclose, "H5Gcreate2", what(name));
 }
 

@@ -143,7 +143,7 @@ RunRecord read_run(const Loc& runs, const std::string& name) {
     rec.end_limit = one_of(r, "end_limit", r.read_string("end_limit"),
                            {"", "command clip", "DAC range", "amplifier v_min", "amplifier v_max", "amplifier slew"});
   if (r.has_attr("warnings")) rec.warnings = r.read_strings("warnings");
-  rec.solver = one_of(r, "solver", r.read_string("solver"), {"cvode", "odeint"});
+  rec.solver = one_of(r, "solver", r.read_string("solver"), {"cvode", "odeint", "exact"});
   if (r.has_attr("case_type"))
     rec.case_type = one_of(r, "case_type", r.read_string("case_type"), {"step", "staircase", "triangle", "sine"});
   rec.wall_time_s = checked(r, "wall_time_s", r.read_double("wall_time_s"), at_least(0));

@@ -176,7 +176,7 @@ struct RunRecord {
   std::vector<SegmentMetrics> segments;
   SolverStats stats;
   double wall_time_s = 0;
-  std::string solver;  ///< "cvode" | "odeint"
+  std::string solver;  ///< "cvode" | "odeint" | "exact"
   /// open_loop runs: the hysteresis loop of y against the drive over the last
   /// period of the run (against v_amp for an amplifier drive, against r otherwise) (output/hysteresis.hpp), width /
   /// span; NaN otherwise.

@@ -221,6 +221,14 @@ BodeResult compute_bode(const Scenario& s, const std::function<void(std::size_t,
     solver.rtol = s.solver.rtol;
     solver.atol_scale = s.solver.atol_scale;
     solver.max_steps = s.solver.max_steps;
+    if (solver.method == SolverMethod::exact) {
+      // The sweep's drive is a sine, which is not affine between events: the exact
+      // solver does not take it, so the sweep of a scenario with solver.type exact runs
+      // on CVODE at rtol 1e-10, atol_scale 1e-9 (docs/scenario-format.md, solver).
+      solver.method = SolverMethod::cvode;
+      solver.rtol = 1e-10;
+      solver.atol_scale = 1e-9;
+    }
     const auto build = [&](const SineParams& drive) {
       Diagram d;
       d.add(std::make_shared<Sine>("cmd", drive));

@@ -2,6 +2,7 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
+#include "core/exact_integrator.hpp"
 #include "output/run_record.hpp"
 #include "scenarios/block_factories.hpp"
 
@@ -39,6 +40,14 @@ void check_buildable(const Scenario& s) {
         Diagram dg;
         output::RunRecord rec;
         build_loop(s, c, k, dg, rec);
+        if (s.solver.type == SolverMethod::exact) {
+          if (const int b = first_non_affine_block(dg); b >= 0)
+            throw ConfigIssue("solver.type", "solver.type = exact, but block '" + dg.block(b).name() + "' (" +
+                                                 dg.block(b).kind() + ") of " + run +
+                                                 " is not affine between events: the exact solver takes loops of "
+                                                 "linear blocks, saturations and switching controllers only "
+                                                 "(docs/performance.md); use cvode or odeint");
+        }
       } catch (const ConfigIssue&) {
         throw;
       } catch (const DesignError& e) {

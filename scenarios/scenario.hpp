@@ -661,7 +661,7 @@ struct ChatterSpec {
 };
 
 struct SolverSpec {
-  SolverMethod type = SolverMethod::cvode;  ///< cvode | odeint (kSolverMethodNames)
+  SolverMethod type = SolverMethod::cvode;  ///< cvode | odeint | exact (kSolverMethodNames)
   double rtol = 1e-9;                       ///< [1e-14, 1e-2]
   double atol_scale = 1e-9;                 ///< (0, 1]: atol of each state = atol_scale × its typical magnitude
   double max_step = 0;                      ///< s, >= 0 (0: no limit)
@@ -1774,10 +1774,23 @@ void visit(V& v, ChatterSpec& s) {
 
 template <class V>
 void visit(V& v, SolverSpec& s) {
-  choice(v, "type", s.type, kSolverMethodNames, "integrator: SUNDIALS CVODE (BDF) or Boost.Odeint");
+  choice(v, "type", s.type, kSolverMethodNames,
+         "integrator: SUNDIALS CVODE (BDF), Boost.Odeint, or exact (matrix exponentials between events, for "
+         "loops that are affine between events; rtol and atol_scale do not apply)");
   v.number("rtol", s.rtol, Unit::Dimensionless, Constraint::closed(1e-14, 1e-2), "relative tolerance");
   v.number("atol_scale", s.atol_scale, Unit::Dimensionless, Constraint::open_closed(0, 1),
            "absolute tolerance of each state = atol_scale x its typical magnitude");
+  // The exact solver has no tolerance: a tolerance written beside it would be ignored.
+  const SolverSpec defaults;
+  const auto no_tolerance = [&](const char* key, double value, double def) {
+    v.check(s.type != SolverMethod::exact || value == def, key, [&, value] {
+      return "= " + format_number(value) +
+             ", but solver.type = exact has no tolerance (it is exact to rounding): leave " + key +
+             " out, or use cvode or odeint";
+    });
+  };
+  no_tolerance("rtol", s.rtol, defaults.rtol);
+  no_tolerance("atol_scale", s.atol_scale, defaults.atol_scale);
   v.number("max_step", s.max_step, Unit::Time, Constraint::non_negative(), "largest step; 0: no limit");
   v.integer("max_steps", s.max_steps, Constraint::at_least(1), "most internal steps per output interval");
   v.section(

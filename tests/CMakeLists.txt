@@ -9,7 +9,7 @@ foreach(area core models controllers scenarios output cli reproduction)
     add_executable(test_${area} ${_srcs})
     target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(test_${area} PRIVATE pztsim_output pztsim_scenarios
-      pztsim_controllers pztsim_models pztsim_core HDF5::HDF5 PkgConfig::CLP GTest::gtest_main pztsim_warnings)
+      pztsim_controllers pztsim_models pztsim_core pztsim_hdf5 PkgConfig::CLP GTest::gtest_main pztsim_warnings)
     target_compile_definitions(test_${area} PRIVATE
       PZTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       PZTSIM_BINARY="$<TARGET_FILE:pztsim>")

@@ -76,8 +76,12 @@ def nominal_loop(sc):
     p, s = sc["plant"], sc["solver"]
     assert p["type"] == "model35" and sc["metrics"]["settle_on"] == "y", (p["type"], sc["metrics"])
     # PyYAML reads YAML 1.1, where "1e-08" (no dot) is a string: hence float() on every number.
-    return Loop(float(p["a1"]), float(p["a2"]), float(p["b_tilde"]), float(p["u_bar"]), rtol=float(s["rtol"]),
-                atol_scale=float(s["atol_scale"]), t_end=float(sc["duration"]), grid=float(sc["output"]["grid"]),
+    # The exact solver has no tolerances (it is exact to rounding): SciPy then gets rtol
+    # 1e-8 and atol_scale 1e-9, the odeint setting this study once used, which meets
+    # its metrics within 1 us against CVODE at rtol 1e-10; a fair, not a tight, demand.
+    rtol, atol_scale = (1e-8, 1e-9) if s["type"] == "exact" else (float(s["rtol"]), float(s["atol_scale"]))
+    return Loop(float(p["a1"]), float(p["a2"]), float(p["b_tilde"]), float(p["u_bar"]), rtol=rtol,
+                atol_scale=atol_scale, t_end=float(sc["duration"]), grid=float(sc["output"]["grid"]),
                 band=float(sc["metrics"]["settle_band"]))
 
 

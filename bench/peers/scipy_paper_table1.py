@@ -6,9 +6,9 @@ PID (53) and the anti-windup PID, simulated with scipy.integrate.solve_ivp from
 event to event: the NSC's guards (entry into an inner ellipsoid X_j), the corners
 of its unit saturation (K_i x_e = ±1) and the corners of σ_p (u = ±ū) for the PIDs
 are events that end a segment, after which the mode is switched and the solve
-restarts. The same rtol and absolute tolerances as the scenario (CVODE rtol 1e-10,
-atol 1e-9 × typical magnitude), the same output grid (10 µs), the traces saved with
-h5py.
+restarts. rtol 1e-10 and atol 1e-9 × typical magnitude (the scenario's CVODE setting
+before it took the exact solver, which is exact to rounding and has no tolerance),
+the same output grid (10 µs), the traces saved with h5py.
 
     /usr/bin/python3 bench/peers/scipy_paper_table1.py PZTSIM [--method LSODA|RK45]
         [--repeat 5] [--out FILE.h5] [--check PZTSIM_RUN.h5] [--json FILE]

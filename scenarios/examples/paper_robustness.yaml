@@ -47,14 +47,13 @@ cases:
 
 duration: "10 ms"
 
-# Dormand-Prince (odeint) at rtol 1e-8: about 2.6 times as fast here as CVODE at
-# rtol 1e-10, and as exact for the study's metrics: at the nominal point and the
-# +-3 sigma corners, settling times agree with CVODE at rtol 1e-10 within 1 us and
-# IAE and overshoot within 1e-4 relative (tests/reproduction/test_study_tolerance.cpp).
+# The loops are affine between events, so the exact solver applies: matrix exponentials
+# between located events, exact to rounding, and about twice as fast here as
+# Dormand-Prince (odeint) at rtol 1e-8 (docs/performance.md). At the nominal point and
+# the +-3 sigma corners it agrees with CVODE at rtol 1e-10 within 1 us in settling time
+# and 1e-4 relative in IAE and overshoot (tests/reproduction/test_study_tolerance.cpp).
 solver:
-  type: odeint
-  rtol: 1e-8
-  atol_scale: 1e-9
+  type: exact
 
 output:
   file: results/paper_robustness.h5

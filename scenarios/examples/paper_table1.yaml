@@ -89,10 +89,14 @@ duration: "10 ms"           # simulated time per case
 sampling:
   rate: "20 kHz"            # the paper's DSP; used by controllers with timing: sampled
 
+# Every loop here is affine between its events (model (35), the saturation in a fixed
+# region, each controller in a fixed mode), so the exact solver applies: one matrix
+# exponential per 10 us step, events located on the exact solution. It agrees with
+# CVODE at rtol 1e-13 to every printed digit and is several times as fast
+# (docs/performance.md). With `type: cvode`, use rtol 1e-10 and atol_scale 1e-9
+# (1 fm on position, 10 pm/s on velocity).
 solver:
-  type: cvode
-  rtol: 1e-10
-  atol_scale: 1e-9          # atol = 1e-9 x typical magnitude: 1 fm on position, 10 pm/s on velocity
+  type: exact
 
 output:
   file: results/paper_table1.h5

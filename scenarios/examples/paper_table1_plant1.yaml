@@ -77,10 +77,11 @@ duration: "10 ms"
 sampling:
   rate: "20 kHz"
 
+# Plant (1) and the controllers are affine between events: the exact solver applies
+# (docs/performance.md; it agrees with CVODE at rtol 1e-12 in every settling time
+# within 10 ns, tests/reproduction/test_exact_solver.cpp).
 solver:
-  type: cvode
-  rtol: 1e-10
-  atol_scale: 1e-9          # atol = 1e-9 x typical magnitude: 1 fm on position, 10 pm/s on velocity
+  type: exact
 
 output:
   file: results/paper_table1_plant1.h5

@@ -13,6 +13,7 @@ class Constant : public Block {
  public:
   Constant(std::string n, double v) : Block(std::move(n)), v_(v) { declare_output({"y", 1, ""}); }
   std::string kind() const override { return "test_constant"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double, ConstVec, ConstVec, const Inputs&, MutVec y) const override { y[0] = v_; }
 
  private:
@@ -23,6 +24,7 @@ class Ramp : public Block {
  public:
   Ramp(std::string n, double slope) : Block(std::move(n)), a_(slope) { declare_output({"y", 1, ""}); }
   std::string kind() const override { return "test_ramp"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double t, ConstVec, ConstVec, const Inputs&, MutVec y) const override { y[0] = a_ * t; }
 
  private:
@@ -38,6 +40,7 @@ class Lag : public Block {
     declare_output({"y", 1, ""});
   }
   std::string kind() const override { return "test_lag"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   void outputs(double, ConstVec x, ConstVec, const Inputs&, MutVec y) const override { y[0] = x[0]; }
   void derivatives(double, ConstVec x, ConstVec, const Inputs& u, MutVec dx) const override {
@@ -58,6 +61,7 @@ class Threshold : public Block {
     declare_guard({"cross", Direction::Rising});
   }
   std::string kind() const override { return "test_threshold"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const override { y[0] = d[0]; }
   void guard_values(double, ConstVec, ConstVec d, const Inputs& u, MutVec g) const override {
     g[0] = d[0] > 0.5 ? -1.0 : u.scalar(0) - c_;
@@ -79,6 +83,7 @@ class Gain : public Block {
     declare_output({"y", 1, ""});
   }
   std::string kind() const override { return "test_gain"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double, ConstVec, ConstVec, const Inputs& u, MutVec y) const override { y[0] = k_ * u.scalar(0); }
 
  private:
@@ -90,14 +95,14 @@ class Gain : public Block {
 /// and they accumulate at t∞ = t₁ + 2 v₁ e/(g(1 − e)): a Zeno system.
 class BouncingBall : public Block {
  public:
-  BouncingBall(std::string n, double h0, double e, double g = 9.81)
-      : Block(std::move(n)), e_(e), g_(g) {
+  BouncingBall(std::string n, double h0, double e, double g = 9.81) : Block(std::move(n)), e_(e), g_(g) {
     declare_state({"h", "m", 1.0, h0});
     declare_state({"v", "m/s", 1.0, 0.0});
     declare_output({"h", 1, "m"});
     declare_guard({"impact", Direction::Falling});
   }
   std::string kind() const override { return "test_ball"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double, ConstVec x, ConstVec, const Inputs&, MutVec y) const override { y[0] = x[0]; }
   void derivatives(double, ConstVec x, ConstVec, const Inputs&, MutVec dx) const override {
     dx[0] = x[1];

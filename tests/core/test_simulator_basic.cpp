@@ -79,7 +79,8 @@ TEST_P(Methods, GuardCrossingMatchesAnalyticTime) {
   EXPECT_EQ(rec.event_samples[1], 1.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Methods, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
+INSTANTIATE_TEST_SUITE_P(Backends, Methods,
+                         ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 }  // namespace
 

@@ -68,7 +68,8 @@ TEST(SolverOptions, EachRuleNamesTheOptionTheValueAndTheRule) {
   EXPECT_EQ(problem([](SolverOptions& o) { o.chatter_window = 0; }),
             "SolverOptions: parameter chatter_window = 0 violates chatter_window > 0 (finite)");
   EXPECT_EQ(problem([](SolverOptions& o) { o.method = static_cast<SolverMethod>(7); }),
-            "SolverOptions: parameter method = 7 violates method is SolverMethod::cvode or SolverMethod::odeint");
+            "SolverOptions: parameter method = 7 violates method is SolverMethod::cvode, SolverMethod::odeint or "
+            "SolverMethod::exact");
   EXPECT_EQ(problem([](SolverOptions& o) { o.chatter_policy = static_cast<ChatterPolicy>(5); }),
             "SolverOptions: parameter chatter_policy = 5 violates chatter_policy is ChatterPolicy::Error or "
             "ChatterPolicy::Latch");

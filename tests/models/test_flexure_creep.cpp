@@ -10,12 +10,12 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
-#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/creep.hpp"
 #include "models/flexure.hpp"
 #include "tests/core/test_blocks.hpp"
 #include "tests/models/affine_flow.hpp"
+#include "tests/models/model_test_util.hpp"
 
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
@@ -47,8 +47,6 @@ class GridTrace : public Observer {
   std::vector<double> t;
   std::vector<std::vector<double>> sig;
 };
-
-
 
 /// Maximiser of a unimodal-near-the-peak f on [lo, hi]: a grid of n points, then golden
 /// section on the bracket around the best grid point.
@@ -134,7 +132,8 @@ TEST_P(FlexureStep, MatchesMatrixExponential) {
   EXPECT_GT(ymax, 1.8 * u0);  // the step really rings (ζ = 0.02: 94 % overshoot)
 }
 
-INSTANTIATE_TEST_SUITE_P(FlexureBackends, FlexureStep, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
+INSTANTIATE_TEST_SUITE_P(FlexureBackends, FlexureStep,
+                         ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 TEST(Flexure, ModelMatchesModalSumAndDcGain) {
   const FlexureParams p;
@@ -160,8 +159,8 @@ TEST(Flexure, ModelMatchesModalSumAndDcGain) {
 }
 
 TEST(Flexure, SingleModePeakMatchesClosedForm) {
-  for (const FlexureMode md : {FlexureMode{2500.0, 0.02, 0.97}, FlexureMode{8000.0, 0.02, 0.03},
-                               FlexureMode{1200.0, 0.15, 1.3}}) {
+  for (const FlexureMode md :
+       {FlexureMode{2500.0, 0.02, 0.97}, FlexureMode{8000.0, 0.02, 0.03}, FlexureMode{1200.0, 0.15, 1.3}}) {
     FlexureParams p;
     p.modes = {md};
     const auto m = flexure_model(p);
@@ -216,8 +215,11 @@ TEST(Flexure, DeclarationsAndValidation) {
     p.modes = std::move(modes);
     return p;
   };
-  expect_message([&] { Flexure("fa", with({{2500, 0.02, 0.97}, {-8000, 0.02, 0.03}})); },
-                 {"'fa'", "mode 2", "f = -8000", "f > 0"});
+  expect_message(
+      [&] {
+        Flexure("fa", with({{2500, 0.02, 0.97}, {-8000, 0.02, 0.03}}));
+      },
+      {"'fa'", "mode 2", "f = -8000", "f > 0"});
   expect_message([&] { Flexure("fb", with({{2500, 0.0, 0.97}})); }, {"'fb'", "mode 1", "zeta = 0", "zeta > 0"});
   expect_message([&] { Flexure("fc", with({{2500, 0.02, std::nan("")}})); }, {"'fc'", "mode 1", "g = nan", "finite"});
   expect_message([&] { Flexure("fd", with({{INFINITY, 0.02, 1.0}})); }, {"'fd'", "mode 1", "f = inf"});
@@ -282,7 +284,8 @@ TEST_P(CreepStep, LogLawBlockShortRunMatchesClosedForm) {
         << "t = " << tr.t[i];
 }
 
-INSTANTIATE_TEST_SUITE_P(CreepBackends, CreepStep, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
+INSTANTIATE_TEST_SUITE_P(CreepBackends, CreepStep,
+                         ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 TEST(Creep, StateSpaceMatchesClosedFormAndTransferFunction) {
   const CreepParams p;

@@ -10,14 +10,14 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/diagram.hpp"
-#include "tests/models/affine_flow.hpp"
 #include "core/error.hpp"
-#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/paper_plants.hpp"
 #include "models/state_space.hpp"
 #include "models/transfer_function.hpp"
 #include "tests/core/test_blocks.hpp"
+#include "tests/models/affine_flow.hpp"
+#include "tests/models/model_test_util.hpp"
 
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
@@ -51,11 +51,10 @@ class Trace : public Observer {
 };
 
 /// Step u0 applied to (A, B) from rest: x(t) = ∫₀ᵗ e^{Aτ} dτ B u0.
-Eigen::VectorXd step_state(const StateSpaceModel& m, const Eigen::VectorXd& u0, double t, const Eigen::VectorXd& scale) {
+Eigen::VectorXd step_state(const StateSpaceModel& m, const Eigen::VectorXd& u0, double t,
+                           const Eigen::VectorXd& scale) {
   return affine_flow(m.A, m.B * u0, Eigen::VectorXd::Zero(m.A.rows()), t, scale);
 }
-
-
 
 class LinearModels : public ::testing::TestWithParam<SolverMethod> {};
 
@@ -115,8 +114,8 @@ TEST_P(LinearModels, StateSpaceRampMatchesMatrixExponential) {
   Eigen::VectorXd z0 = Eigen::VectorXd::Zero(4);
   z0(3) = 1.0;
   for (std::size_t i = 1; i < tr.t.size(); ++i) {
-    const Eigen::VectorXd z = affine_flow(M, Eigen::VectorXd::Zero(4), z0, tr.t[i],
-                                          Eigen::Vector4d(1e-6, 3e-3, 1e-2, 1.0));
+    const Eigen::VectorXd z =
+        affine_flow(M, Eigen::VectorXd::Zero(4), z0, tr.t[i], Eigen::Vector4d(1e-6, 3e-3, 1e-2, 1.0));
     // Relative to |y|, with a floor of 1e-8 m (y grows like t³ at first).
     EXPECT_TRUE(near_rel(tr.sig[i][y.offset], z(0), 1e-7, std::max(std::abs(z(0)), 1e-8))) << "t = " << tr.t[i];
   }
@@ -237,13 +236,21 @@ TEST_P(LinearModels, TransferFunctionDoubleLagStepMatchesClosedForm) {
 }
 
 TEST(TransferFunction, RejectsInvalidInput) {
-  expect_message([] { TransferFunction::from_coefficients({1, 0, 0}, {1, 1}); }, {"improper", "degree 2 > denominator degree 1"});
+  expect_message(
+      [] {
+        TransferFunction::from_coefficients({1, 0, 0}, {1, 1});
+      },
+      {"improper", "degree 2 > denominator degree 1"});
   expect_message([] { TransferFunction::from_coefficients({1}, {0, 1, 1}); }, {"leading denominator coefficient is 0"});
   expect_message([] { TransferFunction::from_coefficients({1, std::nan("")}, {1, 1}); }, {"not finite"});
   expect_message([] { TransferFunction::from_coefficients({}, {1, 1}); }, {"at least one coefficient"});
   expect_message([] { TransferFunction::from_zpk({}, {{-1, 2}}, 1.0); }, {"no complex-conjugate partner"});
   expect_message([] { TransferFunction::from_zpk({}, {{-1, 2}, {-1, -2.1}}, 1.0); }, {"no complex-conjugate partner"});
-  expect_message([] { TransferFunction::from_zpk({{-1, 0}, {-2, 0}}, {{-1, 0}}, 1.0); }, {"improper", "2 zeros > 1 poles"});
+  expect_message(
+      [] {
+        TransferFunction::from_zpk({{-1, 0}, {-2, 0}}, {{-1, 0}}, 1.0);
+      },
+      {"improper", "2 zeros > 1 poles"});
   expect_message([] { TransferFunction::from_zpk({}, {{-1, 0}}, INFINITY); }, {"not finite"});
   // Leading numerator zeros are dropped, so this is proper.
   EXPECT_NO_THROW(TransferFunction::from_coefficients({0, 0, 1}, {1, 1}));
@@ -277,7 +284,8 @@ TEST_P(LinearModels, Plant1StepMatchesMatrixExponentialAndYdotIsExact) {
     if (t > 0) {
       const double h = 1e-7;
       const double fd = (step_state(m, Eigen::VectorXd::Constant(1, u0), t + h, lag_scale)(4) -
-                         step_state(m, Eigen::VectorXd::Constant(1, u0), t - h, lag_scale)(4)) / (2 * h);
+                         step_state(m, Eigen::VectorXd::Constant(1, u0), t - h, lag_scale)(4)) /
+                        (2 * h);
       EXPECT_TRUE(near_rel(tr.sig[i][yd.offset], fd, 1e-6, ydot_peak)) << "t = " << t;
     }
   }
@@ -324,9 +332,11 @@ TEST_P(LinearModels, Model35DcGainAndStepMatchMatrixExponential) {
     EXPECT_TRUE(near_rel(tr.sig[i][yd.offset], xe(1), 1e-7, u0 * 1e3)) << "t = " << tr.t[i];
   }
   EXPECT_TRUE(near_rel(tr.sig.back()[y.offset], 1.027 * u0, 1e-3, u0));
-  expect_message([] { Model35("neg", kPaperA1, kPaperA2, -kPaperBTilde); }, {"'neg'", "b_tilde = -1140900", "positive-gain"});
+  expect_message([] { Model35("neg", kPaperA1, kPaperA2, -kPaperBTilde); },
+                 {"'neg'", "b_tilde = -1140900", "positive-gain"});
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, LinearModels, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
+INSTANTIATE_TEST_SUITE_P(Backends, LinearModels,
+                         ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 }  // namespace

@@ -11,13 +11,13 @@
 
 #include "controllers/pid.hpp"
 #include "core/diagram.hpp"
-#include "tests/models/affine_flow.hpp"
 #include "core/error.hpp"
-#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/paper_plants.hpp"
 #include "models/reference.hpp"
 #include "models/saturation.hpp"
+#include "tests/models/affine_flow.hpp"
+#include "tests/models/model_test_util.hpp"
 
 using namespace pztsim;
 
@@ -181,7 +181,6 @@ std::vector<double> grid_of(double t_end, double dt) {
   return g;
 }
 
-
 class PidLoops : public ::testing::TestWithParam<SolverMethod> {};
 
 // Continuous PID, linear loop: the closed loop [x; I; w] is LTI; compare with its
@@ -250,7 +249,8 @@ TEST_P(PidLoops, SampledLoopMatchesZohRecurrence) {
   simulate(loop.dg, loop.dg.make_context(), n_ticks * ts, ts, tight(GetParam(), 1e-13, 1e-13), &tr);
   const auto m = model35_matrices();
   const Eigen::Vector2d scale(1e-6, 1e-3);
-  const Eigen::MatrixXd Phi = scale.asDiagonal() * (scale.cwiseInverse().asDiagonal() * m.A * scale.asDiagonal() * ts).exp() *
+  const Eigen::MatrixXd Phi = scale.asDiagonal() *
+                              (scale.cwiseInverse().asDiagonal() * m.A * scale.asDiagonal() * ts).exp() *
                               scale.cwiseInverse().asDiagonal();
   const Eigen::VectorXd Gam = affine_flow(m.A, m.B.col(0), Eigen::Vector2d::Zero(), ts, scale);  // ∫e^{Aτ}dτ B
   const double a = std::exp(-ts / kTf);
@@ -318,7 +318,8 @@ TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
   const int n_ticks = 200;
   const auto m = model35_matrices();
   const Eigen::Vector2d scale(1e-6, 1e-3);
-  const Eigen::MatrixXd Phi = scale.asDiagonal() * (scale.cwiseInverse().asDiagonal() * m.A * scale.asDiagonal() * ts).exp() *
+  const Eigen::MatrixXd Phi = scale.asDiagonal() *
+                              (scale.cwiseInverse().asDiagonal() * m.A * scale.asDiagonal() * ts).exp() *
                               scale.cwiseInverse().asDiagonal();
   const Eigen::VectorXd Gam = affine_flow(m.A, m.B.col(0), Eigen::Vector2d::Zero(), ts, scale);
   const double a = std::exp(-ts / kTf);
@@ -349,7 +350,8 @@ TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
       if (aw != AntiWindup::Clamping) saturated += us != uk;
       const auto i = static_cast<std::size_t>(k);
       EXPECT_NEAR(tr.sig[i][y.offset], x(0), 1e-9 * r) << "aw " << static_cast<int>(aw) << ", k = " << k;
-      EXPECT_NEAR(tr.sig[i][u.offset], uk, 1e-9 * std::abs(uk) + 1e-9 * r) << "aw " << static_cast<int>(aw) << ", k = " << k;
+      EXPECT_NEAR(tr.sig[i][u.offset], uk, 1e-9 * std::abs(uk) + 1e-9 * r)
+          << "aw " << static_cast<int>(aw) << ", k = " << k;
       if (aw == AntiWindup::BackCalculation)
         I += ts * (e + (us - uk) / (kKi * tt));
       else if (aw == AntiWindup::Conditional)
@@ -358,8 +360,7 @@ TEST_P(PidLoops, SampledAntiWindupMatchesRecurrence) {
         const double clamped = std::min(std::max(I + ts * e, lo), hi);
         saturated += clamped != I + ts * e;
         I = clamped;
-      }
-      else
+      } else
         I += ts * e;
       w = a * w + (1 - a) * e;
       x = Phi * x + Gam * us;
@@ -436,7 +437,8 @@ TEST_P(PidLoops, ContinuousConditionalAndClampingMatchFineRk4) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, PidLoops, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
+INSTANTIATE_TEST_SUITE_P(Backends, PidLoops,
+                         ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 // The conditional law's own mode logic, driven by hand: saturated at +ū, the
 // integrator holds exactly while e > 0, and "error_sign" watches the next change.

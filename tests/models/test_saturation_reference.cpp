@@ -10,11 +10,11 @@
 
 #include "core/diagram.hpp"
 #include "core/error.hpp"
-#include "tests/models/model_test_util.hpp"
 #include "core/simulator.hpp"
 #include "models/reference.hpp"
 #include "models/saturation.hpp"
 #include "tests/core/test_blocks.hpp"
+#include "tests/models/model_test_util.hpp"
 
 using namespace pztsim;
 
@@ -50,6 +50,7 @@ class Integrator : public Block {
     declare_output({"y", 1, ""});
   }
   std::string kind() const override { return "test_integrator"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   void outputs(double, ConstVec x, ConstVec, const Inputs&, MutVec y) const override { y[0] = x[0]; }
   void derivatives(double, ConstVec, ConstVec, const Inputs& u, MutVec dx) const override { dx[0] = u.scalar(0); }
@@ -64,6 +65,7 @@ class HeldSequence : public Block {
     declare_output({"y", 1, "m"});
   }
   std::string kind() const override { return "test_held_sequence"; }
+  bool affine_between_events() const override { return true; }
   void outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const override { y[0] = d[0]; }
   EventEffect on_tick(std::int64_t k, double, MutVec, MutVec d, const Inputs&) const override {
     const double next = v_[std::min<std::size_t>(static_cast<std::size_t>(k), v_.size() - 1)];
@@ -86,6 +88,7 @@ class Sampler : public Block {
     declare_output({"y", 1, ""});
   }
   std::string kind() const override { return "test_sampler"; }
+  bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
   void outputs(double, ConstVec, ConstVec d, const Inputs&, MutVec y) const override { y[0] = d[0]; }
   EventEffect on_tick(std::int64_t, double, MutVec, MutVec d, const Inputs& u) const override {
@@ -124,12 +127,13 @@ class Trace : public Observer {
   }
   std::vector<double> after_t;
   std::vector<std::vector<double>> after_sig;
-  void guard_event(const Diagram&, const Context& c, int b, int g, int dir) override { events.push_back({c.t, b, g, dir}); }
+  void guard_event(const Diagram&, const Context& c, int b, int g, int dir) override {
+    events.push_back({c.t, b, g, dir});
+  }
   std::vector<double> t;
   std::vector<std::vector<double>> sig, d;
   std::vector<Event> events;
 };
-
 
 class HybridModels : public ::testing::TestWithParam<SolverMethod> {};
 
@@ -146,6 +150,10 @@ TEST_P(HybridModels, SineThroughSaturationCrossesAtAnalyticTimes) {
   dg.connect("sat", "clipped", "clip_time", "u");
   dg.finalize();
   Trace tr;
+  if (GetParam() == SolverMethod::exact) {  // a sine source is not affine between events: refused
+    EXPECT_THROW(simulate(dg, dg.make_context(), t_end, T / 40, tight(GetParam()), &tr), SimulationError);
+    return;
+  }
   const auto res = simulate(dg, dg.make_context(), t_end, T / 40, tight(GetParam()), &tr);
 
   const double t1 = std::asin(ubar / A) / w;
@@ -370,6 +378,7 @@ TEST(Reference, StepHelperAndValidation) {
   expect_message([] { Reference("r3", {}); }, {"at least one step"});
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, HybridModels, ::testing::Values(SolverMethod::cvode, SolverMethod::odeint));
+INSTANTIATE_TEST_SUITE_P(Backends, HybridModels,
+                         ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 }  // namespace

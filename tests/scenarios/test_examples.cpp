@@ -64,8 +64,7 @@ void expect_common_loop(const Scenario& s) {
   }
   EXPECT_EQ(s.duration, 10e-3);
   EXPECT_EQ(s.sample_rate, 20e3);
-  EXPECT_EQ(s.solver.type, SolverMethod::cvode);
-  EXPECT_EQ(s.solver.rtol, 1e-10);
+  EXPECT_EQ(s.solver.type, SolverMethod::exact);
   EXPECT_EQ(s.output.grid, 10e-6);
   EXPECT_EQ(s.settle_band, 30e-9);
   EXPECT_EQ(s.baseline, "pid_aw");
@@ -110,7 +109,7 @@ TEST(Examples, ResolvedYamlRoundTripsBothExamples) {
     const std::string yaml = resolved_yaml(s);
     EXPECT_TRUE(contains(yaml, "  u_bar: 1.25e-05  # m\n"));
     EXPECT_TRUE(contains(yaml, "    omega: 1884.9555921538758  # rad/s (300 Hz)\n"));
-    EXPECT_TRUE(contains(yaml, "  rtol: 1e-10\n"));
+    EXPECT_TRUE(contains(yaml, "  type: exact\n"));  // both run the exact solver (no tolerance)
   }
 }
 
@@ -172,7 +171,8 @@ seed: 18446744073709551615
   const std::string tf = with(kMinimal, "  type: model35\n",
                               "  type: transfer_function\n  zeros: []\n  poles: [-1000, -2000]\n  gain: 2e6\n");
   expect_round_trip(load_scenario_text(tf, "tf.yaml", {"controllers[0].state_source=estimated"}));
-  const std::string tf2 = with(kMinimal, "  type: model35\n", "  type: transfer_function\n  num: [1]\n  den: [1e-3, 1]\n");
+  const std::string tf2 =
+      with(kMinimal, "  type: model35\n", "  type: transfer_function\n  num: [1]\n  den: [1e-3, 1]\n");
   expect_round_trip(load_scenario_text(tf2, "tf2.yaml", {"controllers[0].state_source=estimated"}));
 }
 

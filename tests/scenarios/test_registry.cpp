@@ -283,9 +283,23 @@ TEST(EnumChoices, SolverTypeAndChatterPolicyAreParsedIntoTheCoreEnums) {
   EXPECT_TRUE(contains(yaml, "type: odeint"));
   EXPECT_TRUE(contains(yaml, "policy: latch"));
   EXPECT_EQ(error_of(kMinimal + "solver:\n  type: rk4\n"),
-            "t.yaml:12:9: error: solver.type = rk4 is not a known type; valid: cvode, odeint");
+            "t.yaml:12:9: error: solver.type = rk4 is not a known type; valid: cvode, odeint, exact");
   EXPECT_EQ(error_of(kMinimal + "solver:\n  chatter:\n    policy: ignore\n"),
             "t.yaml:13:13: error: solver.chatter.policy = ignore is not a known policy; valid: error, latch");
+}
+
+// The exact solver has no tolerance: one written beside it is an error at its key,
+// not ignored; without one the scenario loads and names the solver in its YAML.
+TEST(EnumChoices, ExactSolverTakesNoToleranceAndSaysWhere) {
+  const Scenario s = load_scenario_text(kMinimal + "solver:\n  type: exact\n", "t.yaml");
+  EXPECT_EQ(s.solver.type, SolverMethod::exact);
+  EXPECT_TRUE(contains(resolved_yaml(s), "type: exact"));
+  EXPECT_EQ(error_of(kMinimal + "solver:\n  type: exact\n  rtol: 1e-10\n"),
+            "t.yaml:13:9: error: solver.rtol = 1e-10, but solver.type = exact has no tolerance (it is exact to "
+            "rounding): leave rtol out, or use cvode or odeint");
+  EXPECT_EQ(error_of(kMinimal + "solver:\n  type: exact\n  atol_scale: 1e-12\n"),
+            "t.yaml:13:15: error: solver.atol_scale = 1e-12, but solver.type = exact has no tolerance (it is exact "
+            "to rounding): leave atol_scale out, or use cvode or odeint");
 }
 
 }  // namespace
