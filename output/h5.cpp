@@ -431,6 +431,11 @@ Id create_file(const std::string& path) {
   check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "H5Pset_fclose_degree", w);
   // Metadata in 64 KiB blocks (fewer, larger allocations in the file).
   check(H5Pset_meta_block_size(fapl.get(), 65536), "H5Pset_meta_block_size", w);
+  // An object's metadata leaves the cache when the object is closed: a file is written
+  // once, group by group, so nothing is read back, and the cache stays small. Without
+  // it the cache held every run's object headers to the end: 1,300 more page faults
+  // and a quarter of `pztsim run paper_table1.yaml`'s CPU time (docs/performance.md).
+  check(H5Pset_evict_on_close(fapl.get(), 1), "H5Pset_evict_on_close", w);
   return make(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, "H5Fcreate", w);
 }
 

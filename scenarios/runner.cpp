@@ -307,6 +307,18 @@ output::RunRecord run_designed(const Scenario& s, const ControllerSpec& c, const
     tr.command_unit = lay.command_unit;
     RunObserver obs(dg, lay, rec, k.step, s.settle_band, options.keep_traces, options.position_limit, segment_plan(k),
                     s.settle_on == "y_meas");
+    if (options.keep_traces) {
+      // The grid's samples and room for a few event pairs, so that the trace's vectors
+      // are allocated once rather than grown by doubling (each growth touches fresh
+      // pages, and page faults were a fifth of `pztsim run`'s time: docs/performance.md).
+      const auto n = static_cast<std::size_t>(std::ceil(s.duration / s.output.grid)) + 1 + 32;
+      auto& t = rec.trace;
+      for (auto* v : {&t.t, &t.y, &t.y_meas, &t.r, &t.u}) v->reserve(n);
+      t.mode.reserve(n);
+      if (lay.v_amp.offset >= 0) t.v_amp.reserve(n);
+      t.x.reserve(n * static_cast<std::size_t>(lay.plant_x.width));
+      t.xe.reserve(n * static_cast<std::size_t>(lay.xe.width));
+    }
     auto res = simulate(dg, dg.make_context(), s.duration, s.output.grid, solver_options(s.solver), &obs);
     rec.metrics = obs.finish();
     if (k.type != "step") {
