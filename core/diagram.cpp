@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "core/error.hpp"
@@ -126,6 +128,32 @@ void Diagram::finalize() {
       if (in_loop[b]) names += (names.empty() ? "" : " -> ") + blocks_[b]->name();
     throw SimulationError("diagram: algebraic loop through direct-feedthrough blocks: " + names);
   }
+  slots_.clear();
+  state_slots_.clear();
+  guard_slots_.clear();
+  in_flat_off_.clear();
+  in_flat_w_.clear();
+  for (int b : order_) {
+    const Block& blk = *blocks_[b];
+    BlockSlot s;
+    s.block = &blk;
+    s.index = b;
+    s.x_off = x_off_[b];
+    s.nx = static_cast<int>(blk.states().size());
+    s.d_off = d_off_[b];
+    s.nd = static_cast<int>(blk.discrete_states().size());
+    s.y_off = y_off_[b];
+    s.ny = (b + 1 < nb ? y_off_[b + 1] : n_sig_) - y_off_[b];
+    s.g_off = g_off_[b];
+    s.ng = static_cast<int>(blk.guards().size());
+    s.in_pos = static_cast<int>(in_flat_off_.size());
+    s.n_in = static_cast<int>(in_off_[b].size());
+    in_flat_off_.insert(in_flat_off_.end(), in_off_[b].begin(), in_off_[b].end());
+    in_flat_w_.insert(in_flat_w_.end(), in_w_[b].begin(), in_w_[b].end());
+    slots_.push_back(s);
+    if (s.nx > 0) state_slots_.push_back(s);
+    if (s.ng > 0) guard_slots_.push_back(s);
+  }
   finalized_ = true;
 }
 
@@ -171,17 +199,23 @@ Context Diagram::make_context() const {
 void Diagram::evaluate(double t, const double* x, const double* d, double* signals) const {
   // Every output starts as NaN, so an output a block forgets to write is caught below.
   std::fill(signals, signals + n_sig_, std::numeric_limits<double>::quiet_NaN());
-  for (int b : order_) {
-    const Block& blk = *blocks_[b];
-    const int ny = (b + 1 < num_blocks() ? y_off_[b + 1] : n_sig_) - y_off_[b];
-    blk.outputs(t, x_of(b, x), d_of(b, d), inputs_of(b, signals),
-                MutVec(signals + y_off_[b], static_cast<std::size_t>(ny)));
-  }
-  // One branch-free pass over all signals; only when it finds a NaN, name the first
+  // The flat layout of finalize(): one virtual call per block and nothing else.
+  for (const BlockSlot& s : slots_)
+    s.block->outputs(t, ConstVec(x + s.x_off, static_cast<std::size_t>(s.nx)),
+                     ConstVec(d + s.d_off, static_cast<std::size_t>(s.nd)), inputs_of(s, signals),
+                     MutVec(signals + s.y_off, static_cast<std::size_t>(s.ny)));
+  // One branch-free pass over all signals, on their bits so that it vectorises: a
+  // double is NaN when its magnitude bits exceed those of infinity, i.e. when
+  // inf_bits - (bits & ~sign) is negative. Only when it finds a NaN, name the first
   // block in evaluation order that left one (a downstream block fed a NaN comes later).
-  bool any_nan = false;
-  for (int i = 0; i < n_sig_; ++i) any_nan |= std::isnan(signals[i]);
-  if (!any_nan) return;
+  constexpr std::uint64_t kMagnitude = 0x7fffffffffffffffULL, kInf = 0x7ff0000000000000ULL;
+  std::uint64_t nan_bits = 0;
+  for (int i = 0; i < n_sig_; ++i) {
+    std::uint64_t bits;
+    std::memcpy(&bits, signals + i, sizeof bits);
+    nan_bits |= kInf - (bits & kMagnitude);
+  }
+  if ((nan_bits >> 63) == 0) return;
   for (int b : order_) {
     const Block& blk = *blocks_[b];
     const int ny = (b + 1 < num_blocks() ? y_off_[b + 1] : n_sig_) - y_off_[b];

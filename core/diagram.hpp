@@ -26,6 +26,17 @@ struct Context {
   std::vector<double> signals;  ///< output port values of all blocks, concatenated
 };
 
+/// Where one block's states, discrete states, outputs, guards and inputs live, flat:
+/// what an evaluation needs per block without following the block's declarations.
+/// Indices only (and the block, which the diagram's copies share), so a copied
+/// Diagram's slots stay valid.
+struct BlockSlot {
+  const Block* block = nullptr;
+  int index = -1;  ///< the block's index in the diagram
+  int x_off = 0, nx = 0, d_off = 0, nd = 0, y_off = 0, ny = 0, g_off = 0, ng = 0;
+  int in_pos = 0, n_in = 0;  ///< the block's input offsets and widths in the diagram's flat list
+};
+
 /// Where a signal (one output port) lives in Context::signals.
 struct SignalRef {
   int offset = -1;
@@ -46,6 +57,11 @@ class Diagram {
   int block_index(const std::string& name) const;
   /// Blocks in evaluation order.
   const std::vector<int>& order() const { return order_; }
+  /// The layout of every block, in evaluation order (after finalize()).
+  const std::vector<BlockSlot>& slots() const { return slots_; }
+  /// Those with continuous states, and those with guards, in evaluation order.
+  const std::vector<BlockSlot>& state_slots() const { return state_slots_; }
+  const std::vector<BlockSlot>& guard_slots() const { return guard_slots_; }
 
   int num_states() const { return n_x_; }
   int num_discrete() const { return n_d_; }
@@ -69,6 +85,10 @@ class Diagram {
     const auto& in = in_off_[b];
     return Inputs(signals, in.data(), in_w_[b].data(), static_cast<int>(in.size()));
   }
+  /// Inputs view of a slot's block over a signal buffer.
+  Inputs inputs_of(const BlockSlot& s, const double* signals) const {
+    return Inputs(signals, in_flat_off_.data() + s.in_pos, in_flat_w_.data() + s.in_pos, s.n_in);
+  }
   ConstVec x_of(int b, const double* x) const { return {x + x_off_[b], blocks_[b]->states().size()}; }
   ConstVec d_of(int b, const double* d) const { return {d + d_off_[b], blocks_[b]->discrete_states().size()}; }
 
@@ -88,6 +108,8 @@ class Diagram {
   std::vector<int> order_;
   std::vector<int> x_off_, d_off_, g_off_, y_off_;
   std::vector<std::vector<int>> in_off_, in_w_;
+  std::vector<BlockSlot> slots_, state_slots_, guard_slots_;
+  std::vector<int> in_flat_off_, in_flat_w_;  ///< every block's input offsets and widths, concatenated
   int n_x_ = 0, n_d_ = 0, n_sig_ = 0, n_g_ = 0;
   bool finalized_ = false;
 };

@@ -34,26 +34,25 @@ void HybridSystem::rhs(double t, const double* x, double* xdot) {
     xdot[0] = 0.0;
     return;
   }
-  for (int b : diagram_.order()) {
-    const Block& blk = diagram_.block(b);
-    const auto nx = blk.states().size();
-    if (nx == 0) continue;
-    blk.derivatives(t, diagram_.x_of(b, x), diagram_.d_of(b, d_.data()), diagram_.inputs_of(b, signals_.data()),
-                    MutVec(xdot + diagram_.state_offset(b), nx));
-  }
+  const double* d = d_.data();
+  for (const BlockSlot& sl : diagram_.state_slots())
+    sl.block->derivatives(t, ConstVec(x + sl.x_off, static_cast<std::size_t>(sl.nx)),
+                          ConstVec(d + sl.d_off, static_cast<std::size_t>(sl.nd)),
+                          diagram_.inputs_of(sl, signals_.data()),
+                          MutVec(xdot + sl.x_off, static_cast<std::size_t>(sl.nx)));
 }
 
 void HybridSystem::guards(double t, const double* x, double* g) {
   evaluate_outputs(t, x);
-  for (int b : diagram_.order()) {
-    const Block& blk = diagram_.block(b);
-    const auto ng = blk.guards().size();
-    if (ng == 0) continue;
-    const int off = diagram_.guard_offset(b);
-    blk.guard_values(t, diagram_.x_of(b, x), diagram_.d_of(b, d_.data()), diagram_.inputs_of(b, signals_.data()),
-                     MutVec(g + off, ng));
-    for (std::size_t k = 0; k < ng; ++k)
-      if (mask_[off + k]) g[off + k] = 1.0;
+  const double* d = d_.data();
+  for (const BlockSlot& sl : diagram_.guard_slots()) {
+    sl.block->guard_values(t, ConstVec(x + sl.x_off, static_cast<std::size_t>(sl.nx)),
+                           ConstVec(d + sl.d_off, static_cast<std::size_t>(sl.nd)),
+                           diagram_.inputs_of(sl, signals_.data()),
+                           MutVec(g + sl.g_off, static_cast<std::size_t>(sl.ng)));
+    if (any_masked_)
+      for (int k = 0; k < sl.ng; ++k)
+        if (mask_[sl.g_off + k]) g[sl.g_off + k] = 1.0;
   }
 }
 

@@ -28,7 +28,10 @@ class HybridSystem {
   std::vector<double> abs_tolerances(double atol_scale) const;
 
   /// A masked (latched) guard reads +1 and never crosses.
-  void mask_guard(int global_guard) { mask_[global_guard] = 1; }
+  void mask_guard(int global_guard) {
+    mask_[global_guard] = 1;
+    any_masked_ = true;
+  }
   bool masked(int global_guard) const { return mask_[global_guard] != 0; }
 
  private:
@@ -42,6 +45,7 @@ class HybridSystem {
   const std::vector<double>& d_;
   std::vector<double> signals_;
   std::vector<char> mask_;
+  bool any_masked_ = false;
   int n_;
   bool cached_ = false;
   double cached_t_ = 0.0;
