@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -239,8 +240,9 @@ class Driver {
       for (int b : dg_.order()) {
         const Block& blk = dg_.block(b);
         if (blk.sample_period() != c.period) continue;
+        const Snapshot before = snapshot(b, true);
         effect |= blk.on_tick(c.next_k, t, x_of(b), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
-        dg_.evaluate(ctx_);
+        if (changed_since(before)) dg_.evaluate(ctx_);
       }
       ++c.next_k;
       ++stats_.clock_ticks;
@@ -253,10 +255,38 @@ class Driver {
     EventEffect effect;
     for (int b : dg_.order()) {
       const Block& blk = dg_.block(b);
+      const Snapshot before = snapshot(b, false);
       effect |= blk.refresh_modes(ctx_.t, dg_.x_of(b, ctx_.x.data()), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
-      dg_.evaluate(ctx_);
+      if (changed_since(before)) dg_.evaluate(ctx_);
     }
     return effect;
+  }
+
+  /// Outputs are pure functions of (t, x, d, u): after a handler that left block b's
+  /// x and d bitwise as they were, the signals are still up to date and need no
+  /// evaluation. A snapshot holds b's discrete (and, with `states`, continuous) values.
+  struct Snapshot {
+    int block;
+    bool states;
+  };
+  Snapshot snapshot(int b, bool states) {
+    const MutVec d = d_of(b);
+    snap_.assign(d.begin(), d.end());
+    if (states) {
+      const MutVec x = x_of(b);
+      snap_.insert(snap_.end(), x.begin(), x.end());
+    }
+    return {b, states};
+  }
+  bool changed_since(const Snapshot& s) {
+    const MutVec d = d_of(s.block);
+    if (!std::equal(d.begin(), d.end(), snap_.begin(), snap_.begin() + static_cast<std::ptrdiff_t>(d.size()),
+                    [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }))
+      return true;
+    if (!s.states) return false;
+    const MutVec x = x_of(s.block);
+    return !std::equal(x.begin(), x.end(), snap_.begin() + static_cast<std::ptrdiff_t>(d.size()), snap_.end(),
+                       [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; });
   }
 
   void check_chatter(int b, int k) {
@@ -288,6 +318,7 @@ class Driver {
   std::vector<int> roots_;
   std::vector<int> directions_;
   std::vector<double> guard_buf_;
+  std::vector<double> snap_;  ///< scratch of snapshot()
   std::deque<double> recent_;
   SimulationStats stats_;
   std::vector<std::string> warnings_;

@@ -17,7 +17,10 @@
 /// 2. clock ticks of all clocks due at t, in block evaluation order, with outputs
 ///    re-evaluated after each block, so a sampled block downstream sees the new
 ///    value of a sampled block upstream in the same tick;
-/// 3. refresh_modes() of every block, in evaluation order;
+/// 3. refresh_modes() of every block, in evaluation order, with outputs
+///    re-evaluated after each block; in 2 and 3 a re-evaluation after a block whose
+///    x and d the handler left bitwise unchanged is skipped (outputs are pure
+///    functions of t, x, d and the inputs: it would give the same signals);
 /// 4. samples: an event gives an "after" sample at the same t; a tick is not
 ///    sampled on its own; a grid point gives one sample, taken after steps 1–3
 ///    (values are right-continuous), and none when an event pair was recorded at t.
