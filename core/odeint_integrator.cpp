@@ -57,6 +57,7 @@ class OdeintIntegrator final : public Integrator {
     while (true) {
       const double t_cur = dense_->current_time();
       const double t_check = std::min(t_cur, std::min(target, stop));
+      bool checked_target = false;  // zt_ and g_lo_ hold the state and guards at target
       if (t_check > t_lo_ && ng_ > 0) {
         interpolate(t_check, zt_);
         guards_at_state(t_check, zt_, g_hi_);
@@ -70,10 +71,13 @@ class OdeintIntegrator final : public Integrator {
         }
         std::swap(g_lo_, g_hi_);
         t_lo_ = t_check;
+        checked_target = t_check == target;
       }
       if (t_cur >= target) {
-        interpolate(target, zt_);
-        if (ng_ > 0) guards_at_state(target, zt_, g_lo_);
+        if (!checked_target) {
+          interpolate(target, zt_);
+          if (ng_ > 0) guards_at_state(target, zt_, g_lo_);
+        }
         t_lo_ = target;
         unscale(zt_, x);
         return {target, false};
