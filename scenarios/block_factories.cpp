@@ -1,6 +1,7 @@
 #include "scenarios/block_factories.hpp"
 
 #include <complex>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -325,8 +326,35 @@ PlantAtRest linearize_plant_at_rest(const Scenario& s) {
   return {ports, out, linearize(dg, dg.make_context(), dg.signal("cmd", "y"), out, lo)};
 }
 
+namespace {
+
+bool same_matrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() && (a.size() == 0 || a == b);
+}
+
+}  // namespace
+
 SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m) {
   const LinearModel lin = linearize_plant_at_rest(s).model;
+  // The frequency response and the fit are most of a design's cost, and every run of a
+  // fitted controller on the same plant asks for them: memoised per (linearised model,
+  // band), compared exactly, the newest 16 kept. The linearisation itself is cheap.
+  struct Entry {
+    Eigen::MatrixXd A, B, C, D;
+    double f_min, f_max;
+    SecondOrderFit fit;
+  };
+  static std::mutex mutex;
+  static std::deque<Entry> fits;
+  const auto matches = [&](const Entry& e) {
+    return e.f_min == m.fit_f_min && e.f_max == m.fit_f_max && same_matrix(e.A, lin.A) && same_matrix(e.B, lin.B) &&
+           same_matrix(e.C, lin.C) && same_matrix(e.D, lin.D);
+  };
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const Entry& e : fits)
+      if (matches(e)) return e.fit;
+  }
   const double g0 = lin.response(0.0).real();
   std::vector<double> w;
   std::vector<std::complex<double>> g;
@@ -336,7 +364,11 @@ SecondOrderFit fit_design_model(const Scenario& s, const DesignModelSpec& m) {
     w.push_back(2 * std::numbers::pi * f);
     g.push_back(lin.response(w.back()));
   }
-  return fit_second_order(w, g, g0);
+  const SecondOrderFit fit = fit_second_order(w, g, g0);
+  const std::lock_guard<std::mutex> lock(mutex);
+  fits.push_front({lin.A, lin.B, lin.C, lin.D, m.fit_f_min, m.fit_f_max, fit});
+  if (fits.size() > 16) fits.pop_back();
+  return fit;
 }
 
 namespace {
@@ -557,7 +589,11 @@ StateFeedbackDesign prepare_state_feedback(const Scenario& s, const ControllerSp
                           c.name + "' has " + std::to_string(n) + " states; " + state_source_hint(n));
   }
   if (c.nsc.state_source == "observer") d.observer = observer_setup(s, c);
-  design_state_names(s, c, design_model_for(s, c), d.xe_names, d.xe_units);
+  // A design model fitted to the plant is a companion form whatever its coefficients,
+  // so its state names need no second fit (the fit is most of a design's cost).
+  const bool fitted = c.nsc.design_model.fit == "plant";
+  design_state_names(s, c, fitted ? nsc::companion_model(0.0, 0.0, 1.0) : design_model_for(s, c), d.xe_names,
+                     d.xe_units);
   return d;
 }
 
