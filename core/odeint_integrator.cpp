@@ -43,10 +43,16 @@ class OdeintIntegrator final : public Integrator {
     // The first step: the last accepted step before this restart (the time scales of
     // the system do not change at an event or a tick; the error controller shrinks the
     // step if the new vector field needs it), or a small fraction of the time scale
-    // at the very first start; the controller grows it.
+    // at the very first start; the controller grows it. No longer, though, than the
+    // step the controller proposed after the first step of the previous restart: the
+    // transient that follows a tick or an event (a new held command) is faster than
+    // the flow before it, and a first step of the flow's size is mostly rejected
+    // (on hifi_table1 a rejection at every second restart, 15 % of all evaluations).
     double h0 = last_dt_ > 0 ? last_dt_ : 1e-9;
+    if (first_proposal_ > 0) h0 = std::min(h0, first_proposal_);
     if (options_.max_step > 0) h0 = std::min(h0, options_.max_step);
     dense_->initialize(z_, t, h0);
+    first_step_ = true;
     t_lo_ = t;
     guards_at_state(t, z_, g_lo_);
     ++restarts_;
@@ -97,6 +103,8 @@ class OdeintIntegrator final : public Integrator {
       }
       ++steps_;
       last_dt_ = dense_->current_time() - dense_->previous_time();
+      if (first_step_) first_proposal_ = dense_->current_time_step();
+      first_step_ = false;
       if (!std::isfinite(dense_->current_time()) || dense_->current_time() <= t_cur)
         throw SimulationError("odeint: step failed at t = " + std::to_string(t_cur) + " s" + limiting_state(),
                               FailureReason::solver_error);
@@ -233,7 +241,9 @@ class OdeintIntegrator final : public Integrator {
   State z_locate_;
   std::vector<double> g_locate_;
   double t_lo_ = 0.0;
-  double last_dt_ = 0.0;  ///< the last accepted step, s (0 before the first)
+  double last_dt_ = 0.0;         ///< the last accepted step, s (0 before the first)
+  double first_proposal_ = 0.0;  ///< the step proposed after the first step of the last restart, s
+  bool first_step_ = false;      ///< no step taken since the last restart
   std::unique_ptr<Dense> dense_;
   long steps_ = 0, rhs_evals_ = 0, root_evals_ = 0, restarts_ = 0;
 };
