@@ -129,7 +129,10 @@ class Driver {
         if (!out.root) dg_.evaluate(ctx_);
         effect |= apply_due_ticks();
       }
-      if (out.root || at_tick) effect |= refresh_modes();
+      // After a tick alone, apply_due_ticks() has just refreshed the modes: a pass that
+      // changed nothing would change nothing again (every block would see the same t,
+      // x, d and inputs), and its effect is in `effect` already.
+      if (out.root || (at_tick && !clean_refresh_)) effect |= refresh_modes();
       if (sampled_pair) sample(SampleKind::EventAfter);
       if (same_instant(ctx_.t, t_grid)) {
         if (!sampled_pair) {
@@ -253,11 +256,15 @@ class Driver {
 
   EventEffect refresh_modes() {
     EventEffect effect;
+    clean_refresh_ = true;
     for (int b : dg_.order()) {
       const Block& blk = dg_.block(b);
       const Snapshot before = snapshot(b, false);
       effect |= blk.refresh_modes(ctx_.t, dg_.x_of(b, ctx_.x.data()), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
-      if (changed_since(before)) dg_.evaluate(ctx_);
+      if (changed_since(before)) {
+        dg_.evaluate(ctx_);
+        clean_refresh_ = false;
+      }
     }
     return effect;
   }
@@ -318,7 +325,8 @@ class Driver {
   std::vector<int> roots_;
   std::vector<int> directions_;
   std::vector<double> guard_buf_;
-  std::vector<double> snap_;  ///< scratch of snapshot()
+  std::vector<double> snap_;    ///< scratch of snapshot()
+  bool clean_refresh_ = false;  ///< the last refresh_modes() pass changed no discrete state
   std::deque<double> recent_;
   SimulationStats stats_;
   std::vector<std::string> warnings_;
