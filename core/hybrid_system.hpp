@@ -34,7 +34,10 @@ class HybridSystem {
   bool cached_signals(double t, const double* x, double* signals) const;
 
   /// A masked (latched) guard reads +1 and never crosses.
-  void mask_guard(int global_guard) { mask_[global_guard] = 1; }
+  void mask_guard(int global_guard) {
+    mask_[global_guard] = 1;
+    any_masked_ = true;
+  }
   bool masked(int global_guard) const { return mask_[global_guard] != 0; }
 
  private:
@@ -49,6 +52,7 @@ class HybridSystem {
   const std::vector<double>& d_;
   std::vector<double> signals_;
   std::vector<char> mask_;
+  bool any_masked_ = false;
   int n_;
   bool cached_ = false;
   double cached_t_ = 0.0;
