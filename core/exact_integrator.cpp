@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/guard_crossing.hpp"
 
 namespace pztsim {
 
@@ -151,12 +152,7 @@ class ExactIntegrator final : public Integrator {
     sys_.guards(t, xt_.data(), g.data());
     ++root_evals_;
   }
-  /// Crossing of guard k from a to b in an accepted direction: +1, −1 or 0.
-  int crossing(int k, double a, double b) const {
-    const int d = a < 0 && b >= 0 ? 1 : (a > 0 && b <= 0 ? -1 : 0);
-    if (d == 0) return 0;
-    return (dir_[k] == 0 || dir_[k] == d) ? d : 0;
-  }
+  int crossing(int k, double a, double b) const { return guard_crossing(dir_[k], a, b); }
   /// The state at t_ + τ on the exact solution from z_.
   void state_at(double tau, Eigen::VectorXd& z) {
     z.noalias() = (M_ * tau).exp() * z_;
@@ -187,33 +183,14 @@ class ExactIntegrator final : public Integrator {
     t_root = best == h ? t_ + h : t_ + best;
     return true;
   }
-  /// Illinois (modified regula falsi) for guard k on τ ∈ (0, h]; returns τ on the far side.
+  /// The crossing of guard k on τ ∈ (0, h] of the exact solution (core/guard_crossing.hpp).
   double locate(int k, double h) {
-    double a = 0.0, b = h, ga = g_lo_[k], gb = g_hi_[k];
-    int side = 0;
-    for (int it = 0; it < 200; ++it) {
-      const double tol = 4.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t_ + a), std::abs(t_ + b));
-      if (b - a <= tol) break;
-      double c = b - gb * (b - a) / (gb - ga);
-      if (!(c > a && c < b)) c = 0.5 * (a + b);
-      const double minstep = 0.01 * (b - a);
-      c = std::clamp(c, a + minstep, b - minstep);
+    const auto guard = [&](double c) {
       state_at(c, z_loc_);
       guards_at(z_loc_, t_ + c, g_loc_);
-      const double gc = g_loc_[k];
-      if (crossing(k, ga, gc) != 0) {
-        b = c;
-        gb = gc;
-        if (side == -1) ga *= 0.5;
-        side = -1;
-      } else {
-        a = c;
-        ga = gc;
-        if (side == 1) gb *= 0.5;
-        side = 1;
-      }
-    }
-    return b;
+      return g_loc_[k];
+    };
+    return locate_crossing(guard, dir_[k], 0.0, g_lo_[k], h, g_hi_[k], t_);
   }
 
   struct Entry {

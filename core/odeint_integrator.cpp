@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/guard_crossing.hpp"
 #include "core/limiting_state.hpp"
 
 namespace pztsim {
@@ -168,12 +169,7 @@ class OdeintIntegrator final : public Integrator {
     sys_.guards(t, xs.data(), g.data());
     ++root_evals_;
   }
-  /// Crossing of guard k from a to b in an accepted direction: +1, −1 or 0.
-  int crossing(int k, double a, double b) const {
-    const int d = a < 0 && b >= 0 ? 1 : (a > 0 && b <= 0 ? -1 : 0);
-    if (d == 0) return 0;
-    return (dir_[k] == 0 || dir_[k] == d) ? d : 0;
-  }
+  int crossing(int k, double a, double b) const { return guard_crossing(dir_[k], a, b); }
   /// Finds the earliest crossing in (t0, t1]; returns the time on the far side.
   bool find_root(double t0, double t1, double& t_root, int* roots) {
     double best = std::numeric_limits<double>::infinity();
@@ -196,37 +192,18 @@ class OdeintIntegrator final : public Integrator {
     t_root = best;
     return true;
   }
-  /// Illinois (modified regula falsi) on the dense output for guard k.
+  /// The crossing of guard k on the dense output (core/guard_crossing.hpp).
   double locate(int k, double a, double ga, double b, double gb) {
     State& z = z_locate_;
     std::vector<double>& g = g_locate_;
     z.resize(static_cast<std::size_t>(n_));
     g.resize(static_cast<std::size_t>(ng_));
-    int side = 0;
-    for (int it = 0; it < 200; ++it) {
-      const double tol = 4.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(a), std::abs(b)) + 1e-300;
-      if (b - a <= tol) break;
-      double c = b - gb * (b - a) / (gb - ga);
-      if (!(c > a && c < b)) c = 0.5 * (a + b);
-      // Keep the bracket shrinking from both ends.
-      const double minstep = 0.01 * (b - a);
-      c = std::clamp(c, a + minstep, b - minstep);
+    const auto guard = [&](double c) {
       interpolate(c, z);
       guards_at_state(c, z, g);
-      const double gc = g[k];
-      if (crossing(k, ga, gc) != 0) {
-        b = c;
-        gb = gc;
-        if (side == -1) ga *= 0.5;
-        side = -1;
-      } else {
-        a = c;
-        ga = gc;
-        if (side == 1) gb *= 0.5;
-        side = 1;
-      }
-    }
-    return b;
+      return g[k];
+    };
+    return locate_crossing(guard, dir_[k], a, ga, b, gb);
   }
 
   HybridSystem& sys_;

@@ -27,6 +27,9 @@ herr_t innermost_message(unsigned n, const H5E_error2_t* err, void* client) {
   }
   return 0;
 }
+/// The first close in a destructor (Id::reset) that failed since the last fail():
+/// its innermost HDF5 message.
+thread_local std::string failed_close;
 }  // namespace
 
 void fail(const char* call, const std::string& what) {
@@ -34,8 +37,29 @@ void fail(const char* call, const std::string& what) {
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_message, &detail);
   H5Eclear2(H5E_DEFAULT);
   std::string msg = std::string(call) + " failed for " + what;
-  if (!detail.empty()) msg += ": " + detail;
+  if (!failed_close.empty()) {
+    msg += ": " + failed_close + " (at the close of an object before it)";
+    failed_close.clear();
+    if (!detail.empty()) msg += "; then: " + detail;
+  } else if (!detail.empty()) {
+    msg += ": " + detail;
+  }
   throw OutputError(msg);
+}
+
+void Id::reset() noexcept {
+  if (id_ >= 0 && closer_ && closer_(id_) < 0) {
+    try {
+      if (failed_close.empty()) {
+        std::string detail;
+        H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_message, &detail);
+        failed_close = detail.empty() ? std::string("a close failed") : detail;
+      }
+    } catch (...) {  // out of memory: the failure is reported without its cause
+    }
+    H5Eclear2(H5E_DEFAULT);
+  }
+  id_ = H5I_INVALID_HID;
 }
 
 void Id::close_checked(const char* call, const std::string& what) {
@@ -436,6 +460,7 @@ Id create_file(const std::string& path) {
   // it the cache held every run's object headers to the end: 1,300 more page faults
   // and a quarter of `pztsim run paper_table1.yaml`'s CPU time (docs/performance.md).
   check(H5Pset_evict_on_close(fapl.get(), 1), "H5Pset_evict_on_close", w);
+  failed_close.clear();
   return make(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, "H5Fcreate", w);
 }
 

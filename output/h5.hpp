@@ -66,10 +66,11 @@ class Id {
   void close_checked(const char* call, const std::string& what);
 
  private:
-  void reset() noexcept {
-    if (id_ >= 0 && closer_) closer_(id_);
-    id_ = H5I_INVALID_HID;
-  }
+  /// Closes without throwing (a destructor): a failed close is kept, and the next
+  /// failure reported (fail()) names it first, since it is the cause. A write error
+  /// can surface at a close: the file's metadata leave the cache when their object
+  /// is closed (evict on close, create_file()).
+  void reset() noexcept;
   hid_t id_ = H5I_INVALID_HID;
   Closer closer_ = nullptr;
 };

@@ -1,7 +1,8 @@
 // The exact backend (core/exact_integrator.hpp) against closed-form solutions, to the
-// rounding of double arithmetic rather than to a tolerance: an affine field with a
-// time-dependent input, a located crossing, state resets (the bouncing ball), a
-// system of two time scales 10⁶ apart, and its refusal of a block that is not affine.
+// rounding of double arithmetic rather than to a tolerance: state resets (the bouncing
+// ball), a system of two time scales 10⁶ apart, and its refusal of a block that is not
+// affine. A ramp into a lag (∂f/∂t ≠ 0) and a located crossing are in
+// test_simulator_basic.cpp, which runs every backend.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,45 +37,6 @@ class Square : public Block {
     y[0] = u.scalar(0) * u.scalar(0);
   }
 };
-
-// A lag driven by a ramp (c = ∂f/∂t ≠ 0): x(t) = a (t − τ (1 − e^{−t/τ})), to 1e-13
-// relative (+ 1e-16 absolute) over 1000 grid steps, where CVODE at rtol 1e-11 is held to 1e-7.
-TEST(ExactIntegrator, RampIntoLagMatchesTheClosedFormToRounding) {
-  Diagram dg;
-  dg.add(std::make_shared<Ramp>("src", 3.0));
-  dg.add(std::make_shared<Lag>("lag", 2e-3));
-  dg.connect("src", "y", "lag", "u");
-  dg.finalize();
-  Recorder rec(dg.signal("lag", "y"));
-  simulate(dg, dg.make_context(), 1e-2, 1e-5, exact_options(), &rec);
-  ASSERT_EQ(rec.t.size(), 1001u);
-  for (std::size_t i = 1; i < rec.t.size(); ++i) {
-    const double t = rec.t[i], tau = 2e-3;
-    const double exact = 3.0 * (t + tau * std::expm1(-t / tau));
-    EXPECT_NEAR(rec.v[i], exact, 1e-13 * std::abs(exact) + 1e-16) << "t = " << t;
-  }
-}
-
-// A threshold on a lag's output is crossed at T = −τ ln(1 − c/u): located to a few
-// ulps of T, and the samples at the event read before (0) and after (1).
-TEST(ExactIntegrator, CrossingTimeIsLocatedToAFewUlps) {
-  Diagram dg;
-  dg.add(std::make_shared<Constant>("src", 1.0));
-  dg.add(std::make_shared<Lag>("lag", 1e-3));
-  dg.add(std::make_shared<Threshold>("th", 0.6));
-  dg.connect("src", "y", "lag", "u");
-  dg.connect("lag", "y", "th", "u");
-  dg.finalize();
-  Recorder rec(dg.signal("th", "y"));
-  const auto res = simulate(dg, dg.make_context(), 3e-3, 1e-4, exact_options(), &rec);
-  ASSERT_EQ(rec.event_t.size(), 1u);
-  const double T = -1e-3 * std::log(0.4);
-  EXPECT_NEAR(rec.event_t[0], T, 1e-17);
-  EXPECT_EQ(res.stats.guard_events, 1);
-  ASSERT_EQ(rec.event_samples.size(), 2u);
-  EXPECT_EQ(rec.event_samples[0], 0.0);
-  EXPECT_EQ(rec.event_samples[1], 1.0);
-}
 
 // The bouncing ball: impacts at t₁ = √(2h₀/g), t_{k+1} = t_k + 2 eᵏ v₁ / g. Each
 // reset restarts the backend; the six impacts within 3 s agree to 1e-12 s, where

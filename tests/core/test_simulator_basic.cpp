@@ -1,5 +1,6 @@
 // Simulator tests against exact solutions: LTI step and ramp responses, event-time
-// oracles, clock ticks, simultaneous events and the chattering policy.
+// oracles, clock ticks, simultaneous events and the chattering policy. Every backend
+// runs them: CVODE and Odeint to their tolerance, the exact one to rounding.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,7 +24,12 @@ SolverOptions tight(SolverMethod method) {
   return o;
 }
 
-class Methods : public ::testing::TestWithParam<SolverMethod> {};
+class Methods : public ::testing::TestWithParam<SolverMethod> {
+ protected:
+  /// The exact backend is held to rounding, the adaptive ones to their tolerance.
+  bool is_exact() const { return GetParam() == SolverMethod::exact; }
+  double rel() const { return is_exact() ? 1e-13 : 1e-7; }
+};
 
 // First-order lag driven by a constant: x(t) = u (1 − e^{−t/τ}).
 TEST_P(Methods, FirstOrderStepMatchesExactSolution) {
@@ -37,7 +43,7 @@ TEST_P(Methods, FirstOrderStepMatchesExactSolution) {
   ASSERT_EQ(rec.t.size(), 51u);
   for (std::size_t i = 0; i < rec.t.size(); ++i) {
     const double exact = 2.0 * (1.0 - std::exp(-rec.t[i] / 1e-3));
-    EXPECT_NEAR(rec.v[i], exact, 1e-7 * 2.0) << "t = " << rec.t[i];
+    EXPECT_NEAR(rec.v[i], exact, rel() * 2.0) << "t = " << rec.t[i];
   }
   EXPECT_DOUBLE_EQ(rec.t.back(), 5e-3);
 }
@@ -54,7 +60,8 @@ TEST_P(Methods, FirstOrderRampMatchesExactSolution) {
   for (std::size_t i = 1; i < rec.t.size(); ++i) {
     const double t = rec.t[i], tau = 2e-3;
     const double exact = 3.0 * (t - tau * (1.0 - std::exp(-t / tau)));
-    EXPECT_NEAR(rec.v[i], exact, 1e-7 * std::abs(exact) + 1e-11) << "t = " << t;  // rtol + atol floor
+    EXPECT_NEAR(rec.v[i], exact, rel() * std::abs(exact) + (is_exact() ? 1e-16 : 1e-11))
+        << "t = " << t;  // rtol + atol floor
   }
 }
 
@@ -71,7 +78,7 @@ TEST_P(Methods, GuardCrossingMatchesAnalyticTime) {
   auto res = simulate(dg, dg.make_context(), 3e-3, 1e-4, tight(GetParam()), &rec);
   ASSERT_EQ(rec.event_t.size(), 1u);
   const double exact = -1e-3 * std::log(1.0 - 0.6);
-  EXPECT_NEAR(rec.event_t[0], exact, 1e-9);
+  EXPECT_NEAR(rec.event_t[0], exact, is_exact() ? 1e-17 : 1e-9);  // the exact backend: to a few ulps
   EXPECT_EQ(res.stats.guard_events, 1);
   // Two samples at the event: before (0) and after (1).
   ASSERT_EQ(rec.event_samples.size(), 2u);
