@@ -1,7 +1,9 @@
 #include "core/simulator.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <deque>
 #include <limits>
@@ -296,15 +298,19 @@ class Driver {
     }
     return {b, states};
   }
+  /// Bitwise equality (a NaN equals itself, −0 differs from +0): "changed nothing".
+  static bool same_bits(double a, double b) {
+    return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+  }
   bool changed_since(const Snapshot& s) {
     const MutVec d = d_of(s.block);
     if (!std::equal(d.begin(), d.end(), snap_.begin(), snap_.begin() + static_cast<std::ptrdiff_t>(d.size()),
-                    [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }))
+                    same_bits))
       return true;
     if (!s.states) return false;
     const MutVec x = x_of(s.block);
     return !std::equal(x.begin(), x.end(), snap_.begin() + static_cast<std::ptrdiff_t>(d.size()), snap_.end(),
-                       [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; });
+                       same_bits);
   }
 
   void check_chatter(int b, int k) {
