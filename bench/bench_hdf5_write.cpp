@@ -27,5 +27,3 @@ void BM_WriteHifiTable1(benchmark::State& state) {
 BENCHMARK(BM_WriteHifiTable1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -54,5 +54,3 @@ void BM_WholeHifiScenario(benchmark::State& state) {
 BENCHMARK(BM_WholeHifiScenario)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -95,5 +95,3 @@ BENCHMARK(BM_MpcSolvePerSample)
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -42,5 +42,3 @@ void BM_WholeScenario(benchmark::State& state) {
 BENCHMARK(BM_WholeScenario)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -78,5 +78,3 @@ void BM_StudyAppend(benchmark::State& state) {
 BENCHMARK(BM_StudyAppend)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
-
-BENCHMARK_MAIN();

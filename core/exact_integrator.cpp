@@ -37,6 +37,8 @@ class ExactIntegrator final : public Integrator {
         M_(Eigen::MatrixXd::Zero(m_, m_)),
         z_(m_),
         zt_(m_),
+        z_root_(m_),
+        z_loc_(m_),
         x0_(n_),
         xt_(n_),
         f0_(n_),
@@ -102,13 +104,13 @@ class ExactIntegrator final : public Integrator {
       double t_next = t_ + h_max_;
       if (!(t_next < t_end) || same_instant(t_next, t_end)) t_next = t_end;
       const double h = t_next - t_;
-      zt_.noalias() = exponential(h) * z_;
+      multiply(exponential(h), z_, zt_);
       zt_[n_] = (t_next - t0_) / kTimeScale;
       ++steps_;
       if (ng_ > 0) {
         guards_at(zt_, t_next, g_hi_);
         double t_root = 0;
-        if (find_root(h, t_root, roots)) {
+        if (any_crossing() && find_root(h, t_root, roots)) {
           z_ = z_root_;
           t_ = t_root;
           guards_at(z_, t_, g_lo_);
@@ -134,14 +136,69 @@ class ExactIntegrator final : public Integrator {
  private:
   /// e^{M h}, cached for the step lengths in use (the grid step, a tick interval,
   /// h_max): two lengths within 1e-13 relative share one exponential; the time
-  /// component is set from the clock after each step, so no drift accumulates.
+  /// component is set from the clock after each step, so no drift accumulates. The
+  /// entry used last is tried first: within an output interval every step but the
+  /// last has the same length.
   const Eigen::MatrixXd& exponential(double h) {
-    for (auto& e : cache_)
-      if (e.h > 0 && std::abs(e.h - h) <= 1e-13 * h) return e.E;
-    Entry& e = cache_[next_++ % cache_.size()];
+    const auto same = [h](const Entry& e) { return e.h > 0 && std::abs(e.h - h) <= 1e-13 * h; };
+    if (same(cache_[last_])) return cache_[last_].E;
+    for (std::size_t i = 0; i < cache_.size(); ++i)
+      if (same(cache_[i])) {
+        last_ = i;
+        return cache_[i].E;
+      }
+    last_ = next_++ % cache_.size();
+    Entry& e = cache_[last_];
     e.h = h;
     e.E = (M_ * h).exp();
     return e.E;
+  }
+
+  /// out = E z for the small m × m matrices of these loops (m = states + 2), without
+  /// the set-up of a general matrix-vector product: unrolled for m ≤ 8, the columns
+  /// summed in order.
+  void multiply(const Eigen::MatrixXd& E, const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
+    switch (m_) {
+      case 3:
+        return multiply_fixed<3>(E.data(), z.data(), out.data());
+      case 4:
+        return multiply_fixed<4>(E.data(), z.data(), out.data());
+      case 5:
+        return multiply_fixed<5>(E.data(), z.data(), out.data());
+      case 6:
+        return multiply_fixed<6>(E.data(), z.data(), out.data());
+      case 7:
+        return multiply_fixed<7>(E.data(), z.data(), out.data());
+      case 8:
+        return multiply_fixed<8>(E.data(), z.data(), out.data());
+      default:
+        break;
+    }
+    const double* e = E.data();
+    double* __restrict o = out.data();
+    const double z0 = z[0];
+    for (int i = 0; i < m_; ++i) o[i] = e[i] * z0;
+    for (int j = 1; j < m_; ++j) {
+      const double zj = z[j];
+      const double* __restrict col = e + static_cast<std::ptrdiff_t>(j) * m_;
+      for (int i = 0; i < m_; ++i) o[i] += col[i] * zj;
+    }
+  }
+  template <int M>
+  static void multiply_fixed(const double* __restrict e, const double* __restrict z, double* __restrict o) {
+    double acc[M];
+    for (int i = 0; i < M; ++i) acc[i] = e[i] * z[0];
+    for (int j = 1; j < M; ++j)
+      for (int i = 0; i < M; ++i) acc[i] += e[j * M + i] * z[j];
+    for (int i = 0; i < M; ++i) o[i] = acc[i];
+  }
+
+  /// Whether some guard changed sign between the step's ends in a direction it
+  /// accepts (the common case, none, costs one pass and no writes).
+  bool any_crossing() const {
+    for (int k = 0; k < ng_; ++k)
+      if (crossing(k, g_lo_[k], g_hi_[k]) != 0) return true;
+    return false;
   }
 
   void state_out(const Eigen::VectorXd& z, double* x) const {
@@ -155,7 +212,7 @@ class ExactIntegrator final : public Integrator {
   int crossing(int k, double a, double b) const { return guard_crossing(dir_[k], a, b); }
   /// The state at t_ + τ on the exact solution from z_.
   void state_at(double tau, Eigen::VectorXd& z) {
-    z.noalias() = (M_ * tau).exp() * z_;
+    multiply((M_ * tau).exp(), z_, z);
     z[n_] = (t_ + tau - t0_) / kTimeScale;
   }
   /// The earliest crossing within the step (t_, t_ + h]: its time on the far side in
@@ -210,7 +267,7 @@ class ExactIntegrator final : public Integrator {
   std::vector<double> g_loc_ = std::vector<double>(static_cast<std::size_t>(ng_));
   std::vector<int> dirs_;
   std::array<Entry, 4> cache_;
-  std::size_t next_ = 0;
+  std::size_t next_ = 0, last_ = 0;
   double t0_ = 0.0, t_ = 0.0, h_max_ = 0.0;
   long steps_ = 0, rhs_evals_ = 0, root_evals_ = 0, restarts_ = 0;
 };

@@ -1,6 +1,8 @@
 #include "core/hybrid_system.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cstring>
 
 namespace pztsim {
@@ -14,11 +16,20 @@ HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& di
       cached_x_(static_cast<std::size_t>(diagram.num_states())),
       cached_d_(discrete.size()) {}
 
+namespace {
+/// Bitwise equality of n doubles (a NaN equals itself, −0 differs from +0), inline for
+/// the few values of a state or discrete vector.
+bool same_bits(const double* a, const double* b, std::size_t n) {
+  std::uint64_t diff = 0;
+  for (std::size_t i = 0; i < n; ++i) diff |= std::bit_cast<std::uint64_t>(a[i]) ^ std::bit_cast<std::uint64_t>(b[i]);
+  return diff == 0;
+}
+}  // namespace
+
 bool HybridSystem::cache_matches(double t, const double* x) const {
   const std::size_t nx = cached_x_.size(), nd = d_.size();
-  return cached_ && t == cached_t_ && cached_d_.size() == nd &&
-         (nx == 0 || std::memcmp(cached_x_.data(), x, nx * sizeof(double)) == 0) &&
-         (nd == 0 || std::memcmp(cached_d_.data(), d_.data(), nd * sizeof(double)) == 0);
+  return cached_ && t == cached_t_ && cached_d_.size() == nd && same_bits(cached_x_.data(), x, nx) &&
+         same_bits(cached_d_.data(), d_.data(), nd);
 }
 
 bool HybridSystem::cached_signals(double t, const double* x, double* signals) const {

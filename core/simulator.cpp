@@ -20,37 +20,38 @@
 
 namespace pztsim {
 
-bool same_instant(double a, double b) {
-  if (!std::isfinite(a) || !std::isfinite(b)) return a == b;
-  const double m = std::max(std::abs(a), std::abs(b));
-  return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
-}
-
 bool SolverOptions::validate(std::string* error) const {
-  // The first rule broken, in the form of core/checks.hpp.
+  // The first rule broken, in the form of core/checks.hpp. The value and the rule are
+  // written out only for a broken rule: every run checks its options.
   std::string why;
-  const auto check = [&](bool ok, const char* name, const std::string& value, const std::string& rule) {
-    if (why.empty() && !ok) why = violation_message("SolverOptions", name, value, rule);
+  const auto check = [&](bool ok, const char* name, const auto& value, const auto& rule) {
+    if (why.empty() && !ok) why = violation_message("SolverOptions", name, value(), rule());
   };
   const auto positive = [&](const char* name, double x) {
-    check(x > 0.0 && std::isfinite(x), name, value_text(x), std::string(name) + " > 0 (finite)");
+    check(
+        x > 0.0 && std::isfinite(x), name, [x] { return value_text(x); },
+        [name] { return std::string(name) + " > 0 (finite)"; });
   };
   const auto at_least_one = [&](const char* name, long x) {
-    check(x >= 1, name, std::to_string(x), std::string(name) + " >= 1");
+    check(
+        x >= 1, name, [x] { return std::to_string(x); }, [name] { return std::string(name) + " >= 1"; });
   };
-  check(method == SolverMethod::cvode || method == SolverMethod::odeint || method == SolverMethod::exact, "method",
-        std::to_string(static_cast<int>(method)),
-        "method is SolverMethod::cvode, SolverMethod::odeint or SolverMethod::exact");
+  check(
+      method == SolverMethod::cvode || method == SolverMethod::odeint || method == SolverMethod::exact, "method",
+      [this] { return std::to_string(static_cast<int>(method)); },
+      [] { return std::string("method is SolverMethod::cvode, SolverMethod::odeint or SolverMethod::exact"); });
   positive("rtol", rtol);
   positive("atol_scale", atol_scale);
-  check(max_step >= 0.0 && std::isfinite(max_step), "max_step", value_text(max_step),
-        "max_step >= 0 (finite; 0: no limit)");
+  check(
+      max_step >= 0.0 && std::isfinite(max_step), "max_step", [this] { return value_text(max_step); },
+      [] { return std::string("max_step >= 0 (finite; 0: no limit)"); });
   at_least_one("max_steps", max_steps);
   at_least_one("chatter_max_events", chatter_max_events);
   positive("chatter_window", chatter_window);
-  check(chatter_policy == ChatterPolicy::Error || chatter_policy == ChatterPolicy::Latch, "chatter_policy",
-        std::to_string(static_cast<int>(chatter_policy)),
-        "chatter_policy is ChatterPolicy::Error or ChatterPolicy::Latch");
+  check(
+      chatter_policy == ChatterPolicy::Error || chatter_policy == ChatterPolicy::Latch, "chatter_policy",
+      [this] { return std::to_string(static_cast<int>(chatter_policy)); },
+      [] { return std::string("chatter_policy is ChatterPolicy::Error or ChatterPolicy::Latch"); });
   if (why.empty()) return true;
   if (error != nullptr) *error = why;
   return false;

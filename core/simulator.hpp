@@ -41,7 +41,10 @@
 /// latch) the offending guard is disabled for the rest of the run — its block stays
 /// in the mode it is in — and a warning is returned.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -122,6 +125,11 @@ SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, dou
                           const SolverOptions& options, Observer* observer = nullptr);
 
 /// Two times are the same instant when they differ by at most 16 ulps of their magnitude.
-bool same_instant(double a, double b);
+/// (Inline: the integrators ask it at every step.)
+inline bool same_instant(double a, double b) {
+  if (!std::isfinite(a) || !std::isfinite(b)) return a == b;
+  const double m = std::max(std::abs(a), std::abs(b));
+  return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
+}
 
 }  // namespace pztsim

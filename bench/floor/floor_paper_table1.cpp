@@ -76,6 +76,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
+#include "bench/warm_heap.hpp"
 #include "controllers/nsc_design.hpp"
 
 namespace {
@@ -897,6 +898,7 @@ int usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  pztsim::bench::keep_freed_memory();  // as the benchmarks do (bench/warm_heap.hpp)
   std::string out = "results/floor_paper_table1.h5", json, check;
   std::string scenario = std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples/paper_table1.yaml";
   int repeat = 1;
