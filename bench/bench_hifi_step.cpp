@@ -25,6 +25,7 @@ void BM_FullChainStep(benchmark::State& state) {
   state.SetLabel(c.name + " " + k.name);
   long steps = 0, ticks = 0;
   for (auto _ : state) {
+    pztsim::scenario::clear_design_memo();  // every run makes its design, as the floor's do
     auto rec = pztsim::scenario::run_one(s, c, k);
     if (rec.status != "ok") state.SkipWithError(rec.message.c_str());
     steps = rec.stats.steps;
@@ -45,6 +46,7 @@ void BM_WholeHifiScenario(benchmark::State& state) {
   const auto& s = hifi();
   pztsim::scenario::RunOptions opt;
   for (auto _ : state) {
+    pztsim::scenario::clear_design_memo();  // every run makes its design, as the floor's do
     auto runs = pztsim::scenario::run_all(s, opt);
     benchmark::DoNotOptimize(runs.data());
   }

@@ -21,6 +21,7 @@ void BM_SingleRun(benchmark::State& state) {
   const auto& c = s.controllers[static_cast<std::size_t>(state.range(0))];
   state.SetLabel(c.name + " " + s.cases.back().name);
   for (auto _ : state) {
+    pztsim::scenario::clear_design_memo();  // every run makes its design, as the floor's do
     auto rec = pztsim::scenario::run_one(s, c, s.cases.back());
     benchmark::DoNotOptimize(rec.metrics.settling_time_s);
   }
@@ -35,6 +36,7 @@ void BM_WholeScenario(benchmark::State& state) {
   opt.keep_traces = state.range(0) != 0;
   state.SetLabel(opt.keep_traces ? "traces kept" : "metrics only");
   for (auto _ : state) {
+    pztsim::scenario::clear_design_memo();  // every run makes its design, as the floor's do
     auto runs = pztsim::scenario::run_all(s, opt);
     benchmark::DoNotOptimize(runs.data());
   }

@@ -7,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
 #include <memory>
 #include <numbers>
@@ -53,6 +55,59 @@ std::vector<std::size_t> grid_rows(const output::Trace& tr, double dt) {
     if (std::abs(tr.t[i] - k * dt) < 1e-12 && (rows.empty() || tr.t[rows.back()] != tr.t[i])) rows.push_back(i);
   }
   return rows;
+}
+
+/// Every number of two designs, compared bitwise.
+void expect_same_design(const nsc::Design& a, const nsc::Design& b) {
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(a.H), std::bit_cast<std::uint64_t>(b.H));
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(a.omega), std::bit_cast<std::uint64_t>(b.omega));
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(a.u_s_bar), std::bit_cast<std::uint64_t>(b.u_s_bar));
+  EXPECT_EQ(a.initial_level, b.initial_level);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  for (std::size_t i = 0; i < a.levels.size(); ++i) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.levels[i].rho), std::bit_cast<std::uint64_t>(b.levels[i].rho));
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.levels[i].mu), std::bit_cast<std::uint64_t>(b.levels[i].mu));
+    EXPECT_TRUE(a.levels[i].P == b.levels[i].P) << "level " << i;
+    EXPECT_TRUE(a.levels[i].K == b.levels[i].K) << "level " << i;
+  }
+  ASSERT_EQ(a.checks.size(), b.checks.size());
+  for (std::size_t i = 0; i < a.checks.size(); ++i) EXPECT_EQ(a.checks[i].detail, b.checks[i].detail);
+}
+
+// design_for() memoises nsc::design per exact inputs (scenarios/runner.hpp): a design
+// asked for again is the one nsc::design makes when called directly, to the bit, and
+// a change of any input (ω, the case's step, the input bound) gets a design of its own.
+TEST(DesignedController, AMemoisedDesignIsTheDirectOneAndAnyChangedInputIsDesignedAfresh) {
+  clear_design_memo();
+  const Scenario& s = paper();
+  const ControllerSpec& c = by_type(s, "nsc");
+  const CaseSpec& k = by_step(s, 5e-6);
+  nsc::DesignSpec spec;
+  spec.omega = c.nsc.omega;
+  spec.zeta = c.nsc.zeta;
+  spec.r = c.nsc.r;
+  spec.interim_rho = c.nsc.interim_rho;
+  spec.interim_count = c.nsc.interim_count;
+  spec.increase_omega = c.nsc.increase_omega;
+  spec.rho_margin = c.nsc.rho_margin;
+  spec.rho_n = c.nsc.rho_n;
+  spec.warn_only = c.nsc.checks == "warn";
+  const nsc::Design direct = nsc::design(design_model_of(c.nsc), s.plant.u_bar, k.step, spec);
+  const nsc::Design first = design_for(s, c, k), again = design_for(s, c, k);
+  expect_same_design(first, direct);
+  expect_same_design(again, direct);
+
+  ControllerSpec faster = c;
+  faster.nsc.omega = 1.1 * c.nsc.omega;
+  spec.omega = faster.nsc.omega;
+  expect_same_design(design_for(s, faster, k), nsc::design(design_model_of(c.nsc), s.plant.u_bar, k.step, spec));
+  EXPECT_NE(design_for(s, faster, k).levels[0].K, direct.levels[0].K);
+
+  const CaseSpec& small = by_step(s, 1e-6);
+  EXPECT_NE(design_for(s, c, small).step, direct.step);
+  Scenario tighter = s;
+  tighter.plant.u_bar = 0.9 * s.plant.u_bar;
+  EXPECT_NE(design_for(tighter, c, k).u_bar, direct.u_bar);
 }
 
 // The NSC of paper_table1 against a plant whose a1 is 3 % stiffer and b~ 2 % weaker,
