@@ -30,6 +30,7 @@
 #include "output/run_record.hpp"
 #include "output/segment_metrics.hpp"
 #include "scenarios/block_factories.hpp"
+#include "scenarios/design_memo.hpp"
 #include "scenarios/scenario.hpp"
 
 namespace pztsim::scenario {
@@ -42,14 +43,9 @@ struct RunOptions {
   std::function<void(std::size_t, std::size_t, const output::RunRecord&)> progress;
 };
 
-/// The NSC/LQ design of controller `c` for case `k` (throws DesignError). The designs
-/// of nsc::design are memoised per exact inputs, process-wide (the newest 64):
-/// a design asked for again, as `pztsim run` does after the check of the scenario,
-/// is handed out bitwise the same instead of being made again.
+/// The NSC/LQ design of controller `c` for case `k` (throws DesignError), memoised per
+/// exact inputs (scenarios/design_memo.hpp).
 nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpec& k);
-
-/// Forgets the memoised designs (for benchmarks that time the design of every run).
-void clear_design_memo();
 
 /// The design model of an nsc/lq controller.
 nsc::DesignModel design_model_of(const NscSpec& spec);
