@@ -85,6 +85,10 @@ class NscController : public Block {
   std::string kind() const override { return opt_.kind; }
   bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return opt_.sample_period <= 0 || opt_.state_feedthrough; }
+  /// The outputs are functions of the mode, the held command (sampled) and the error
+  /// state of the inputs, never of t: held while the inputs are (it reads them all,
+  /// also sampled, where y's error state is that of the current inputs).
+  bool outputs_held_between_events() const override { return true; }
   const nsc::Design& design() const { return design_; }
   int order() const { return n_; }
 

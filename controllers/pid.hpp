@@ -122,6 +122,9 @@ class Pid : public Block {
   std::string kind() const override { return cfg_.anti_windup == AntiWindup::None ? "pid" : "pid_aw"; }
   bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int port) const override;
+  /// Sampled: u is the held command (a discrete state).
+  bool outputs_held_between_events() const override { return !continuous(); }
+  bool outputs_read_input(int) const override { return continuous(); }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;

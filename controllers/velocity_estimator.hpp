@@ -31,6 +31,9 @@ class VelocityEstimator : public Block {
   std::string kind() const override { return "velocity_estimator"; }
   bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return ts_ <= 0; }
+  /// Sampled: the outputs are the held sample and estimate (discrete states).
+  bool outputs_held_between_events() const override { return ts_ > 0; }
+  bool outputs_read_input(int) const override { return ts_ <= 0; }
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void derivatives(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec xdot) const override;
   EventEffect on_tick(std::int64_t k, double t, MutVec x, MutVec d, const Inputs& u) const override;
@@ -45,6 +48,8 @@ class Mux : public Block {
   Mux(std::string name, int n);
   std::string kind() const override { return "mux"; }
   bool affine_between_events() const override { return true; }
+  /// y is its inputs: held when they are.
+  bool outputs_held_between_events() const override { return true; }
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
 };
 

@@ -121,6 +121,24 @@ class Block {
   /// says so; the default is false.
   virtual bool affine_between_events() const { return false; }
 
+  /// True when outputs() reads neither t nor x: the outputs are a function of the
+  /// discrete state d and of the input ports for which outputs_read_input() is true
+  /// only (a held sample, a sampled controller, a DAC, a saturation in its mode).
+  /// Between two events d is fixed, so such a block's outputs change only when one
+  /// of the inputs it reads does: the diagram's evaluate_live() skips it when none of
+  /// them comes, directly or through other such blocks, from a block that does not
+  /// say so (Diagram::live()). A block with continuous states cannot say so
+  /// (finalize() throws). The default is false.
+  virtual bool outputs_held_between_events() const { return false; }
+  /// Whether outputs() reads input `port` (at all, whether or not directly:
+  /// a block may read an input it does not declare direct feedthrough for, such as
+  /// a sampled controller's error state of a held sample). Used only for blocks whose
+  /// outputs are held between events; the default, true, is always safe.
+  virtual bool outputs_read_input(int port) const {
+    (void)port;
+    return true;
+  }
+
   /// True when output values depend on input `port` at the same instant.
   virtual bool direct_feedthrough(int port) const {
     (void)port;

@@ -1,9 +1,9 @@
 #include "core/diagram.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 
 #include "core/error.hpp"
@@ -128,7 +128,30 @@ void Diagram::finalize() {
       if (in_loop[b]) names += (names.empty() ? "" : " -> ") + blocks_[b]->name();
     throw SimulationError("diagram: algebraic loop through direct-feedthrough blocks: " + names);
   }
+  // Live blocks: the least fixed point of "not held, or reads an input from a live
+  // block" over every connection (feedthrough or not: a sampled block may read a held
+  // input without declaring feedthrough).
+  live_.assign(nb, 0);
+  for (int b = 0; b < nb; ++b) {
+    const Block& blk = *blocks_[b];
+    if (!blk.outputs_held_between_events()) {
+      live_[b] = 1;
+    } else if (!blk.states().empty()) {
+      throw SimulationError("diagram: block '" + blk.name() + "' (" + blk.kind() +
+                            ") declares its outputs held between events but has continuous states");
+    }
+  }
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& c : connections_)
+      if (live_[c.from] != 0 && live_[c.to] == 0 && blocks_[c.to]->outputs_read_input(c.in)) {
+        live_[c.to] = 1;
+        grew = true;
+      }
+  }
   slots_.clear();
+  slot_pos_.assign(nb, 0);
+  live_slots_.clear();
   state_slots_.clear();
   guard_slots_.clear();
   in_flat_off_.clear();
@@ -150,9 +173,23 @@ void Diagram::finalize() {
     s.n_in = static_cast<int>(in_off_[b].size());
     in_flat_off_.insert(in_flat_off_.end(), in_off_[b].begin(), in_off_[b].end());
     in_flat_w_.insert(in_flat_w_.end(), in_w_[b].begin(), in_w_[b].end());
+    slot_pos_[b] = static_cast<int>(slots_.size());
     slots_.push_back(s);
+    if (live_[b] != 0) live_slots_.push_back(s);
     if (s.nx > 0) state_slots_.push_back(s);
     if (s.ng > 0) guard_slots_.push_back(s);
+  }
+  // The live blocks' outputs as few ranges of Context::signals (outputs are laid out
+  // by insertion index, adjacent live blocks merge).
+  live_ranges_.clear();
+  for (int b = 0; b < nb; ++b) {
+    if (live_[b] == 0) continue;
+    const int off = y_off_[b], w = (b + 1 < nb ? y_off_[b + 1] : n_sig_) - off;
+    if (w == 0) continue;
+    if (!live_ranges_.empty() && live_ranges_.back().offset + live_ranges_.back().width == off)
+      live_ranges_.back().width += w;
+    else
+      live_ranges_.push_back({off, w});
   }
   finalized_ = true;
 }
@@ -200,22 +237,49 @@ void Diagram::evaluate(double t, const double* x, const double* d, double* signa
   // Every output starts as NaN, so an output a block forgets to write is caught below.
   std::fill(signals, signals + n_sig_, std::numeric_limits<double>::quiet_NaN());
   // The flat layout of finalize(): one virtual call per block and nothing else.
-  for (const BlockSlot& s : slots_)
-    s.block->outputs(t, ConstVec(x + s.x_off, static_cast<std::size_t>(s.nx)),
-                     ConstVec(d + s.d_off, static_cast<std::size_t>(s.nd)), inputs_of(s, signals),
-                     MutVec(signals + s.y_off, static_cast<std::size_t>(s.ny)));
-  // One branch-free pass over all signals, on their bits so that it vectorises: a
-  // double is NaN when its magnitude bits exceed those of infinity, i.e. when
-  // inf_bits - (bits & ~sign) is negative. Only when it finds a NaN, name the first
-  // block in evaluation order that left one (a downstream block fed a NaN comes later).
+  for (const BlockSlot& s : slots_) evaluate_slot(s, t, x, d, signals);
+  check_finite(t, signals);
+}
+
+void Diagram::evaluate_live(double t, const double* x, const double* d, double* signals) const {
+  // The held blocks' outputs stay as the full evaluation left them (finite: it
+  // checked them); only the live ones are refilled with NaN and recomputed.
+  for (const SignalRef& r : live_ranges_)
+    std::fill(signals + r.offset, signals + r.offset + r.width, std::numeric_limits<double>::quiet_NaN());
+  for (const BlockSlot& s : live_slots_) evaluate_slot(s, t, x, d, signals);
+  // Only the live outputs can have changed; the held ones passed the full check.
+  std::uint64_t nan_bits = 0;
+  for (const SignalRef& r : live_ranges_) nan_bits |= nan_mask(signals + r.offset, r.width);
+  if ((nan_bits >> 63) != 0) check_finite(t, signals);
+}
+
+void Diagram::evaluate_from(int b, double t, const double* x, const double* d, double* signals) const {
+  const auto first = slots_.begin() + slot_pos_[b];
+  for (auto s = first; s != slots_.end(); ++s)
+    std::fill(signals + s->y_off, signals + s->y_off + s->ny, std::numeric_limits<double>::quiet_NaN());
+  for (auto s = first; s != slots_.end(); ++s) evaluate_slot(*s, t, x, d, signals);
+  check_finite(t, signals);
+}
+
+void Diagram::evaluate_slot(const BlockSlot& s, double t, const double* x, const double* d, double* signals) const {
+  s.block->outputs(t, ConstVec(x + s.x_off, static_cast<std::size_t>(s.nx)),
+                   ConstVec(d + s.d_off, static_cast<std::size_t>(s.nd)), inputs_of(s, signals),
+                   MutVec(signals + s.y_off, static_cast<std::size_t>(s.ny)));
+}
+
+std::uint64_t Diagram::nan_mask(const double* v, int n) {
+  // Branch-free, on the bits so that it vectorises: a double is NaN when its magnitude
+  // bits exceed those of infinity, i.e. when inf_bits - (bits & ~sign) is negative.
   constexpr std::uint64_t kMagnitude = 0x7fffffffffffffffULL, kInf = 0x7ff0000000000000ULL;
   std::uint64_t nan_bits = 0;
-  for (int i = 0; i < n_sig_; ++i) {
-    std::uint64_t bits;
-    std::memcpy(&bits, signals + i, sizeof bits);
-    nan_bits |= kInf - (bits & kMagnitude);
-  }
-  if ((nan_bits >> 63) == 0) return;
+  for (int i = 0; i < n; ++i) nan_bits |= kInf - (std::bit_cast<std::uint64_t>(v[i]) & kMagnitude);
+  return nan_bits;
+}
+
+void Diagram::check_finite(double t, const double* signals) const {
+  // One pass over all signals; only when it finds a NaN, name the first block in
+  // evaluation order that left one (a downstream block fed a NaN comes later).
+  if ((nan_mask(signals, n_sig_) >> 63) == 0) return;
   for (int b : order_) {
     const Block& blk = *blocks_[b];
     const int ny = (b + 1 < num_blocks() ? y_off_[b + 1] : n_sig_) - y_off_[b];

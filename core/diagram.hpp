@@ -10,6 +10,7 @@
 /// Outputs are evaluated in a topological order of the feedthrough graph; ties are
 /// broken by the order in which blocks were added, so the order is deterministic.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -96,10 +97,43 @@ class Diagram {
   /// that forgets one is caught by the NaN check that follows.
   void evaluate(double t, const double* x, const double* d, double* signals) const;
   void evaluate(Context& ctx) const { evaluate(ctx.t, ctx.x.data(), ctx.d.data(), ctx.signals.data()); }
+  /// The same evaluation between events, on `signals` that hold a complete evaluate()
+  /// at bitwise the same d (any t, x): only the live blocks are recomputed (first
+  /// filled with NaN, as by evaluate()). A block that is not live holds outputs that
+  /// are a function of d alone (Block::outputs_held_between_events(), and every input
+  /// it reads comes from such a block), so they are those evaluate() would write, bit
+  /// for bit, and the live blocks, in the same order, see the same inputs: the result
+  /// is bitwise that of evaluate(t, x, d, signals).
+  void evaluate_live(double t, const double* x, const double* d, double* signals) const;
+
+  /// The evaluation after a handler changed block b's x or d alone, on `signals` that
+  /// hold a complete evaluate() at bitwise the same t and every other block's x and d:
+  /// recomputes b and the blocks after it in evaluation order (first filled with NaN).
+  /// A block before b reads only its own t, x, d and the outputs of blocks before it
+  /// (those after it read NaN in evaluate()), none of which changed, so its outputs
+  /// are those evaluate() would write: the result is bitwise that of evaluate().
+  void evaluate_from(int b, double t, const double* x, const double* d, double* signals) const;
+  void evaluate_from(int b, Context& ctx) const {
+    evaluate_from(b, ctx.t, ctx.x.data(), ctx.d.data(), ctx.signals.data());
+  }
+
+  /// Block b must be recomputed between events: its outputs are not declared held
+  /// (Block::outputs_held_between_events()), or it reads an input (Block::
+  /// outputs_read_input()) from a live block. The least set closed under that rule.
+  bool live(int b) const { return live_[b] != 0; }
+  /// The live blocks' slots, in evaluation order.
+  const std::vector<BlockSlot>& live_slots() const { return live_slots_; }
 
   bool finalized() const { return finalized_; }
 
  private:
+  /// One block's outputs() on the flat layout.
+  void evaluate_slot(const BlockSlot& s, double t, const double* x, const double* d, double* signals) const;
+  /// Throws SimulationError naming the first block in evaluation order that left a NaN.
+  void check_finite(double t, const double* signals) const;
+  /// Sign bit set when one of v[0..n) is NaN.
+  static std::uint64_t nan_mask(const double* v, int n);
+
   struct Connection {
     int from, out, to, in;
   };
@@ -108,7 +142,10 @@ class Diagram {
   std::vector<int> order_;
   std::vector<int> x_off_, d_off_, g_off_, y_off_;
   std::vector<std::vector<int>> in_off_, in_w_;
-  std::vector<BlockSlot> slots_, state_slots_, guard_slots_;
+  std::vector<BlockSlot> slots_, state_slots_, guard_slots_, live_slots_;
+  std::vector<char> live_;                    ///< per block (insertion index): live(b)
+  std::vector<int> slot_pos_;                 ///< per block (insertion index): its place in slots_
+  std::vector<SignalRef> live_ranges_;        ///< the live blocks' outputs in Context::signals, merged
   std::vector<int> in_flat_off_, in_flat_w_;  ///< every block's input offsets and widths, concatenated
   int n_x_ = 0, n_d_ = 0, n_sig_ = 0, n_g_ = 0;
   bool finalized_ = false;

@@ -1,7 +1,8 @@
 #include "core/hybrid_system.hpp"
 
 #include <algorithm>
-#include <cstring>
+#include <bit>
+#include <cstdint>
 
 namespace pztsim {
 
@@ -14,11 +15,23 @@ HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& di
       cached_x_(static_cast<std::size_t>(diagram.num_states())),
       cached_d_(discrete.size()) {}
 
+namespace {
+/// Bitwise equality of n doubles (a NaN equals itself, −0 differs from +0), without
+/// a branch per element so that it vectorises (n is a few dozen).
+bool same_bits(const double* a, const double* b, std::size_t n) {
+  std::uint64_t diff = 0;
+  for (std::size_t i = 0; i < n; ++i) diff |= std::bit_cast<std::uint64_t>(a[i]) ^ std::bit_cast<std::uint64_t>(b[i]);
+  return diff == 0;
+}
+}  // namespace
+
 bool HybridSystem::cache_matches(double t, const double* x) const {
-  const std::size_t nx = cached_x_.size(), nd = d_.size();
-  return cached_ && t == cached_t_ && cached_d_.size() == nd &&
-         (nx == 0 || std::memcmp(cached_x_.data(), x, nx * sizeof(double)) == 0) &&
-         (nd == 0 || std::memcmp(cached_d_.data(), d_.data(), nd * sizeof(double)) == 0);
+  const std::size_t nx = cached_x_.size();
+  return cached_ && t == cached_t_ && same_discrete() && same_bits(cached_x_.data(), x, nx);
+}
+
+bool HybridSystem::same_discrete() const {
+  return cached_d_.size() == d_.size() && same_bits(cached_d_.data(), d_.data(), d_.size());
 }
 
 bool HybridSystem::cached_signals(double t, const double* x, double* signals) const {
@@ -28,14 +41,27 @@ bool HybridSystem::cached_signals(double t, const double* x, double* signals) co
 }
 
 void HybridSystem::evaluate_outputs(double t, const double* x) {
-  if (cache_matches(t, x)) return;
+  // signals_ hold a complete evaluation at cached_d_ while cached_ is true: at the
+  // same d only the live blocks need recomputing (Diagram::evaluate_live, bitwise the
+  // same signals); a new d needs them all.
+  // In a DiscreteFrozen scope, d_known_same_ says d was compared (or assigned) once.
+  const bool same_d = cached_ && (d_known_same_ || same_discrete());
   const std::size_t nx = cached_x_.size();
+  if (same_d && t == cached_t_ && same_bits(cached_x_.data(), x, nx)) {
+    d_known_same_ = frozen_;
+    return;
+  }
   cached_ = false;  // stays false if evaluate throws
-  diagram_.evaluate(t, x, d_.data(), signals_.data());
+  if (same_d) {
+    diagram_.evaluate_live(t, x, d_.data(), signals_.data());
+  } else {
+    diagram_.evaluate(t, x, d_.data(), signals_.data());
+    cached_d_.assign(d_.begin(), d_.end());
+  }
   cached_t_ = t;
-  if (nx > 0) std::memcpy(cached_x_.data(), x, nx * sizeof(double));
-  cached_d_.assign(d_.begin(), d_.end());
+  std::copy_n(x, nx, cached_x_.data());
   cached_ = true;
+  d_known_same_ = frozen_;
 }
 
 void HybridSystem::rhs(double t, const double* x, double* xdot) {

@@ -33,6 +33,27 @@ class HybridSystem {
   /// evaluation its guard check made there.
   bool cached_signals(double t, const double* x, double* signals) const;
 
+  /// While a DiscreteFrozen scope is open the caller promises that the discrete state
+  /// does not change (an integrator's advance(), where only the blocks' const
+  /// functions run): evaluate_outputs() then compares it with that of the cached
+  /// evaluation only until one evaluation has succeeded, not at every stage.
+  class DiscreteFrozen {
+   public:
+    explicit DiscreteFrozen(HybridSystem& s) : s_(s) {
+      s_.frozen_ = true;
+      s_.d_known_same_ = false;
+    }
+    ~DiscreteFrozen() {
+      s_.frozen_ = false;
+      s_.d_known_same_ = false;
+    }
+    DiscreteFrozen(const DiscreteFrozen&) = delete;
+    DiscreteFrozen& operator=(const DiscreteFrozen&) = delete;
+
+   private:
+    HybridSystem& s_;
+  };
+
   /// A masked (latched) guard reads +1 and never crosses.
   void mask_guard(int global_guard) {
     mask_[global_guard] = 1;
@@ -44,9 +65,13 @@ class HybridSystem {
   /// Evaluates the diagram's outputs at (t, x, d_) into signals_, unless they were
   /// evaluated last at bitwise the same t, x and d (block outputs are pure functions
   /// of them): an explicit Runge–Kutta step ends with the derivative at its end point,
-  /// and the guards are then checked at that same point.
+  /// and the guards are then checked at that same point. At the same d but another
+  /// t or x only the diagram's live blocks are recomputed (Diagram::evaluate_live):
+  /// the held ones (a DAC, a sampled controller) keep their outputs between events.
   void evaluate_outputs(double t, const double* x);
   bool cache_matches(double t, const double* x) const;
+  /// The discrete state is bitwise that of the last evaluation.
+  bool same_discrete() const;
 
   const Diagram& diagram_;
   const std::vector<double>& d_;
@@ -55,6 +80,8 @@ class HybridSystem {
   bool any_masked_ = false;
   int n_;
   bool cached_ = false;
+  bool frozen_ = false;        ///< a DiscreteFrozen scope is open
+  bool d_known_same_ = false;  ///< frozen_, and cached_d_ is bitwise d_ (checked or assigned in the scope)
   double cached_t_ = 0.0;
   std::vector<double> cached_x_, cached_d_;
 };

@@ -100,7 +100,7 @@ class Driver {
 
   SimulationResult run() {
     ctx_.t = 0.0;
-    dg_.evaluate(ctx_);
+    evaluate_all();
     refresh_modes();
     apply_due_ticks();
     sample(SampleKind::Grid);
@@ -120,6 +120,7 @@ class Driver {
 
       const auto out = integ_->advance(target, t_stop, ctx_.x.data(), roots_.data());
       ctx_.t = out.t;
+      signals_t_ = kStale;  // x moved
       EventEffect effect;
       bool sampled_pair = false;
       if (out.root) {
@@ -163,6 +164,25 @@ class Driver {
   /// check when that was at this very (t, x, d), else a fresh one (bitwise the same).
   void evaluate_here() {
     if (!sys_.cached_signals(ctx_.t, ctx_.x.data(), ctx_.signals.data())) dg_.evaluate(ctx_);
+    signals_t_ = ctx_.t;
+  }
+
+  /// Every output at the current (t, x, d).
+  void evaluate_all() {
+    dg_.evaluate(ctx_);
+    signals_t_ = ctx_.t;
+  }
+
+  /// The signals after a handler changed block b's x or d alone. When they were
+  /// complete at bitwise this t (signals_t_: every evaluation sets it, the integrator's
+  /// moves of x clear it), only b and the blocks after it in evaluation order change
+  /// (Diagram::evaluate_from, bitwise the full evaluation); else all are evaluated.
+  void evaluate_after(int b) {
+    if (std::bit_cast<std::uint64_t>(signals_t_) == std::bit_cast<std::uint64_t>(ctx_.t))
+      dg_.evaluate_from(b, ctx_);
+    else
+      dg_.evaluate(ctx_);
+    signals_t_ = ctx_.t;
   }
 
   double next_tick() const {
@@ -182,7 +202,7 @@ class Driver {
     std::vector<int> probed;
     for (int round = 0; round <= dg_.num_guards(); ++round) {
       if (!probe_zero_guards(probed)) break;
-      dg_.evaluate(ctx_);
+      evaluate_all();
       sample(SampleKind::EventBefore);
       apply_guards();
       refresh_modes();
@@ -239,7 +259,7 @@ class Driver {
         ++stats_.guard_events;
         effect |=
             blk.on_guard(static_cast<int>(k), dir, ctx_.t, x_of(b), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
-        dg_.evaluate(ctx_);
+        evaluate_all();
         check_chatter(b, static_cast<int>(k));
       }
     }
@@ -258,7 +278,7 @@ class Driver {
         if (blk.sample_period() != c.period) continue;
         const Snapshot before = snapshot(b, true);
         effect |= blk.on_tick(c.next_k, t, x_of(b), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
-        if (changed_since(before)) dg_.evaluate(ctx_);
+        if (changed_since(before)) evaluate_after(b);
       }
       ++c.next_k;
       ++stats_.clock_ticks;
@@ -275,7 +295,7 @@ class Driver {
       const Snapshot before = snapshot(b, false);
       effect |= blk.refresh_modes(ctx_.t, dg_.x_of(b, ctx_.x.data()), d_of(b), dg_.inputs_of(b, ctx_.signals.data()));
       if (changed_since(before)) {
-        dg_.evaluate(ctx_);
+        evaluate_after(b);
         clean_refresh_ = false;
       }
     }
@@ -344,6 +364,10 @@ class Driver {
   std::vector<double> guard_buf_;
   std::vector<double> snap_;    ///< scratch of snapshot()
   bool clean_refresh_ = false;  ///< the last refresh_modes() pass changed no discrete state
+  /// The t at which ctx_.signals were last made complete (an evaluation at the current
+  /// x and d), kStale after the integrator moved x.
+  static constexpr double kStale = std::numeric_limits<double>::quiet_NaN();
+  double signals_t_ = kStale;
   std::deque<double> recent_;
   SimulationStats stats_;
   std::vector<std::string> warnings_;

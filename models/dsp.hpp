@@ -97,6 +97,9 @@ class DspDac : public Block {
   std::string kind() const override { return "dsp_dac"; }
   bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return false; }
+  /// u_held and clipped are discrete states, changed only at the ticks.
+  bool outputs_held_between_events() const override { return true; }
+  bool outputs_read_input(int) const override { return false; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   EventEffect on_tick(std::int64_t k, double t, MutVec x, MutVec d, const Inputs& u) const override;

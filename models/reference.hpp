@@ -50,6 +50,8 @@ class Reference : public Block {
 
   std::string kind() const override { return "step_reference"; }
   bool affine_between_events() const override { return true; }
+  /// r is the value of the current segment (a discrete state, changed by the guard).
+  bool outputs_held_between_events() const override { return true; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;

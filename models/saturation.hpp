@@ -52,6 +52,8 @@ class Saturation : public Block {
   std::string kind() const override { return "saturation"; }
   bool affine_between_events() const override { return true; }
   bool direct_feedthrough(int) const override { return true; }
+  /// σ_p(u) in the current mode: held while u is.
+  bool outputs_held_between_events() const override { return true; }
   using Block::outputs;  // the port list, hidden by the override below
   void outputs(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec y) const override;
   void guard_values(double t, ConstVec x, ConstVec d, const Inputs& u, MutVec g) const override;

@@ -1,8 +1,12 @@
 #include "scenarios/runner.hpp"
 
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <deque>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "controllers/nsc_controller.hpp"
@@ -50,6 +54,58 @@ nsc::Design design_for(const Scenario& s, const ControllerSpec& c, const CaseSpe
 
 namespace {
 
+bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    if (!same_bits(a.data()[i], b.data()[i])) return false;
+  return true;
+}
+bool same_bits(const std::optional<double>& a, const std::optional<double>& b) {
+  return a.has_value() == b.has_value() && (!a || same_bits(*a, *b));
+}
+
+/// nsc::design(model, u_bar, y_r, spec), a pure function of its arguments, memoised:
+/// every run of a controller on the same case asks for the same design (the check of
+/// the scenario before the runs, then each run; the benchmarks' repeated runs). The
+/// arguments are compared bit for bit, every field of DesignSpec; the newest 16 are
+/// kept. A design that throws is not kept (the next call throws again).
+nsc::Design design_memoised(const nsc::DesignModel& model, double u_bar, double y_r, const nsc::DesignSpec& spec) {
+  struct Entry {
+    nsc::DesignModel model;
+    double u_bar, y_r;
+    nsc::DesignSpec spec;
+    nsc::Design design;
+  };
+  const auto same_spec = [](const nsc::DesignSpec& a, const nsc::DesignSpec& b) {
+    if (a.Q.has_value() != b.Q.has_value() || (a.Q && !same_bits(*a.Q, *b.Q))) return false;
+    if (a.interim_rho.size() != b.interim_rho.size()) return false;
+    for (std::size_t i = 0; i < a.interim_rho.size(); ++i)
+      if (!same_bits(a.interim_rho[i], b.interim_rho[i])) return false;
+    return same_bits(a.omega, b.omega) && same_bits(a.zeta, b.zeta) && same_bits(a.r, b.r) &&
+           a.interim_count == b.interim_count && a.levels_only_zero == b.levels_only_zero &&
+           a.increase_omega == b.increase_omega && same_bits(a.omega_growth, b.omega_growth) &&
+           a.omega_max_iterations == b.omega_max_iterations && same_bits(a.rho_margin, b.rho_margin) &&
+           same_bits(a.rho_n, b.rho_n) && a.warn_only == b.warn_only;
+  };
+  const auto matches = [&](const Entry& e) {
+    return same_bits(e.u_bar, u_bar) && same_bits(e.y_r, y_r) && same_bits(e.model.A, model.A) &&
+           same_bits(e.model.B, model.B) && same_bits(e.model.C, model.C) && same_spec(e.spec, spec);
+  };
+  static std::mutex mutex;
+  static std::deque<Entry> designs;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const Entry& e : designs)
+      if (matches(e)) return e.design;
+  }
+  nsc::Design d = nsc::design(model, u_bar, y_r, spec);
+  const std::lock_guard<std::mutex> lock(mutex);
+  designs.push_front({model, u_bar, y_r, spec, d});
+  if (designs.size() > 16) designs.pop_back();
+  return d;
+}
+
 /// The design of an nsc (switching: with interim levels) or lq controller.
 nsc::Design state_feedback_design(const Scenario& s, const ControllerSpec& c, const CaseSpec& k, bool switching) {
   const NscSpec& n = c.nsc;
@@ -72,7 +128,7 @@ nsc::Design state_feedback_design(const Scenario& s, const ControllerSpec& c, co
   spec.warn_only = n.checks == "warn";
   // A case beyond a step: the design for its largest |r| or stair jump (case_design_level;
   // the controller follows r(t) as a sequence of set points, nsc_controller.hpp).
-  return nsc::design(design_model_for(s, c), s.plant.u_bar, case_design_level(k), spec);
+  return design_memoised(design_model_for(s, c), s.plant.u_bar, case_design_level(k), spec);
 }
 
 }  // namespace
