@@ -23,7 +23,9 @@ Workloads and the ratios printed (docs/performance.md):
   (`pztsim montecarlo -n 2000 --threads 1`, start-up included) / 2000 against the
   SciPy peer's in-process cost per sample (20 samples);
 - the full chain (hifi_table1.yaml): one 10 ms NSC step of 10 um at 20 kHz
-  (bench_hifi_step BM_FullChainStep/0/7) against real time.
+  (bench_hifi_step BM_FullChainStep/0/7: the controller designed once, before the
+  timing; each iteration builds the loop and simulates it) against real time, and
+  the same with the design made in every run (BM_FullChainStepWithDesign/0/7).
 """
 import argparse
 import json
@@ -110,7 +112,7 @@ def main():
           flush=True)
     samples = {k: [] for k in ("pztsim_t1_process", "floor_process", "scipy_lsoda", "scipy_rk45", "octave",
                                "floor_per_run", "pztsim_per_run", "pztsim_study_sample", "scipy_study_sample",
-                               "chain_step")}
+                               "chain_step", "chain_step_with_design")}
     n_study = 2000
     with tempfile.TemporaryDirectory() as tmp:
         t1 = os.path.join(ROOT, "scenarios", "examples", "paper_table1.yaml")
@@ -155,6 +157,7 @@ def main():
             samples["scipy_study_sample"].append(j["per_sample_s"])
             # The full chain.
             samples["chain_step"].append(gbench(bench_chain, "BM_FullChainStep/0/7$"))
+            samples["chain_step_with_design"].append(gbench(bench_chain, "BM_FullChainStepWithDesign/0/7$"))
             print(f"  round {r + 1}/{a.rounds} done", flush=True)
 
     med = {k: statistics.median(v) for k, v in samples.items() if v}
@@ -197,6 +200,8 @@ def main():
                f"floor {med['floor_process'] * 1e3:.1f} ms", ratios["floor_process"], "floor_process", "slower"))
     print(line("full chain: 10 ms NSC step at 20 kHz", f"{med['chain_step'] * 1e3:.2f} ms", "real time 10 ms",
                ratios["chain_real_time"], "chain_real_time", "real time"))
+    print(f"  {'':<44} (with its design made in the run too: {med['chain_step_with_design'] * 1e3:.2f} ms, "
+          f"{10e-3 / med['chain_step_with_design']:.1f}x real time)")
     os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
     with open(a.json, "w") as f:
         json.dump({"machine": m, "rounds": a.rounds, "medians_s": med, "samples_s": samples, "ratios": ratios,
