@@ -141,7 +141,7 @@ def main():
             # The floor: whole process, then in-process per run (designs + runs).
             dt, _ = wall([floor, "-o", os.path.join(tmp, "floor.h5"), "-q"], cwd=ROOT)
             samples["floor_process"].append(dt)
-            j = peer_json([floor, "-o", os.path.join(tmp, "floor.h5"), "--repeat", "3", "-q"] + check, tmp, "floor")
+            j = peer_json([floor, "-o", os.path.join(tmp, "floor.h5"), "--repeat", "10", "-q"] + check, tmp, "floor")
             if first and not j.get("check_passed", False):
                 sys.exit("compare: the floor disagrees with pztsim")
             samples["floor_per_run"].append((j["design_median_s"] + j["sim_median_s"]) / j["runs"])
