@@ -26,12 +26,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string num(double v) { return format_value(v, 6); }
 
-std::string num_full(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
+std::string num_full(double v) { return format_value(v, 17); }
 
 struct CompanionData {
   double a1, a2, b_tilde;

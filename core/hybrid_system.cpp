@@ -25,18 +25,23 @@ bool same_bits(const double* a, const double* b, std::size_t n) {
 }
 }  // namespace
 
-bool HybridSystem::cache_matches(double t, const double* x) const {
+bool HybridSystem::cache_matches(double t, const double* x) {
   const std::size_t nx = cached_x_.size();
   return cached_ && t == cached_t_ && same_discrete() && same_bits(cached_x_.data(), x, nx);
 }
 
-bool HybridSystem::same_discrete() const {
-  return cached_d_.size() == d_.size() && same_bits(cached_d_.data(), d_.data(), d_.size());
+bool HybridSystem::same_discrete() {
+  if (d_verified_) return true;
+  d_verified_ = cached_d_.size() == d_.size() && same_bits(cached_d_.data(), d_.data(), d_.size());
+  return d_verified_;
 }
 
-bool HybridSystem::cached_signals(double t, const double* x, double* signals) const {
+bool HybridSystem::cached_signals(double t, const double* x, double* signals) {
   if (!cache_matches(t, x)) return false;
-  std::copy(signals_.begin(), signals_.end(), signals);
+  // A dozen values: a loop the compiler vectorises, cheaper than a call to memmove.
+  const double* __restrict from = signals_.data();
+  double* __restrict to = signals;
+  for (std::size_t i = 0, n = signals_.size(); i < n; ++i) to[i] = from[i];
   return true;
 }
 
@@ -44,13 +49,10 @@ void HybridSystem::evaluate_outputs(double t, const double* x) {
   // signals_ hold a complete evaluation at cached_d_ while cached_ is true: at the
   // same d only the live blocks need recomputing (Diagram::evaluate_live, bitwise the
   // same signals); a new d needs them all.
-  // In a DiscreteFrozen scope, d_known_same_ says d was compared (or assigned) once.
-  const bool same_d = cached_ && (d_known_same_ || same_discrete());
+  // d is compared once after each discrete_may_change(), not at every evaluation.
+  const bool same_d = cached_ && same_discrete();
   const std::size_t nx = cached_x_.size();
-  if (same_d && t == cached_t_ && same_bits(cached_x_.data(), x, nx)) {
-    d_known_same_ = frozen_;
-    return;
-  }
+  if (same_d && t == cached_t_ && same_bits(cached_x_.data(), x, nx)) return;
   cached_ = false;  // stays false if evaluate throws
   if (same_d) {
     diagram_.evaluate_live(t, x, d_.data(), signals_.data());
@@ -61,7 +63,7 @@ void HybridSystem::evaluate_outputs(double t, const double* x) {
   cached_t_ = t;
   std::copy_n(x, nx, cached_x_.data());
   cached_ = true;
-  d_known_same_ = frozen_;
+  d_verified_ = true;
 }
 
 void HybridSystem::rhs(double t, const double* x, double* xdot) {

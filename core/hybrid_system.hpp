@@ -31,28 +31,14 @@ class HybridSystem {
   /// bitwise this t, x and the current discrete state, and returns true; else false
   /// (nothing copied). The simulator's samples at the end of a step then reuse the
   /// evaluation its guard check made there.
-  bool cached_signals(double t, const double* x, double* signals) const;
+  bool cached_signals(double t, const double* x, double* signals);
 
-  /// While a DiscreteFrozen scope is open the caller promises that the discrete state
-  /// does not change (an integrator's advance(), where only the blocks' const
-  /// functions run): evaluate_outputs() then compares it with that of the cached
-  /// evaluation only until one evaluation has succeeded, not at every stage.
-  class DiscreteFrozen {
-   public:
-    explicit DiscreteFrozen(HybridSystem& s) : s_(s) {
-      s_.frozen_ = true;
-      s_.d_known_same_ = false;
-    }
-    ~DiscreteFrozen() {
-      s_.frozen_ = false;
-      s_.d_known_same_ = false;
-    }
-    DiscreteFrozen(const DiscreteFrozen&) = delete;
-    DiscreteFrozen& operator=(const DiscreteFrozen&) = delete;
-
-   private:
-    HybridSystem& s_;
-  };
+  /// The simulator hands the blocks' event handlers their discrete state to write:
+  /// it says so here each time, and until the next evaluation compares d with that of
+  /// the cached one, bit for bit. Between two such calls d is known to be unchanged
+  /// and is not compared again (at every step of the exact solver, every stage of an
+  /// explicit Runge–Kutta method).
+  void discrete_may_change() { d_verified_ = false; }
 
   /// A masked (latched) guard reads +1 and never crosses.
   void mask_guard(int global_guard) {
@@ -69,9 +55,9 @@ class HybridSystem {
   /// t or x only the diagram's live blocks are recomputed (Diagram::evaluate_live):
   /// the held ones (a DAC, a sampled controller) keep their outputs between events.
   void evaluate_outputs(double t, const double* x);
-  bool cache_matches(double t, const double* x) const;
+  bool cache_matches(double t, const double* x);
   /// The discrete state is bitwise that of the last evaluation.
-  bool same_discrete() const;
+  bool same_discrete();
 
   const Diagram& diagram_;
   const std::vector<double>& d_;
@@ -80,8 +66,7 @@ class HybridSystem {
   bool any_masked_ = false;
   int n_;
   bool cached_ = false;
-  bool frozen_ = false;        ///< a DiscreteFrozen scope is open
-  bool d_known_same_ = false;  ///< frozen_, and cached_d_ is bitwise d_ (checked or assigned in the scope)
+  bool d_verified_ = false;  ///< cached_d_ is bitwise d_: compared or assigned since the last discrete_may_change()
   double cached_t_ = 0.0;
   std::vector<double> cached_x_, cached_d_;
 };

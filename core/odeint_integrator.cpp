@@ -60,8 +60,6 @@ class OdeintIntegrator final : public Integrator {
   }
 
   Outcome advance(double target, double stop, double* x, int* roots) override {
-    // Only the blocks' const functions run below: the discrete state stays as it is.
-    const HybridSystem::DiscreteFrozen frozen(sys_);
     long steps_here = 0;
     while (true) {
       const double t_cur = dense_->current_time();

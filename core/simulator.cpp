@@ -246,7 +246,12 @@ class Driver {
   }
 
   MutVec x_of(int b) { return {ctx_.x.data() + dg_.state_offset(b), dg_.block(b).states().size()}; }
-  MutVec d_of(int b) { return {ctx_.d.data() + dg_.discrete_offset(b), dg_.block(b).discrete_states().size()}; }
+  /// Block b's discrete state, for a handler to write (the evaluation cache then
+  /// compares d again).
+  MutVec d_of(int b) {
+    sys_.discrete_may_change();
+    return {ctx_.d.data() + dg_.discrete_offset(b), dg_.block(b).discrete_states().size()};
+  }
 
   EventEffect apply_guards() {
     EventEffect effect;

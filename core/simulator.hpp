@@ -126,10 +126,12 @@ SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, dou
 
 /// Two times are the same instant when they differ by at most 16 ulps of their magnitude.
 /// (Inline: the integrators ask it at every step.)
+/// (Bitwise equal times, the common case, answer first; an infinite or NaN time is the
+/// same instant only as itself: m is then not finite, or the difference is NaN.)
 inline bool same_instant(double a, double b) {
-  if (!std::isfinite(a) || !std::isfinite(b)) return a == b;
+  if (a == b) return true;
   const double m = std::max(std::abs(a), std::abs(b));
-  return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
+  return m <= std::numeric_limits<double>::max() && std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
 }
 
 }  // namespace pztsim

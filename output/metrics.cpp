@@ -6,6 +6,17 @@
 
 namespace pztsim::output {
 
+namespace {
+/// std::fmax, inline: the larger of a and b, a NaN operand ignored. For a != NaN != b
+/// it returns a > b ? a : b, as glibc's fmax does (so also for +0 and -0); it runs at
+/// every sample, where the library call cost as much as the rest of add().
+inline double max_ignoring_nan(double a, double b) {
+  if (std::isnan(a)) return b;
+  if (std::isnan(b)) return a;
+  return a > b ? a : b;
+}
+}  // namespace
+
 OnlineMetrics::OnlineMetrics(double step_m, double band_m, Limits present)
     : step_(step_m), band_(band_m), present_(present) {
   if (!(std::isfinite(band_m) && band_m > 0)) {
@@ -49,7 +60,7 @@ void OnlineMetrics::add(double t, double y, double r, double u, Limits limits, d
       iae_ += dt * (a * a + b * b) / (2 * (a + b));
     }
     if (dt > 0 && std::isfinite(command) && std::isfinite(c_prev_))
-      peak_rate_ = std::fmax(peak_rate_, std::abs(command - c_prev_) / dt);
+      peak_rate_ = max_ignoring_nan(peak_rate_, std::abs(command - c_prev_) / dt);
     if (lim_prev_.any()) sat_time_ += dt;
     if (lim_prev_.command) sat_command_ += dt;
     if (lim_prev_.dac) sat_dac_ += dt;
@@ -70,11 +81,11 @@ void OnlineMetrics::add(double t, double y, double r, double u, Limits limits, d
     }
   }
 
-  // Overshoot and peak input (std::fmax ignores a NaN operand).
+  // Overshoot and peak input (a NaN operand ignored).
   const double sgn = step_ > 0 ? 1.0 : (step_ < 0 ? -1.0 : 0.0);
-  if (sgn != 0) max_dev_ = std::fmax(max_dev_, (y - step_) * sgn);
-  peak_u_ = std::fmax(peak_u_, std::abs(u));
-  peak_command_ = std::fmax(peak_command_, std::abs(command));
+  if (sgn != 0) max_dev_ = max_ignoring_nan(max_dev_, (y - step_) * sgn);
+  peak_u_ = max_ignoring_nan(peak_u_, std::abs(u));
+  peak_command_ = max_ignoring_nan(peak_command_, std::abs(command));
   c_prev_ = command;
 
   t_prev_ = t;
