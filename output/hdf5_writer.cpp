@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -11,7 +12,7 @@
 
 #include "core/interrupt.hpp"
 #include "output/h5.hpp"
-#include "output/unit_algebra.hpp"
+#include "output/run_layout.hpp"
 
 namespace pztsim::output {
 
@@ -90,180 +91,42 @@ void validate(std::size_t index, const RunRecord& run, const std::set<std::strin
   }
 }
 
-void write_run(const Loc& runs, std::size_t index, const RunRecord& run) {
-  Id g = runs.create_group(run.id);
-  const Loc r(g.get(), runs.child(run.id), runs.file());
-  r.write_int("index", static_cast<int>(index));
-  r.write_string("controller", run.controller);
-  r.write_string("controller_type", run.controller_type);
-  r.write_string("case", run.case_name);
-  r.write_double("step_m", run.step_m);
-  r.write_string("status", run.status);
-  r.write_string("message", run.message);
-  r.write_string("failure", run.failure);
-  r.write_string("end_limit", run.end_limit);
-  r.write_strings("warnings", run.warnings);
-  r.write_string("solver", run.solver);
-  r.write_double("wall_time_s", run.wall_time_s);
+/// The HDF5 side of a run's layout (output/run_layout.hpp): one group of the file.
+class H5Sink final : public LayoutSink {
+ public:
+  H5Sink(Id id, const Loc& parent, const std::string& name)
+      : id_(std::move(id)), loc_(id_.get(), parent.child(name), parent.file()) {}
 
-  const Trace& tr = run.trace;
-  const hsize_t n = tr.t.size();
-  r.write_doubles("t", tr.t, {n}, "s");
-  r.write_doubles("y", tr.y, {n}, "m");
-  r.write_doubles("y_meas", tr.y_meas, {n}, "m");
-  r.write_doubles("r", tr.r, {n}, tr.command_unit);
-  r.write_doubles("u", tr.u, {n}, tr.command_unit);
-  if (!tr.v_amp.empty()) r.write_doubles("v_amp", tr.v_amp, {n}, "V");
-  if (!std::isnan(run.loop_width_ratio)) r.write_double("loop_width_ratio", run.loop_width_ratio);
-  r.write_ints("mode", tr.mode, "1");
-  {
-    Id d = r.write_doubles("x", tr.x, {n, tr.nx}, tr.x_units);
-    Loc(d.get(), r.child("x"), r.file()).write_strings("names", tr.x_names);
+  void attr_int(const std::string& name, int v) override { loc_.write_int(name, v); }
+  void attr_long(const std::string& name, long v) override { loc_.write_long(name, v); }
+  void attr_double(const std::string& name, double v) override { loc_.write_double(name, v); }
+  void attr_string(const std::string& name, const std::string& v) override { loc_.write_string(name, v); }
+  void attr_strings(const std::string& name, const std::vector<std::string>& v) override {
+    loc_.write_strings(name, v);
   }
-  if (tr.nxe > 0) {
-    Id d = r.write_doubles("xe", tr.xe, {n, tr.nxe}, tr.xe_units);
-    Loc(d.get(), r.child("xe"), r.file()).write_strings("names", tr.xe_names);
+  void doubles(const std::string& name, const std::vector<double>& v, const std::vector<std::size_t>& dims,
+               const std::string& units) override {
+    loc_.write_doubles(name, v, hdims(dims), units);
+  }
+  void doubles(const std::string& name, const std::vector<double>& v, const std::vector<std::size_t>& dims,
+               const std::vector<std::string>& units, const std::vector<std::string>* names) override {
+    Id d = loc_.write_doubles(name, v, hdims(dims), units);
+    if (names != nullptr) loc_.at(d, name).write_strings("names", *names);
+  }
+  void ints(const std::string& name, const std::vector<int>& v, const std::string& units) override {
+    loc_.write_ints(name, v, units);
+  }
+  std::unique_ptr<LayoutSink> group(const std::string& name) override {
+    return std::make_unique<H5Sink>(loc_.create_group(name), loc_, name);
   }
 
-  {  // events
-    Id eg = r.create_group("events");
-    const Loc e(eg.get(), r.child("events"), r.file());
-    std::vector<double> t;
-    std::vector<int> from, to;
-    for (const auto& ev : run.events) {
-      t.push_back(ev.t);
-      from.push_back(ev.from);
-      to.push_back(ev.to);
-    }
-    e.write_doubles("t", t, {t.size()}, "s");
-    e.write_ints("from", from, "1");
-    e.write_ints("to", to, "1");
+ private:
+  static std::vector<hsize_t> hdims(const std::vector<std::size_t>& dims) {
+    return std::vector<hsize_t>(dims.begin(), dims.end());
   }
-
-  if (!run.design.empty()) {
-    Id dg = r.create_group("design");
-    const Loc d(dg.get(), r.child("design"), r.file());
-    const std::size_t levels = run.design.size();
-    const auto dim = static_cast<std::size_t>(run.design.front().P.rows());
-    // The design state is x_e, whose units the trace carries (unknown where no form
-    // of the model makes them certain, and then so are those derived from them).
-    std::vector<std::string> state_units(dim, kUnknownUnit), k_units(dim), kp_units(dim), p_units(dim * dim);
-    if (tr.xe_units.size() == dim) state_units = tr.xe_units;
-    const auto known = [](const std::string& u) { return u != kUnknownUnit; };
-    for (std::size_t j = 0; j < dim; ++j) {
-      k_units[j] = known(state_units[j]) ? unit_quotient("1", state_units[j]) : kUnknownUnit;
-      kp_units[j] = known(state_units[j]) ? unit_quotient("m", state_units[j]) : kUnknownUnit;
-      for (std::size_t i = 0; i < dim; ++i)
-        p_units[i * dim + j] = known(state_units[i]) && known(state_units[j])
-                                   ? unit_inverse_product(state_units[i], state_units[j])
-                                   : kUnknownUnit;
-    }
-    d.write_strings("state_units", state_units);
-    d.write_string("input_units", "m");
-
-    std::vector<double> rho, mu, P, K, Kp;
-    for (const auto& lv : run.design) {
-      rho.push_back(lv.rho);
-      mu.push_back(lv.mu);
-      for (std::size_t i = 0; i < dim; ++i) {
-        for (std::size_t j = 0; j < dim; ++j)
-          P.push_back(lv.P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)));
-        K.push_back(lv.K(static_cast<Eigen::Index>(i)));
-        Kp.push_back(lv.K_physical(static_cast<Eigen::Index>(i)));
-      }
-    }
-    d.write_doubles("rho", rho, {levels}, "1");
-    d.write_doubles("P", P, {levels, dim, dim}, p_units);
-    d.write_doubles("K", K, {levels, dim}, k_units);
-    d.write_doubles("K_physical", Kp, {levels, dim}, kp_units);
-    d.write_doubles("mu", mu, {levels}, "1");
-  }
-
-  {  // metrics
-    Id mg = r.create_group("metrics");
-    const Loc m(mg.get(), r.child("metrics"), r.file());
-    const Metrics& mt = run.metrics;
-    const auto dbl = [&m](const char* name, double v, const char* units) {
-      m.write_double(name, v);
-      m.write_string(std::string("units_") + name, units);
-    };
-    const auto in = [&m](const char* name, int v, const char* units) {
-      m.write_int(name, v);
-      m.write_string(std::string("units_") + name, units);
-    };
-    dbl("settling_time_s", mt.settling_time_s, "s");
-    in("settled", mt.settled ? 1 : 0, "1");
-    dbl("overshoot", mt.overshoot, "1");
-    dbl("iae", mt.iae, "m*s");
-    dbl("peak_abs_u", mt.peak_abs_u, "m");
-    dbl("peak_abs_command", mt.peak_abs_command, "m");
-    dbl("peak_command_rate", mt.peak_command_rate, "m/s");
-    dbl("saturated_time_s", mt.saturated_time_s, "s");
-    dbl("saturated_command_s", mt.saturated_command_s, "s");
-    dbl("saturated_dac_s", mt.saturated_dac_s, "s");
-    dbl("saturated_amp_range_s", mt.saturated_amp_range_s, "s");
-    dbl("saturated_amp_slew_s", mt.saturated_amp_slew_s, "s");
-    in("switches", mt.switches, "1");
-    dbl("band_m", mt.band_m, "m");
-    if (mt.settle_on != "y") {  // only when asked: a file judged on y is as before
-      m.write_string("settle_on", mt.settle_on);
-      dbl("settling_time_true_s", mt.settling_time_true_s, "s");
-      in("settled_true", mt.settled_true ? 1 : 0, "1");
-    }
-  }
-
-  if (run.case_type != "step") {
-    // A case beyond a step: its type and per-segment metrics (docs/hdf5-format.md).
-    r.write_string("case_type", run.case_type);
-    Id seg_group = r.create_group("segments");
-    const Loc sgl(seg_group.get(), r.child("segments"), r.file());
-    const std::size_t ns = run.segments.size();
-    std::vector<int> seg_index, settled;
-    std::vector<std::string> kinds;
-    for (const auto& sg : run.segments) {
-      seg_index.push_back(sg.index);
-      settled.push_back(sg.settled ? 1 : 0);
-      kinds.push_back(sg.kind);
-    }
-    const auto col = [&](const char* key, double SegmentMetrics::*field, const char* units) {
-      std::vector<double> v;
-      v.reserve(ns);
-      for (const auto& sg : run.segments) v.push_back(sg.*field);
-      sgl.write_doubles(key, v, {ns}, units);
-    };
-    sgl.write_strings("kinds", kinds);
-    sgl.write_ints("index", seg_index, "1");
-    col("t_start", &SegmentMetrics::t_start, "s");
-    col("t_end", &SegmentMetrics::t_end, "s");
-    col("r_from", &SegmentMetrics::r_from, "m");
-    col("r_to", &SegmentMetrics::r_to, "m");
-    col("measure_from", &SegmentMetrics::measure_from, "s");
-    col("measure_to", &SegmentMetrics::measure_to, "s");
-    col("settling_time_s", &SegmentMetrics::settling_time_s, "s");
-    sgl.write_ints("settled", settled, "1");
-    col("overshoot", &SegmentMetrics::overshoot, "1");
-    col("iae", &SegmentMetrics::iae, "m*s");
-    col("rms_error", &SegmentMetrics::rms_error, "m");
-    col("peak_error", &SegmentMetrics::peak_error, "m");
-    col("gain", &SegmentMetrics::gain, "1");
-    col("phase_deg", &SegmentMetrics::phase_deg, "deg");
-  }
-
-  {  // solver stats
-    Id sg = r.create_group("solver_stats");
-    const Loc s(sg.get(), r.child("solver_stats"), r.file());
-    const SolverStats& st = run.stats;
-    s.write_long("steps", st.steps);
-    s.write_long("rhs_evals", st.rhs_evals);
-    s.write_long("jac_evals", st.jac_evals);
-    s.write_long("nonlinear_iters", st.nonlinear_iters);
-    s.write_long("error_test_fails", st.error_test_fails);
-    s.write_long("root_evals", st.root_evals);
-    s.write_long("restarts", st.restarts);
-    s.write_long("guard_events", st.guard_events);
-    s.write_long("clock_ticks", st.clock_ticks);
-  }
-}
+  Id id_;
+  Loc loc_;
+};
 
 // --- /summary ----------------------------------------------------------------
 
@@ -516,7 +379,8 @@ void write_hdf5(const std::filesystem::path& file, const FileInfo& info, const s
       std::set<std::string> ids;
       for (std::size_t i = 0; i < runs.size(); ++i) {
         validate(i, runs[i], ids);
-        write_run(rl, i, runs[i]);
+        H5Sink g(rl.create_group(runs[i].id), rl, runs[i].id);
+        lay_out_run(g, i, runs[i]);
         ids.insert(runs[i].id);
       }
     }
