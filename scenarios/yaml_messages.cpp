@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "scenarios/key_error.hpp"
 #include "scenarios/units.hpp"
 
 namespace pztsim::scenario::detail {
@@ -24,9 +25,9 @@ void Reporter::fail(const std::string& path, const YAML::Mark& mark, const std::
       where = &option;
       best = p.size();
     }
-  if (where != nullptr) throw ScenarioError(*where, std::nullopt, std::nullopt, message);
-  if (!mark.is_null()) throw ScenarioError(file_, mark.line + 1, mark.column + 1, message);
-  throw ScenarioError(file_, std::nullopt, std::nullopt, message);
+  if (where != nullptr) throw ScenarioKeyError(path, *where, std::nullopt, std::nullopt, message);
+  if (!mark.is_null()) throw ScenarioKeyError(path, file_, mark.line + 1, mark.column + 1, message);
+  throw ScenarioKeyError(path, file_, std::nullopt, std::nullopt, message);
 }
 
 bool Reporter::from_option(const std::string& path) const {
