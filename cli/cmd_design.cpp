@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/api.hpp"
 #include "cli/commands.hpp"
 #include "cli/json_writer.hpp"
 #include "core/text.hpp"
@@ -334,8 +335,7 @@ void rival_design(Json* j, std::ostream* os, const ControllerSpec& c, const Case
 }
 }  // namespace
 
-int cmd_design(const Args& a) {
-  const Scenario s = scenario::load_scenario(a.scenario, a.sets);
+int design_report(const Scenario& s, bool json, std::ostream& out, std::ostream& err) {
   Json j;
   j.begin_object();
   Json controllers;  // collected beside the designs, written after them
@@ -351,27 +351,26 @@ int cmd_design(const Args& a) {
     try {
       cd = controller_design(s, c);
     } catch (const std::exception& e) {
-      std::cerr << s.source_file << ": error: the design model of controller '" << c.name << "' failed: " << e.what()
-                << "\n";
+      err << s.source_file << ": error: the design model of controller '" << c.name << "' failed: " << e.what() << "\n";
       failed = true;
       continue;
     }
-    if (a.json)
+    if (json)
       controller_json(controllers, c, cd);
     else
-      controller_text(std::cout, c, cd);
+      controller_text(out, c, cd);
     for (const auto& k : s.cases) {
       try {
         const auto d = scenario::design_for(s, c, k);
         ++count;
-        if (a.json)
+        if (json)
           design_json(j, c, k, d, cd);
         else
-          design_text(std::cout, c, k, d, cd);
+          design_text(out, c, k, d, cd);
       } catch (const std::exception& e) {
         failed = true;
-        std::cerr << s.source_file << ": error: design of controller '" << c.name << "' for case '" << k.name
-                  << "' failed: " << e.what() << "\n";
+        err << s.source_file << ": error: design of controller '" << c.name << "' for case '" << k.name
+            << "' failed: " << e.what() << "\n";
       }
     }
   }
@@ -385,11 +384,11 @@ int cmd_design(const Args& a) {
       try {
         const auto d = scenario::design_controller(s, c, k);
         ++count;
-        rival_design(a.json ? &j : nullptr, a.json ? nullptr : &std::cout, c, k, d);
+        rival_design(json ? &j : nullptr, json ? nullptr : &out, c, k, d);
       } catch (const std::exception& e) {
         failed = true;
-        std::cerr << s.source_file << ": error: design of controller '" << c.name << "' for case '" << k.name
-                  << "' failed: " << e.what() << "\n";
+        err << s.source_file << ": error: design of controller '" << c.name << "' for case '" << k.name
+            << "' failed: " << e.what() << "\n";
       }
     }
   }
@@ -398,10 +397,14 @@ int cmd_design(const Args& a) {
   j.key("controllers");
   j.raw(controllers.str());
   j.end_object();
-  if (a.json) std::cout << j.str() << "\n";
-  if (count == 0 && !failed && !a.json)
-    std::cout << "no model-based controllers (nsc, lq, mpc, ptos, cnf) in " << s.source_file << "\n";
+  if (json) out << j.str() << "\n";
+  if (count == 0 && !failed && !json)
+    out << "no model-based controllers (nsc, lq, mpc, ptos, cnf) in " << s.source_file << "\n";
   return failed ? kExitRunFailed : kExitOk;
+}
+
+int cmd_design(const Args& a) {
+  return design_report(scenario::load_scenario(a.scenario, a.sets), a.json, std::cout, std::cerr);
 }
 
 }  // namespace pztsim::cli

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "cli/api.hpp"
 #include "cli/commands.hpp"
 #include "cli/file_info.hpp"
 #include "cli/output_path.hpp"
@@ -36,19 +37,6 @@ std::vector<std::string> case_names(const scenario::Scenario& s) {
 }
 
 }  // namespace
-
-/// The scenario with the bound's run added (comparison.bound): a time_optimal
-/// controller named "bound" (or "time_optimal_bound" when a controller is named so).
-static scenario::Scenario with_bound(scenario::Scenario s) {
-  if (!s.bound) return s;
-  scenario::ControllerSpec c;
-  c.name = "bound";
-  for (const auto& other : s.controllers)
-    if (other.name == c.name) c.name = "time_optimal_bound";
-  c.type = "time_optimal";
-  s.controllers.push_back(c);
-  return s;
-}
 
 int cmd_run(const Args& a) {
   const scenario::Scenario loaded = scenario::load_scenario(a.scenario, a.sets);
