@@ -35,8 +35,15 @@ if(PZTSIM_STATIC_HDF5 AND EXISTS "${PZTSIM_HDF5_ARCHIVE}" AND NOT PZTSIM_HDF5_AR
   find_package(Threads REQUIRED)
   target_include_directories(pztsim_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
   target_compile_definitions(pztsim_hdf5 INTERFACE ${HDF5_DEFINITIONS})
-  target_link_libraries(pztsim_hdf5 INTERFACE "${PZTSIM_HDF5_ARCHIVE}" ${HDF5_C_LIBRARY_sz} ${HDF5_C_LIBRARY_z}
-    ${HDF5_C_LIBRARY_m} ${CMAKE_DL_LIBS} Threads::Threads)
+  # A target whose property PZTSIM_SHARED_HDF5 is on (the Python module: a shared
+  # object cannot link the archive, which is not position-independent) links the
+  # shared library instead.
+  set(_shared "$<BOOL:$<TARGET_PROPERTY:PZTSIM_SHARED_HDF5>>")
+  foreach(_lib "${PZTSIM_HDF5_ARCHIVE}" ${HDF5_C_LIBRARY_sz} ${HDF5_C_LIBRARY_z} ${HDF5_C_LIBRARY_m} ${CMAKE_DL_LIBS}
+          Threads::Threads)
+    target_link_libraries(pztsim_hdf5 INTERFACE "$<$<NOT:${_shared}>:${_lib}>")
+  endforeach()
+  target_link_libraries(pztsim_hdf5 INTERFACE "$<${_shared}:HDF5::HDF5>")
   message(STATUS "pztsim: HDF5 linked statically from ${PZTSIM_HDF5_ARCHIVE}")
 else()
   target_link_libraries(pztsim_hdf5 INTERFACE HDF5::HDF5)
@@ -126,6 +133,40 @@ if(PZTSIM_BUILD_FUZZ)
                       $<$<COMPILE_LANGUAGE:C,CXX>:-fno-omit-frame-pointer>)
 endif()
 
+# --- the Python module (python/, docs/python.md) ---
+# pybind11 (Debian pybind11-dev, with python3-dev) builds the module `pztsim` into
+# build/python/ from the same libraries as the program; on by default when pybind11
+# is found, off in the sanitizer and fuzz builds (an instrumented module cannot be
+# loaded by an uninstrumented interpreter). Debian's /usr/bin/python3 is the
+# interpreter, as for the plots: its packages (numpy, pandas, h5py, pytest) are the
+# ones the module and its tests use. The libraries are then compiled as position-
+# independent code, without semantic interposition (calls inside a library stay
+# direct, as in the program's default PIE build), so that the module can link them.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 CONFIG QUIET)
+set(PZTSIM_PYTHON_DEFAULT OFF)
+if(pybind11_FOUND AND NOT PZTSIM_SANITIZE AND NOT PZTSIM_TSAN AND NOT PZTSIM_BUILD_FUZZ)
+  set(PZTSIM_PYTHON_DEFAULT ON)
+endif()
+option(PZTSIM_PYTHON "Build the pztsim Python module (pybind11) in build/python/" ${PZTSIM_PYTHON_DEFAULT})
+if(PZTSIM_PYTHON AND NOT pybind11_FOUND)
+  message(FATAL_ERROR "PZTSIM_PYTHON is ON but pybind11 was not found: install pybind11-dev and python3-dev "
+                      "(bash tools/install-deps.sh)")
+endif()
+if(PZTSIM_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fno-semantic-interposition>)
+  message(STATUS "pztsim: the Python module is built into ${CMAKE_BINARY_DIR}/python (pybind11 ${pybind11_VERSION}, "
+                 "${Python_EXECUTABLE})")
+elseif(NOT pybind11_FOUND)
+  message(STATUS "pztsim: pybind11 not found (Debian pybind11-dev): the Python module and its tests are not built")
+else()
+  message(STATUS "pztsim: the Python module is not built (PZTSIM_PYTHON=OFF)")
+endif()
+
 configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pztsim/version.hpp @ONLY)
 
 add_subdirectory(core)
@@ -134,6 +175,9 @@ add_subdirectory(controllers)
 add_subdirectory(scenarios)
 add_subdirectory(output)
 add_subdirectory(cli)
+if(PZTSIM_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(PZTSIM_BUILD_TESTS)
   enable_testing()

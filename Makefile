@@ -1,5 +1,6 @@
 # Thin wrapper over CMake. Quick start: `make demo` and `make test`.
-#   make demo   builds the pztsim program only, runs paper_table1 and draws it
+#   make demo   builds the pztsim program (and the Python module, when pybind11 is
+#               installed), runs paper_table1 and draws it
 #   make test   builds everything (the test suites too) and runs ctest
 # Reliability (docs/reliability.md):
 #   make test-sanitize   the whole suite under ASan + UBSan (build-sanitize/)
@@ -37,7 +38,11 @@ build: configure
 pztsim: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS) --target pztsim
 
-demo: pztsim
+# The program and, when the build has it (pybind11 found: PZTSIM_PYTHON, docs/python.md),
+# the Python module in $(BUILD_DIR)/python, in one build.
+demo: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target pztsim \
+	  $$(grep -qs '^PZTSIM_PYTHON:BOOL=ON' $(BUILD_DIR)/CMakeCache.txt && echo pztsim_python)
 	@mkdir -p results
 	$(PZTSIM) run scenarios/examples/paper_table1.yaml -o results/paper_table1.h5
 	$(PZTSIM) plot results/paper_table1.h5 -o results/paper_table1.png

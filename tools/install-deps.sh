@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pztsim needs to build, test and plot, and, on
 # request, those of the reliability tools:
-#   bash tools/install-deps.sh            build, test, plot (make test, make demo)
+#   bash tools/install-deps.sh            build, test, plot, the Python module and its
+#                                         tests (make test, make demo)
 #   bash tools/install-deps.sh lint       + clang-format, clang-tidy (make lint)
 #   bash tools/install-deps.sh fuzz       + clang and its runtime libraries (make fuzz)
 #   bash tools/install-deps.sh coverage   + gcovr (make coverage)
@@ -18,6 +19,7 @@ packages=(
   libgtest-dev googletest libbenchmark-dev
   python3-h5py python3-matplotlib python3-numpy python3-scipy python3-yaml
   ninja-build libopenmpi-dev openmpi-bin libnlopt-dev coinor-libclp-dev pkg-config
+  pybind11-dev python3-dev python3-pandas python3-pytest
 )
 
 for group in "$@"; do

@@ -1,0 +1,315 @@
+// pztsim._core: the C++ side of the Python module `pztsim` (docs/python.md). It wraps
+// the program's own functions and adds no engine logic:
+//
+//   load        scenario::load_scenario (every check, --set options as the program's)
+//   set         a --set option more (scenarios/set_option.hpp parses its path), the
+//               file loaded again with every option, so the checks are the program's
+//   get         scenario::get_parameter (SI) for a number, else the node at the path
+//               in resolved_yaml
+//   run         cli::with_bound + scenario::run_all, each run laid out by
+//               output::lay_out_run (output/run_layout.hpp), the function that lays out
+//               the HDF5 group /runs/<id>; with an output path, output::write_hdf5
+//   design      cli::design_report, the JSON of `pztsim design --json`
+//
+// A pztsim::ScenarioError becomes the Python exception pztsim.ScenarioError (a
+// ValueError) with the attributes file, line, column, key and message. The engine
+// calls run without the GIL (py::gil_scoped_release): the objects they touch are C++
+// objects owned by this call, and Python objects are made only after them.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstdint>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "cli/api.hpp"
+#include "cli/file_info.hpp"
+#include "cli/output_path.hpp"
+#include "core/error.hpp"
+#include "output/hdf5_writer.hpp"
+#include "output/run_layout.hpp"
+#include "scenarios/key_error.hpp"
+#include "scenarios/loader.hpp"
+#include "scenarios/params.hpp"
+#include "scenarios/runner.hpp"
+#include "scenarios/set_option.hpp"
+
+namespace py = pybind11;
+
+namespace pztsim::python {
+namespace {
+
+/// A loaded scenario: the file, the --set options in force, and what they load to.
+struct PyScenario {
+  std::string file;
+  std::vector<std::string> sets;
+  scenario::Scenario s;
+};
+
+PyScenario load(const std::string& file, const std::vector<std::string>& sets) {
+  PyScenario p{file, sets, {}};
+  {
+    py::gil_scoped_release nogil;
+    p.s = scenario::load_scenario(file, sets);
+  }
+  return p;
+}
+
+/// The canonical path of a --set option "PATH=VALUE".
+std::string option_path(const std::string& option) { return scenario::path_text(scenario::parse_set_path(option)); }
+
+/// Adds the option "PATH=VALUE" (replacing an earlier one on the same path) and loads
+/// the file again; on an error the scenario is left as it was.
+void set_option(PyScenario& p, const std::string& option) {
+  const std::string path = option_path(option);
+  std::vector<std::string> sets;
+  for (const auto& o : p.sets)
+    if (option_path(o) != path) sets.push_back(o);
+  sets.push_back(option);
+  scenario::Scenario s;
+  {
+    py::gil_scoped_release nogil;
+    s = scenario::load_scenario(p.file, sets);
+  }
+  p.s = std::move(s);
+  p.sets = std::move(sets);
+}
+
+/// The value at `path`: a number (SI) by get_parameter, else the node of the
+/// resolved YAML at the path as YAML text (tagged "yaml"), for the Python side to read.
+std::pair<std::string, py::object> get_value(const PyScenario& p, const std::string& path) {
+  try {
+    return {"number", py::float_(scenario::get_parameter(p.s, path))};
+  } catch (const ScenarioError&) {
+    // Not a number: the node of the resolved YAML, or get_parameter's error as it was.
+    const std::exception_ptr number_error = std::current_exception();
+    std::vector<scenario::PathStep> steps;
+    try {
+      steps = scenario::parse_path(path);
+    } catch (const std::invalid_argument&) {
+      std::rethrow_exception(number_error);
+    }
+    YAML::Node n = YAML::Load(scenario::resolved_yaml(p.s));
+    for (const auto& step : steps) {
+      if (!step.key.empty()) {
+        if (!n.IsMap() || !n[step.key]) std::rethrow_exception(number_error);
+        n = n[step.key];
+      }
+      if (step.index) {
+        if (!n.IsSequence() || *step.index >= n.size()) std::rethrow_exception(number_error);
+        n = n[*step.index];
+      }
+    }
+    YAML::Emitter out;
+    out << n;
+    return {"yaml", py::str(out.c_str())};
+  }
+}
+
+// --- a run's layout as Python objects ---------------------------------------------
+
+/// One group of output/run_layout.hpp as dicts: attrs (name -> int, float, str or
+/// list of str), datasets (name -> NumPy array), dataset_attrs (name -> {units[,
+/// names]}), groups (name -> the same), each in the order of the layout.
+class PySink final : public output::LayoutSink {
+ public:
+  py::dict attrs, datasets, dataset_attrs, groups;
+
+  py::dict as_dict() const {
+    py::dict d;
+    d["attrs"] = attrs;
+    d["datasets"] = datasets;
+    d["dataset_attrs"] = dataset_attrs;
+    d["groups"] = groups;
+    return d;
+  }
+
+  void attr_int(const std::string& name, int v) override { attrs[py::str(name)] = py::int_(v); }
+  void attr_long(const std::string& name, long v) override { attrs[py::str(name)] = py::int_(v); }
+  void attr_double(const std::string& name, double v) override { attrs[py::str(name)] = py::float_(v); }
+  void attr_string(const std::string& name, const std::string& v) override { attrs[py::str(name)] = text(v); }
+  void attr_strings(const std::string& name, const std::vector<std::string>& v) override {
+    attrs[py::str(name)] = texts(v);
+  }
+  void doubles(const std::string& name, const std::vector<double>& v, const std::vector<std::size_t>& dims,
+               const std::string& units) override {
+    datasets[py::str(name)] = array<double>(v, dims);
+    py::dict a;
+    a["units"] = text(units);
+    dataset_attrs[py::str(name)] = a;
+  }
+  void doubles(const std::string& name, const std::vector<double>& v, const std::vector<std::size_t>& dims,
+               const std::vector<std::string>& units, const std::vector<std::string>* names) override {
+    datasets[py::str(name)] = array<double>(v, dims);
+    py::dict a;
+    a["units"] = texts(units);
+    if (names != nullptr) a["names"] = texts(*names);
+    dataset_attrs[py::str(name)] = a;
+  }
+  void ints(const std::string& name, const std::vector<int>& v, const std::string& units) override {
+    std::vector<std::int32_t> w(v.begin(), v.end());
+    datasets[py::str(name)] = array<std::int32_t>(w, {v.size()});
+    py::dict a;
+    a["units"] = text(units);
+    dataset_attrs[py::str(name)] = a;
+  }
+  std::unique_ptr<LayoutSink> group(const std::string& name) override;
+
+ private:
+  /// A subgroup, entered into groups of its parent when it is complete.
+  class Child;
+
+  /// Strings as the file stores them (bytes); an invalid UTF-8 byte becomes a
+  /// surrogate escape instead of an error.
+  static py::object text(const std::string& s) {
+    return py::reinterpret_steal<py::object>(
+        PyUnicode_DecodeUTF8(s.data(), static_cast<Py_ssize_t>(s.size()), "surrogateescape"));
+  }
+  static py::list texts(const std::vector<std::string>& v) {
+    py::list l;
+    for (const auto& s : v) l.append(text(s));
+    return l;
+  }
+  /// A C-contiguous copy of `v` of shape dims (its bytes, so the values are the file's).
+  template <class T>
+  static py::array_t<T> array(const std::vector<T>& v, const std::vector<std::size_t>& dims) {
+    std::vector<py::ssize_t> shape(dims.begin(), dims.end());
+    py::array_t<T> a(shape);
+    if (!v.empty()) std::memcpy(a.mutable_data(), v.data(), v.size() * sizeof(T));
+    return a;
+  }
+};
+
+class PySink::Child final : public output::LayoutSink {
+ public:
+  Child(PySink& parent, std::string name) : parent_(parent), name_(std::move(name)) {}
+  ~Child() override { parent_.groups[py::str(name_)] = sink_.as_dict(); }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+
+  void attr_int(const std::string& n, int v) override { sink_.attr_int(n, v); }
+  void attr_long(const std::string& n, long v) override { sink_.attr_long(n, v); }
+  void attr_double(const std::string& n, double v) override { sink_.attr_double(n, v); }
+  void attr_string(const std::string& n, const std::string& v) override { sink_.attr_string(n, v); }
+  void attr_strings(const std::string& n, const std::vector<std::string>& v) override { sink_.attr_strings(n, v); }
+  void doubles(const std::string& n, const std::vector<double>& v, const std::vector<std::size_t>& dims,
+               const std::string& units) override {
+    sink_.doubles(n, v, dims, units);
+  }
+  void doubles(const std::string& n, const std::vector<double>& v, const std::vector<std::size_t>& dims,
+               const std::vector<std::string>& units, const std::vector<std::string>* names) override {
+    sink_.doubles(n, v, dims, units, names);
+  }
+  void ints(const std::string& n, const std::vector<int>& v, const std::string& units) override {
+    sink_.ints(n, v, units);
+  }
+  std::unique_ptr<LayoutSink> group(const std::string& n) override { return sink_.group(n); }
+
+ private:
+  PySink& parent_;
+  std::string name_;
+  PySink sink_;
+};
+
+std::unique_ptr<output::LayoutSink> PySink::group(const std::string& name) {
+  return std::make_unique<Child>(*this, name);
+}
+
+/// Runs the scenario as `pztsim run` does; with `output`, writes its HDF5 file.
+/// Returns [(run id, layout dict)] in the file's order.
+py::list run(const PyScenario& p, const std::optional<std::string>& output) {
+  std::vector<output::RunRecord> runs;
+  if (output) {
+    if (const std::string e = cli::runs_output_error(*output); !e.empty()) throw py::value_error(e);
+  }
+  {
+    py::gil_scoped_release nogil;
+    const scenario::Scenario s = cli::with_bound(p.s);
+    runs = scenario::run_all(s, {});
+    if (output) output::write_hdf5(*output, cli::file_info(p.s, p.s.source_file), runs);
+  }
+  py::list out;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    PySink g;
+    output::lay_out_run(g, i, runs[i]);
+    out.append(py::make_tuple(py::str(runs[i].id), g.as_dict()));
+  }
+  return out;
+}
+
+/// `pztsim design --json` for the scenario: (exit status, JSON text, error text).
+py::tuple design(const PyScenario& p) {
+  std::ostringstream out, err;
+  int status = 0;
+  {
+    py::gil_scoped_release nogil;
+    status = cli::design_report(p.s, true, out, err);
+  }
+  return py::make_tuple(status, out.str(), err.str());
+}
+
+}  // namespace
+}  // namespace pztsim::python
+
+PYBIND11_MODULE(_core, m) {
+  using pztsim::python::PyScenario;
+  m.doc() = "pztsim's C++ API (docs/python.md); use the package pztsim, not this module";
+
+  // A new reference kept for the life of the process (the translator uses it).
+  static PyObject* const scenario_error = PyErr_NewExceptionWithDoc(
+      "pztsim.ScenarioError",
+      "A scenario breaks a rule: str() is the program's FILE:LINE:COL: error: MESSAGE; attributes file (the "
+      "file, or '--set PATH=VALUE' for an option), line, column (1-based, or None), key (the key path, or None) "
+      "and message.",
+      PyExc_ValueError, nullptr);
+  m.attr("ScenarioError") = py::handle(scenario_error);
+  py::register_exception_translator([](std::exception_ptr e) {
+    try {
+      if (e) std::rethrow_exception(e);
+    } catch (const pztsim::ScenarioError& err) {
+      py::object x = py::reinterpret_borrow<py::object>(scenario_error)(py::str(err.what()));
+      x.attr("file") = err.where();
+      x.attr("line") = err.line() ? py::object(py::int_(*err.line())) : py::none();
+      x.attr("column") = err.col() ? py::object(py::int_(*err.col())) : py::none();
+      const auto* keyed = dynamic_cast<const pztsim::scenario::ScenarioKeyError*>(&err);
+      x.attr("key") = keyed ? py::object(py::str(keyed->key())) : py::none();
+      x.attr("message") = err.message();
+      PyErr_SetObject(scenario_error, x.ptr());
+    }
+  });
+
+  py::class_<PyScenario>(m, "Scenario")
+      .def_readonly("file", &PyScenario::file)
+      .def_readonly("sets", &PyScenario::sets)
+      .def_property_readonly("name", [](const PyScenario& p) { return p.s.name; })
+      .def_property_readonly("controllers",
+                             [](const PyScenario& p) {
+                               std::vector<std::string> v;
+                               for (const auto& c : p.s.controllers) v.push_back(c.name);
+                               return v;
+                             })
+      .def_property_readonly("cases",
+                             [](const PyScenario& p) {
+                               std::vector<std::string> v;
+                               for (const auto& k : p.s.cases) v.push_back(k.name);
+                               return v;
+                             })
+      .def("resolved_yaml", [](const PyScenario& p) { return pztsim::scenario::resolved_yaml(p.s); })
+      .def("_set", &pztsim::python::set_option)
+      .def("_get", &pztsim::python::get_value);
+
+  m.def("_load", &pztsim::python::load);
+  m.def("_run", &pztsim::python::run);
+  m.def("_design", &pztsim::python::design);
+}
