@@ -128,6 +128,17 @@ if(_script_tests)
   set_tests_properties(${_script_tests} PROPERTIES ENVIRONMENT PZTSIM_CACHE_DIR=off)
 endif()
 
+# The Python module (python/, docs/python.md) against the program: tests/python/ under
+# pytest, with the module's directory on PYTHONPATH and the program in PZTSIM_CLI.
+if(PZTSIM_PYTHON)
+  add_test(NAME python_api
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_api PROPERTIES TIMEOUT 300 ENVIRONMENT
+    "PYTHONPATH=${PZTSIM_PYTHON_DIR};PZTSIM_CLI=$<TARGET_FILE:pztsim>;PZTSIM_CACHE_DIR=off;PYTHONDONTWRITEBYTECODE=1")
+else()
+  message(STATUS "pztsim: the Python module is not built, so its test python_api is not registered")
+endif()
+
 # ctest -j starts the tests of the highest COST first. Without the times of an earlier
 # run (a fresh build directory has none) it would start these, the longest, last:
 # they come after the gtests, and bound_vs_runs.shootout alone then ran for two minutes

@@ -1,0 +1,269 @@
+"""The Python module against the pztsim program (docs/python.md).
+
+Every reference here is the program itself, run as a subprocess (PZTSIM_CLI, the
+path ctest passes): the HDF5 file of `pztsim run` read with h5py, the JSON of
+`pztsim design --json`, the first line of `pztsim validate`'s error. The module is
+imported from PYTHONPATH (build/python).
+"""
+
+import json
+import math
+import os
+import struct
+import subprocess
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+import pztsim
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "scenarios" / "examples"
+CLI = os.environ.get("PZTSIM_CLI", str(ROOT / "build" / "cli" / "pztsim"))
+
+# Attributes that differ between two runs of the same scenario by their nature: the
+# run's wall-clock time, and the file's creation time.
+TIMING_ATTRS = {"wall_time_s"}
+ROOT_TIME_ATTRS = {"created_utc"}
+
+
+def cli(*args, check=True):
+    r = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True)
+    if check and r.returncode != 0:
+        raise AssertionError(f"pztsim {' '.join(map(str, args))} exited {r.returncode}:\n{r.stderr}")
+    return r
+
+
+def same_bits(a, b):
+    """Two numbers (or arrays) with the same dtype kind, shape and bytes (NaN == NaN)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype.kind == b.dtype.kind and a.shape == b.shape and a.astype(a.dtype.newbyteorder("=")).tobytes() == \
+        b.astype(b.dtype.newbyteorder("=")).tobytes()
+
+
+def h5_value(v):
+    """An h5py attribute as the module gives it: str, list of str, int or float."""
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "surrogateescape")
+    if isinstance(v, str):
+        return v
+    a = np.asarray(v)
+    if a.dtype.kind in "SO" or a.dtype.kind == "U":
+        return [x.decode("utf-8", "surrogateescape") if isinstance(x, bytes) else str(x) for x in a.reshape(-1)]
+    return a
+
+
+def assert_attr_equal(where, name, ours, theirs):
+    theirs = h5_value(theirs)
+    if isinstance(theirs, (str, list)):
+        assert ours == theirs, f"{where} attribute {name}: {ours!r} != file {theirs!r}"
+        return
+    assert theirs.shape in ((), (1,)), f"{where} attribute {name} has shape {theirs.shape}"
+    if theirs.dtype.kind == "f":
+        assert isinstance(ours, float), f"{where} attribute {name}: {ours!r} is not a float"
+        assert struct.pack("<d", ours) == struct.pack("<d", float(theirs.reshape(-1)[0])), \
+            f"{where} attribute {name}: {ours!r} != file {theirs!r}"
+    else:
+        assert theirs.dtype.kind in "iu", f"{where} attribute {name}: file type {theirs.dtype}"
+        assert isinstance(ours, int) and ours == int(theirs.reshape(-1)[0]), \
+            f"{where} attribute {name}: {ours!r} != file {theirs!r}"
+
+
+def assert_group_equal(group, h5group, where, skip_attrs=frozenset()):
+    """The module's Group against the file's group: the same attributes, datasets
+    (dtype, shape, bytes, attributes) and subgroups, recursively."""
+    file_attrs = set(h5group.attrs) - skip_attrs
+    assert set(group.attrs) - skip_attrs == file_attrs, f"{where}: attributes differ"
+    for name in file_attrs:
+        assert_attr_equal(where, name, group.attrs[name], h5group.attrs[name])
+    file_datasets = {k for k, v in h5group.items() if isinstance(v, h5py.Dataset)}
+    file_groups = {k for k, v in h5group.items() if isinstance(v, h5py.Group)}
+    assert set(group.datasets) == file_datasets, f"{where}: datasets differ"
+    assert set(group.groups) == file_groups, f"{where}: groups differ"
+    for name in file_datasets:
+        ours, theirs = group.datasets[name], h5group[name][()]
+        assert isinstance(ours, np.ndarray), f"{where}/{name} is not a NumPy array"
+        assert ours.dtype == theirs.dtype.newbyteorder("="), f"{where}/{name}: dtype {ours.dtype} != {theirs.dtype}"
+        assert ours.shape == theirs.shape, f"{where}/{name}: shape {ours.shape} != {theirs.shape}"
+        assert ours.tobytes() == theirs.astype(theirs.dtype.newbyteorder("=")).tobytes(), \
+            f"{where}/{name}: values differ"
+        attrs = h5group[name].attrs
+        assert set(group.dataset_attrs[name]) == set(attrs), f"{where}/{name}: dataset attributes differ"
+        for a in attrs:
+            assert_attr_equal(f"{where}/{name}", a, group.dataset_attrs[name][a], attrs[a])
+    for name in file_groups:
+        assert_group_equal(group.groups[name], h5group[name], f"{where}/{name}")
+
+
+def file_runs(h5file):
+    """The file's runs in their order (the attribute index)."""
+    runs = sorted(h5file["runs"].items(), key=lambda kv: int(kv[1].attrs["index"]))
+    assert [int(g.attrs["index"]) for _, g in runs] == list(range(len(runs)))
+    return runs
+
+
+# paper_table1: NSC with its design and switch events; staircase: a case beyond a
+# step, with its segments.
+RUN_SCENARIOS = [
+    ("paper_table1.yaml", []),
+    ("staircase.yaml", []),
+]
+
+
+@pytest.mark.parametrize("example,sets", RUN_SCENARIOS, ids=[e for e, _ in RUN_SCENARIOS])
+def test_run_matches_the_file_of_pztsim_run(tmp_path, example, sets):
+    out = tmp_path / "cli.h5"
+    cli("run", EXAMPLES / example, "-o", out, "-q", *[a for s in sets for a in ("--set", s)])
+    runs = pztsim.run(pztsim.load(EXAMPLES / example, set=sets))
+    with h5py.File(out, "r") as f:
+        expected = file_runs(f)
+        assert [r.name for r in runs] == [name for name, _ in expected]
+        for r, (name, g) in zip(runs, expected):
+            assert_group_equal(r, g, f"/runs/{name}", skip_attrs=TIMING_ATTRS)
+            assert isinstance(r.wall_time_s, float) and r.wall_time_s > 0
+            # By name, as documented: attributes, arrays, metrics.
+            assert r.controller == h5_value(g.attrs["controller"])
+            assert r.case == h5_value(g.attrs["case"])
+            assert same_bits(r.step_m, g.attrs["step_m"])
+            assert r.t.tobytes() == g["t"][()].tobytes() and r.y.tobytes() == g["y"][()].tobytes()
+            assert r.x.shape == g["x"].shape
+            assert set(r.metrics) == set(g["metrics"].attrs)
+            assert same_bits(r.metrics["iae"], g["metrics"].attrs["iae"])
+    assert len(runs) > 0
+
+
+def test_run_output_writes_the_file_pztsim_run_writes(tmp_path):
+    scen = EXAMPLES / "paper_table1.yaml"
+    sets = ["cases=[\"500 nm\", \"5 um\"]"]
+    ref, ours = tmp_path / "cli.h5", tmp_path / "py.h5"
+    cli("run", scen, "-o", ref, "-q", "--set", sets[0])
+    runs = pztsim.run(pztsim.load(scen, set=sets), output=ours)
+    assert len(runs) == 4 * 2
+    with h5py.File(ref, "r") as a, h5py.File(ours, "r") as b:
+        assert set(a.attrs) == set(b.attrs)
+        for k in set(a.attrs) - ROOT_TIME_ATTRS:
+            va, vb = h5_value(a.attrs[k]), h5_value(b.attrs[k])
+            assert same_bits(va, vb) if isinstance(va, np.ndarray) else va == vb, k
+        assert set(a) == set(b)
+        for k in ("summary",):
+            assert a[k].dtype == b[k].dtype and a[k][()].tobytes() == b[k][()].tobytes()
+        for (name, ga), (name_b, gb) in zip(file_runs(a), file_runs(b)):
+            assert name == name_b
+            for ds in ("t", "y", "y_meas", "r", "u", "x", "mode"):
+                assert ga[ds][()].tobytes() == gb[ds][()].tobytes(), f"{name}/{ds}"
+
+
+def write(tmp_path, text):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    return p
+
+
+def table1_text(**replace):
+    text = (EXAMPLES / "paper_table1.yaml").read_text()
+    for old, new in replace.items():
+        assert text.count(old) >= 1, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+def line_of(text, needle):
+    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
+
+
+def cli_error(path, *args):
+    r = cli("validate", path, *args, check=False)
+    assert r.returncode == 2, r
+    return r.stderr.splitlines()[0]
+
+
+def test_unknown_key_raises_scenario_error_at_its_line(tmp_path):
+    text = table1_text(**{"    zeta: 0.785\n    switching": "    zetta: 0.785\n    switching"})
+    p = write(tmp_path, text)
+    with pytest.raises(pztsim.ScenarioError) as e:
+        pztsim.load(p)
+    err = e.value
+    assert isinstance(err, ValueError)
+    assert err.file == str(p)
+    assert err.line == line_of(text, "zetta:")
+    assert err.column == 5
+    assert err.key == "controllers[0].zetta"
+    assert str(err) == cli_error(p)
+
+
+def test_bad_value_raises_scenario_error_with_key_and_rule(tmp_path):
+    text = table1_text(**{"    zeta: 0.785\n    switching": "    zeta: 1.2\n    switching"})
+    p = write(tmp_path, text)
+    with pytest.raises(pztsim.ScenarioError) as e:
+        pztsim.load(p)
+    err = e.value
+    assert (err.file, err.line, err.key) == (str(p), line_of(text, "zeta: 1.2"), "controllers[0].zeta")
+    assert err.column is not None and err.column > 0
+    assert "1.2" in err.message and "zeta" in err.message
+    assert str(err) == cli_error(p)
+
+
+def test_set_option_error_names_the_option(tmp_path):
+    scen = EXAMPLES / "paper_table1.yaml"
+    with pytest.raises(pztsim.ScenarioError) as e:
+        pztsim.load(scen, set={"plant.u_bar": "10 s"})
+    err = e.value
+    assert err.file == "--set plant.u_bar=10 s"
+    assert err.line is None and err.column is None
+    assert err.key == "plant.u_bar"
+    assert str(err) == cli_error(scen, "--set", "plant.u_bar=10 s")
+
+
+def test_set_then_get_round_trips_with_units():
+    s = pztsim.load(EXAMPLES / "paper_table1.yaml")
+    assert s.get("plant.a1") == -1.1109e6
+    s.set("plant.a1", "-1.2e6 1/s^2")
+    assert s.get("plant.a1") == -1.2e6
+    s.set("plant.u_bar", "15 um")
+    assert s.get("plant.u_bar") == pytest.approx(15e-6, rel=1e-15, abs=0)
+    s.set("plant.u_bar", 14e-6)  # a float in SI, set again on the same path
+    assert s.get("plant.u_bar") == 14e-6
+    s.set("controllers[0].omega", "320 Hz")
+    assert s.get("controllers[0].omega") == pytest.approx(2 * math.pi * 320, rel=1e-15)
+    assert s.get("solver.type") == "exact"
+    assert s.sets == ["plant.a1=-1.2e6 1/s^2", "plant.u_bar=1.4e-05", "controllers[0].omega=320 Hz"]
+    # A rejected set leaves the scenario as it was.
+    with pytest.raises(pztsim.ScenarioError) as e:
+        s.set("controllers[0].zeta", 1.5)
+    assert e.value.key == "controllers[0].zeta"
+    assert s.get("controllers[0].zeta") == 0.785
+    with pytest.raises(pztsim.ScenarioError):
+        s.get("plant.no_such_key")
+
+
+def test_set_values_reach_the_run_as_the_program_sets_them(tmp_path):
+    """The same --set options through the module and through the program give the
+    same scenario: the file's root attribute `scenario` (the resolved YAML)."""
+    scen = EXAMPLES / "paper_table1.yaml"
+    sets = {"plant.a1": "-1.2e6 1/s^2", "plant.u_bar": "10 um", "cases": "[\"1 um\"]",
+            "controllers": "[{name: nsc, type: nsc, omega: \"320 Hz\", zeta: 0.8}]", "comparison.baseline": "nsc"}
+    out = tmp_path / "cli.h5"
+    cli("run", scen, "-o", out, "-q", *[a for k, v in sets.items() for a in ("--set", f"{k}={v}")])
+    s = pztsim.load(scen, set=sets)
+    with h5py.File(out, "r") as f:
+        expected = h5_value(f.attrs["scenario"])
+    assert s.resolved_yaml() == expected
+    (r,) = pztsim.run(s)
+    with h5py.File(out, "r") as f:
+        assert_group_equal(r, f["runs"][r.name], r.name, skip_attrs=TIMING_ATTRS)
+
+
+@pytest.mark.parametrize("example,sets", [
+    ("paper_table1.yaml", []),
+    ("paper_table1.yaml", ["controllers[0].zeta=0.8"]),
+    ("double_integrator_lag.yaml", []),
+    ("shootout.yaml", []),
+], ids=["paper_table1", "paper_table1_zeta", "double_integrator_lag", "shootout"])
+def test_design_matches_pztsim_design_json(example, sets):
+    expected = json.loads(cli("design", EXAMPLES / example, "--json",
+                              *[a for s in sets for a in ("--set", s)]).stdout)
+    got = pztsim.design(pztsim.load(EXAMPLES / example, set=sets))
+    assert got == expected
+    assert got["designs"] or got["rival_designs"]
