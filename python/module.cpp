@@ -10,6 +10,8 @@
 //               output::lay_out_run (output/run_layout.hpp), the function that lays out
 //               the HDF5 group /runs/<id>; with an output path, output::write_hdf5
 //   design      cli::design_report, the JSON of `pztsim design --json`
+//   montecarlo  cli::cmd_montecarlo itself, the command of `pztsim montecarlo -q`, into
+//               the file given (the Python side reads /montecarlo/samples from it)
 //
 // A pztsim::ScenarioError becomes the Python exception pztsim.ScenarioError (a
 // ValueError) with the attributes file, line, column, key and message. The engine
@@ -23,6 +25,7 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <iostream>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -34,6 +37,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "cli/api.hpp"
+#include "cli/commands.hpp"
 #include "cli/file_info.hpp"
 #include "cli/output_path.hpp"
 #include "core/error.hpp"
@@ -100,15 +104,19 @@ std::pair<std::string, py::object> get_value(const PyScenario& p, const std::str
     } catch (const std::invalid_argument&) {
       std::rethrow_exception(number_error);
     }
+    // Read through const nodes (no key is created) and rebound with reset (a Node's
+    // operator= would write the child into the tree).
     YAML::Node n = YAML::Load(scenario::resolved_yaml(p.s));
     for (const auto& step : steps) {
+      const YAML::Node& here = n;
       if (!step.key.empty()) {
-        if (!n.IsMap() || !n[step.key]) std::rethrow_exception(number_error);
-        n = n[step.key];
+        if (!here.IsMap() || !here[step.key]) std::rethrow_exception(number_error);
+        n.reset(here[step.key]);
       }
       if (step.index) {
-        if (!n.IsSequence() || *step.index >= n.size()) std::rethrow_exception(number_error);
-        n = n[*step.index];
+        const YAML::Node& list = n;
+        if (!list.IsSequence() || *step.index >= list.size()) std::rethrow_exception(number_error);
+        n.reset(list[*step.index]);
       }
     }
     YAML::Emitter out;
@@ -167,9 +175,6 @@ class PySink final : public output::LayoutSink {
   std::unique_ptr<LayoutSink> group(const std::string& name) override;
 
  private:
-  /// A subgroup, entered into groups of its parent when it is complete.
-  class Child;
-
   /// Strings as the file stores them (bytes); an invalid UTF-8 byte becomes a
   /// surrogate escape instead of an error.
   static py::object text(const std::string& s) {
@@ -191,39 +196,11 @@ class PySink final : public output::LayoutSink {
   }
 };
 
-class PySink::Child final : public output::LayoutSink {
- public:
-  Child(PySink& parent, std::string name) : parent_(parent), name_(std::move(name)) {}
-  ~Child() override { parent_.groups[py::str(name_)] = sink_.as_dict(); }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  void attr_int(const std::string& n, int v) override { sink_.attr_int(n, v); }
-  void attr_long(const std::string& n, long v) override { sink_.attr_long(n, v); }
-  void attr_double(const std::string& n, double v) override { sink_.attr_double(n, v); }
-  void attr_string(const std::string& n, const std::string& v) override { sink_.attr_string(n, v); }
-  void attr_strings(const std::string& n, const std::vector<std::string>& v) override { sink_.attr_strings(n, v); }
-  void doubles(const std::string& n, const std::vector<double>& v, const std::vector<std::size_t>& dims,
-               const std::string& units) override {
-    sink_.doubles(n, v, dims, units);
-  }
-  void doubles(const std::string& n, const std::vector<double>& v, const std::vector<std::size_t>& dims,
-               const std::vector<std::string>& units, const std::vector<std::string>* names) override {
-    sink_.doubles(n, v, dims, units, names);
-  }
-  void ints(const std::string& n, const std::vector<int>& v, const std::string& units) override {
-    sink_.ints(n, v, units);
-  }
-  std::unique_ptr<LayoutSink> group(const std::string& n) override { return sink_.group(n); }
-
- private:
-  PySink& parent_;
-  std::string name_;
-  PySink sink_;
-};
-
 std::unique_ptr<output::LayoutSink> PySink::group(const std::string& name) {
-  return std::make_unique<Child>(*this, name);
+  // The child's dicts are entered now; what it receives later is seen through them.
+  auto child = std::make_unique<PySink>();
+  groups[py::str(name)] = child->as_dict();
+  return child;
 }
 
 /// Runs the scenario as `pztsim run` does; with `output`, writes its HDF5 file.
@@ -259,6 +236,48 @@ py::tuple design(const PyScenario& p) {
   return py::make_tuple(status, out.str(), err.str());
 }
 
+/// std::cout and std::cerr into strings while it lives (the command prints its
+/// summary and its errors there).
+class CaptureStreams {
+ public:
+  CaptureStreams() : out_(std::cout.rdbuf(out_text.rdbuf())), err_(std::cerr.rdbuf(err_text.rdbuf())) {}
+  ~CaptureStreams() {
+    std::cout.rdbuf(out_);
+    std::cerr.rdbuf(err_);
+  }
+  CaptureStreams(const CaptureStreams&) = delete;
+  CaptureStreams& operator=(const CaptureStreams&) = delete;
+  std::ostringstream out_text, err_text;
+
+ private:
+  std::streambuf* out_;
+  std::streambuf* err_;
+};
+
+/// `pztsim montecarlo FILE --set ... -n N --seed S --threads T -o OUTPUT -q` for the
+/// scenario's file and options: (exit status, what it printed on stdout, on stderr).
+py::tuple montecarlo(const PyScenario& p, const std::string& output, std::optional<std::uint64_t> n,
+                     std::optional<std::uint64_t> seed, unsigned threads) {
+  cli::Args a;
+  a.scenario = p.file;
+  a.sets = p.sets;
+  a.output = output;
+  a.samples = n;
+  a.seed = seed;
+  a.threads = threads;
+  a.quiet = true;
+  int status = 0;
+  std::string out, err;
+  {
+    py::gil_scoped_release nogil;
+    CaptureStreams capture;
+    status = cli::cmd_montecarlo(a);
+    out = capture.out_text.str();
+    err = capture.err_text.str();
+  }
+  return py::make_tuple(status, out, err);
+}
+
 }  // namespace
 }  // namespace pztsim::python
 
@@ -274,6 +293,7 @@ PYBIND11_MODULE(_core, m) {
       "and message.",
       PyExc_ValueError, nullptr);
   m.attr("ScenarioError") = py::handle(scenario_error);
+  // NOLINTNEXTLINE(performance-unnecessary-value-param): the type pybind11 takes
   py::register_exception_translator([](std::exception_ptr e) {
     try {
       if (e) std::rethrow_exception(e);
@@ -312,4 +332,5 @@ PYBIND11_MODULE(_core, m) {
   m.def("_load", &pztsim::python::load);
   m.def("_run", &pztsim::python::run);
   m.def("_design", &pztsim::python::design);
+  m.def("_montecarlo", &pztsim::python::montecarlo);
 }
