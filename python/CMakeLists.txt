@@ -1,7 +1,8 @@
 # The Python module `pztsim` (docs/python.md): the package build/python/pztsim/,
 # __init__.py (the Python side: the run objects, the DataFrame) beside _core, the
 # extension built with pybind11 from the same libraries as the program.
-pybind11_add_module(pztsim_python MODULE NO_EXTRAS module.cpp ${PROJECT_SOURCE_DIR}/cli/cmd_design.cpp)
+pybind11_add_module(pztsim_python MODULE NO_EXTRAS module.cpp ${PROJECT_SOURCE_DIR}/cli/cmd_design.cpp
+  ${PROJECT_SOURCE_DIR}/cli/cmd_montecarlo.cpp ${PROJECT_SOURCE_DIR}/cli/mpi_study.cpp)
 target_link_libraries(pztsim_python PRIVATE pztsim_scenarios pztsim_output pztsim_controllers pztsim_models
   pztsim_core pztsim_warnings)
 target_include_directories(pztsim_python PRIVATE ${PROJECT_SOURCE_DIR})

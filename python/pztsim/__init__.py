@@ -13,12 +13,15 @@ they return into Python objects.
 """
 
 import json
+import os
+import tempfile
 
 import yaml
 
 from . import _core
 
-__all__ = ["ScenarioError", "DesignError", "Scenario", "Group", "Run", "load", "run", "design"]
+__all__ = ["ScenarioError", "DesignError", "StudyError", "Scenario", "Group", "Run", "load", "run", "design",
+           "montecarlo", "samples_frame"]
 
 ScenarioError = _core.ScenarioError
 Scenario = _core.Scenario
@@ -32,6 +35,15 @@ class DesignError(RuntimeError):
     def __init__(self, message, result):
         super().__init__(message)
         self.result = result
+
+
+class StudyError(RuntimeError):
+    """`montecarlo()` failed as `pztsim montecarlo` would (exit status 1 or 2, or an
+    interrupt): str() is what the program printed on stderr; `status` its exit status."""
+
+    def __init__(self, message, status):
+        super().__init__(message)
+        self.status = status
 
 
 def _value_text(value):
@@ -137,3 +149,56 @@ def design(scenario):
     if status != 0:
         raise DesignError(errors.rstrip("\n"), result)
     return result
+
+
+def samples_frame(h5file):
+    """The table /montecarlo/samples of an open h5py.File as a pandas DataFrame: one
+    column per field of the compound table, in its order, with its values: the
+    numbers as stored (uint64, float64, uint32, uint8, int32), the fixed-length
+    strings (controller, case) decoded to str, and status as its enum's names (ok,
+    failed, invalid_parameters, unstable). The units are in df.attrs["units"] (a dict
+    field -> unit, "" for text)."""
+    import h5py
+    import pandas
+
+    d = h5file["montecarlo/samples"]
+    table = d[()]
+    columns = {}
+    for name in table.dtype.names:
+        field = d.dtype[name]
+        values = table[name]
+        enum = h5py.check_enum_dtype(field)
+        if enum is not None:
+            names = {v: k for k, v in enum.items()}
+            columns[name] = pandas.Categorical([names[int(v)] for v in values],
+                                               categories=[k for k, _ in sorted(enum.items(), key=lambda kv: kv[1])])
+        elif field.kind == "S":
+            columns[name] = [v.decode("utf-8", "surrogateescape") for v in values]
+        else:
+            columns[name] = values
+    df = pandas.DataFrame(columns)
+    units = [u.decode() if isinstance(u, bytes) else str(u) for u in d.attrs["units"]]
+    df.attrs["units"] = dict(zip(table.dtype.names, units))
+    return df
+
+
+def montecarlo(scenario, n=None, seed=None, threads=0, output=None):
+    """Runs the scenario's robustness study as `pztsim montecarlo -n N --seed S
+    --threads T -o OUTPUT -q` does (the program's command itself) and returns its
+    table /montecarlo/samples as a pandas DataFrame (samples_frame). `n`, `seed`
+    default to montecarlo.samples and montecarlo.seed, `threads` 0 to all cores (the
+    table does not depend on it). With `output` (a path ending in .h5) the study file
+    stays there; without, it is written to a temporary directory and removed."""
+    import h5py
+
+    def study(path):
+        status, _, errors = _core._montecarlo(scenario, str(path), n, seed, int(threads))
+        if status != 0:
+            raise StudyError(errors.rstrip("\n"), status)
+        with h5py.File(path, "r") as f:
+            return samples_frame(f)
+
+    if output is not None:
+        return study(output)
+    with tempfile.TemporaryDirectory(prefix="pztsim-study-") as d:
+        return study(os.path.join(d, "study.h5"))

@@ -267,3 +267,40 @@ def test_design_matches_pztsim_design_json(example, sets):
     got = pztsim.design(pztsim.load(EXAMPLES / example, set=sets))
     assert got == expected
     assert got["designs"] or got["rival_designs"]
+
+
+def test_montecarlo_matches_the_table_of_pztsim_montecarlo(tmp_path):
+    """The DataFrame against /montecarlo/samples of the program's file, read here with
+    h5py field by field (another thread count: the table does not depend on it)."""
+    scen = EXAMPLES / "paper_robustness.yaml"
+    ref = tmp_path / "cli.h5"
+    cli("montecarlo", scen, "-n", 6, "--seed", 7, "--threads", 1, "-o", ref, "-q")
+    df = pztsim.montecarlo(pztsim.load(scen), n=6, seed=7, threads=2)
+    with h5py.File(ref, "r") as f:
+        d = f["montecarlo/samples"]
+        table = d[()]
+        assert list(df.columns) == list(table.dtype.names)
+        assert len(df) == len(table) == 6 * 3 * len(f["montecarlo/samples"].attrs["cases"])
+        status_names = {v: k for k, v in h5py.check_enum_dtype(d.dtype["status"]).items()}
+        for name in table.dtype.names:
+            col = table[name]
+            if name == "status":
+                assert list(df[name].astype(str)) == [status_names[int(v)] for v in col]
+            elif col.dtype.kind == "S":
+                assert list(df[name]) == [v.decode() for v in col]
+            else:
+                ours = df[name].to_numpy()
+                assert ours.dtype == col.dtype.newbyteorder("="), name
+                assert ours.tobytes() == col.astype(col.dtype.newbyteorder("=")).tobytes(), name
+        assert df.attrs["units"]["settling_time_s"] == "s"
+    assert set(df["controller"]) == {"nsc", "lq", "pid_aw"}
+    assert list(df["sample"].unique()) == list(range(6))
+
+
+def test_montecarlo_error_is_the_programs(tmp_path):
+    s = pztsim.load(EXAMPLES / "paper_table1.yaml")
+    with pytest.raises(pztsim.StudyError) as e:
+        pztsim.montecarlo(s, n=2)
+    assert e.value.status == 2
+    assert "is no study" in str(e.value)
+    assert str(e.value) == cli("montecarlo", EXAMPLES / "paper_table1.yaml", "-n", 2, "-q", check=False).stderr.rstrip("\n")
