@@ -1,0 +1,204 @@
+"""pztsim from Python (docs/python.md).
+
+The scenario, the runs and the designs are those of the pztsim program: this
+package calls its C++ functions (the extension pztsim._core) and only turns what
+they return into Python objects.
+
+    import pztsim
+    s = pztsim.load("scenarios/examples/paper_table1.yaml", set={"plant.u_bar": "10 um"})
+    s.set("solver.type", "odeint")
+    runs = pztsim.run(s)                      # as `pztsim run`, HDF5 /runs/<id> as objects
+    runs[0].controller, runs[0].t, runs[0].metrics["settling_time_s"]
+    pztsim.design(s)                          # as `pztsim design --json`, parsed
+"""
+
+import json
+import os
+import tempfile
+
+import yaml
+
+from . import _core
+
+__all__ = ["ScenarioError", "DesignError", "StudyError", "Scenario", "Group", "Run", "load", "run", "design",
+           "montecarlo", "samples_frame"]
+
+ScenarioError = _core.ScenarioError
+Scenario = _core.Scenario
+
+
+class DesignError(RuntimeError):
+    """A design of `design()` failed: str() is the program's error lines (each names
+    the scenario file, the controller and the case); `result` holds what the program
+    still prints with --json, the designs that did not fail."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
+class StudyError(RuntimeError):
+    """`montecarlo()` failed as `pztsim montecarlo` would (exit status 1 or 2, or an
+    interrupt): str() is what the program printed on stderr; `status` its exit status."""
+
+    def __init__(self, message, status):
+        super().__init__(message)
+        self.status = status
+
+
+def _value_text(value):
+    """A Python value as the VALUE of a --set option (YAML text): a str as it is (with
+    its unit, e.g. "10 um"), bool as true/false, numbers in the shortest form that
+    reads back to the same float."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    raise TypeError(f"pztsim: a --set value must be str, bool, int or float, not {type(value).__name__}")
+
+
+def _options(set):
+    if set is None:
+        return []
+    if isinstance(set, dict):
+        return [f"{path}={_value_text(value)}" for path, value in set.items()]
+    return [str(option) for option in set]
+
+
+def load(path, set=None):
+    """Loads and checks a scenario file as the program does, with `set` the --set
+    options: a dict {PATH: VALUE} or a list of "PATH=VALUE" texts. Raises
+    ScenarioError (with file, line, column, key, message)."""
+    return _core._load(str(path), _options(set))
+
+
+def _scenario_set(self, path, value):
+    """Sets the key at `path` as `--set PATH=VALUE` would (a str VALUE with its unit,
+    "-1.2e6 1/s^2"), replacing an earlier set of the same path, and checks the whole
+    scenario again. Raises ScenarioError and leaves the scenario unchanged."""
+    self._set(f"{path}={_value_text(value)}")
+
+
+def _scenario_get(self, path):
+    """The value at `path` of the resolved scenario: a number in SI units (a float),
+    else the value as resolved_yaml() writes it (str, list or dict)."""
+    kind, value = self._get(path)
+    if kind == "number":
+        return value
+    return yaml.safe_load(value)
+
+
+Scenario.set = _scenario_set
+Scenario.get = _scenario_get
+Scenario.__repr__ = lambda self: f"<pztsim.Scenario {self.name!r} from {self.file!r}, set {self.sets!r}>"
+
+
+class Group:
+    """One group of a run's HDF5 layout (docs/hdf5-format.md, /runs/<id> and its
+    subgroups): its attributes, datasets (NumPy arrays) and subgroups, also by name
+    as Python attributes (group.t, group.status, group.events)."""
+
+    def __init__(self, name, layout):
+        self.name = name
+        self.attrs = layout["attrs"]
+        self.datasets = layout["datasets"]
+        self.dataset_attrs = layout["dataset_attrs"]
+        self.groups = {k: Group(k, v) for k, v in layout["groups"].items()}
+
+    def __getattr__(self, key):
+        d = self.__dict__
+        for table in ("attrs", "datasets", "groups"):
+            if table in d and key in d[table]:
+                return d[table][key]
+        raise AttributeError(f"{type(self).__name__} {d.get('name')!r} has no attribute, dataset or group {key!r}")
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self.attrs) | set(self.datasets) | set(self.groups))
+
+    def __repr__(self):
+        return (f"<pztsim.{type(self).__name__} {self.name!r}: attrs {list(self.attrs)}, "
+                f"datasets {list(self.datasets)}, groups {list(self.groups)}>")
+
+
+class Run(Group):
+    """One run, the group /runs/<id> of the file `pztsim run` writes; `name` is <id>.
+    run.metrics is the dict of the attributes of /runs/<id>/metrics."""
+
+    @property
+    def metrics(self):
+        return dict(self.groups["metrics"].attrs)
+
+
+def run(scenario, output=None):
+    """Runs every controller on every case as `pztsim run` does and returns the runs
+    (a list of Run, in the file's order). With `output` (a path), also writes the
+    HDF5 file the program writes there (not the CSV files)."""
+    return [Run(name, layout) for name, layout in _core._run(scenario, None if output is None else str(output))]
+
+
+def design(scenario):
+    """What `pztsim design --json` prints for the scenario, parsed: a dict with
+    "designs", "rival_designs" and "controllers". Raises DesignError when a design
+    fails (the program's exit status 1)."""
+    status, text, errors = _core._design(scenario)
+    result = json.loads(text)
+    if status != 0:
+        raise DesignError(errors.rstrip("\n"), result)
+    return result
+
+
+def samples_frame(h5file):
+    """The table /montecarlo/samples of an open h5py.File as a pandas DataFrame: one
+    column per field of the compound table, in its order, with its values: the
+    numbers as stored (uint64, float64, uint32, uint8, int32), the fixed-length
+    strings (controller, case) decoded to str, and status as its enum's names (ok,
+    failed, invalid_parameters, unstable). The units are in df.attrs["units"] (a dict
+    field -> unit, "" for text)."""
+    import h5py
+    import pandas
+
+    d = h5file["montecarlo/samples"]
+    table = d[()]
+    columns = {}
+    for name in table.dtype.names:
+        field = d.dtype[name]
+        values = table[name]
+        enum = h5py.check_enum_dtype(field)
+        if enum is not None:
+            names = {v: k for k, v in enum.items()}
+            columns[name] = pandas.Categorical([names[int(v)] for v in values],
+                                               categories=[k for k, _ in sorted(enum.items(), key=lambda kv: kv[1])])
+        elif field.kind == "S":
+            columns[name] = [v.decode("utf-8", "surrogateescape") for v in values]
+        else:
+            columns[name] = values
+    df = pandas.DataFrame(columns)
+    units = [u.decode() if isinstance(u, bytes) else str(u) for u in d.attrs["units"]]
+    df.attrs["units"] = dict(zip(table.dtype.names, units))
+    return df
+
+
+def montecarlo(scenario, n=None, seed=None, threads=0, output=None):
+    """Runs the scenario's robustness study as `pztsim montecarlo -n N --seed S
+    --threads T -o OUTPUT -q` does (the program's command itself) and returns its
+    table /montecarlo/samples as a pandas DataFrame (samples_frame). `n`, `seed`
+    default to montecarlo.samples and montecarlo.seed, `threads` 0 to all cores (the
+    table does not depend on it). With `output` (a path ending in .h5) the study file
+    stays there; without, it is written to a temporary directory and removed."""
+    import h5py
+
+    def study(path):
+        status, _, errors = _core._montecarlo(scenario, str(path), n, seed, int(threads))
+        if status != 0:
+            raise StudyError(errors.rstrip("\n"), status)
+        with h5py.File(path, "r") as f:
+            return samples_frame(f)
+
+    if output is not None:
+        return study(output)
+    with tempfile.TemporaryDirectory(prefix="pztsim-study-") as d:
+        return study(os.path.join(d, "study.h5"))
