@@ -131,7 +131,8 @@ SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, dou
 inline bool same_instant(double a, double b) {
   if (a == b) return true;
   const double m = std::max(std::abs(a), std::abs(b));
-  return m <= std::numeric_limits<double>::max() && std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
+  return m <= std::numeric_limits<double>::max() &&
+         std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() * m;
 }
 
 }  // namespace pztsim

@@ -4,8 +4,8 @@
 
 #include <charconv>
 #include <sstream>
-#include <system_error>
 #include <string>
+#include <system_error>
 
 namespace pztsim {
 
