@@ -42,8 +42,9 @@ class MpiStudy {
  public:
   /// MPI_Init. Throws std::runtime_error when pztsim was built without MPI.
   MpiStudy();
-  /// MPI_Finalize; MPI_Abort instead when an exception is unwinding the stack.
-  ~MpiStudy();
+  /// MPI_Finalize; MPI_Abort instead when an exception is unwinding the stack. (Built
+  /// without MPI, as in the Python module, it is defaulted in the source file.)
+  ~MpiStudy();  // NOLINT(performance-trivially-destructible): not trivial with MPI
   MpiStudy(const MpiStudy&) = delete;
   MpiStudy& operator=(const MpiStudy&) = delete;
 

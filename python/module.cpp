@@ -12,6 +12,9 @@
 //   design      cli::design_report, the JSON of `pztsim design --json`
 //   montecarlo  cli::cmd_montecarlo itself, the command of `pztsim montecarlo -q`, into
 //               the file given (the Python side reads /montecarlo/samples from it)
+//   report      cli::cmd_report (`pztsim report --json`, or the report written to a
+//               directory), bound cli::cmd_bound (`--json`), tune cli::cmd_tune (the
+//               tuned scenario written to the file given): the commands themselves
 //
 // A pztsim::ScenarioError becomes the Python exception pztsim.ScenarioError (a
 // ValueError) with the attributes file, line, column, key and message. The engine
@@ -254,28 +257,75 @@ class CaptureStreams {
   std::streambuf* err_;
 };
 
-/// `pztsim montecarlo FILE --set ... -n N --seed S --threads T -o OUTPUT -q` for the
-/// scenario's file and options: (exit status, what it printed on stdout, on stderr).
-py::tuple montecarlo(const PyScenario& p, const std::string& output, std::optional<std::uint64_t> n,
-                     std::optional<std::uint64_t> seed, unsigned threads) {
-  cli::Args a;
-  a.scenario = p.file;
-  a.sets = p.sets;
-  a.output = output;
-  a.samples = n;
-  a.seed = seed;
-  a.threads = threads;
-  a.quiet = true;
+/// One of the program's commands on `a`, without the GIL and with std::cout and
+/// std::cerr captured: (exit status, what it printed on stdout, on stderr).
+py::tuple command(int (*cmd)(const cli::Args&), const cli::Args& a) {
   int status = 0;
   std::string out, err;
   {
     py::gil_scoped_release nogil;
     CaptureStreams capture;
-    status = cli::cmd_montecarlo(a);
+    status = cmd(a);
     out = capture.out_text.str();
     err = capture.err_text.str();
   }
   return py::make_tuple(status, out, err);
+}
+
+/// The Args of a command on the scenario's file with its --set options, quiet.
+cli::Args scenario_args(const PyScenario& p) {
+  cli::Args a;
+  a.scenario = p.file;
+  a.sets = p.sets;
+  a.quiet = true;
+  return a;
+}
+
+/// `pztsim montecarlo FILE --set ... -n N --seed S --threads T -o OUTPUT -q` for the
+/// scenario's file and options: (exit status, what it printed on stdout, on stderr).
+py::tuple montecarlo(const PyScenario& p, const std::string& output, std::optional<std::uint64_t> n,
+                     std::optional<std::uint64_t> seed, unsigned threads) {
+  cli::Args a = scenario_args(p);
+  a.output = output;
+  a.samples = n;
+  a.seed = seed;
+  a.threads = threads;
+  return command(&cli::cmd_montecarlo, a);
+}
+
+/// `pztsim report STUDY.h5 [--json] [-o DIR] [--format F] [--no-plots] [--bound] -q`.
+py::tuple report(const std::string& study, bool json, const std::string& output, const std::string& format,
+                 bool no_plots, bool bound) {
+  cli::Args a;
+  a.file = study;
+  a.json = json;
+  a.output = output;
+  a.format = format;
+  a.no_png = no_plots;
+  a.bound = bound;
+  a.quiet = true;
+  return command(&cli::cmd_report, a);
+}
+
+/// `pztsim bound FILE --set ... --json [--tolerance T] [--threads N] [-o OUTPUT] -q`.
+py::tuple bound(const PyScenario& p, const std::string& tolerance, unsigned threads, const std::string& output) {
+  cli::Args a = scenario_args(p);
+  a.json = true;
+  a.tolerance = tolerance;
+  a.threads = threads;
+  a.output = output;
+  return command(&cli::cmd_bound, a);
+}
+
+/// `pztsim tune FILE --set ... [--controller C] [--objective O] [--threads N] -o OUTPUT -q`.
+py::tuple tune(const PyScenario& p, const std::string& controller, const std::string& objective, unsigned threads,
+               const std::string& output) {
+  cli::Args a = scenario_args(p);
+  a.controller = controller;
+  a.objective = objective;
+  a.threads = threads;
+  a.output = output;
+  return command(&cli::cmd_tune, a);
 }
 
 }  // namespace
@@ -333,4 +383,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("_run", &pztsim::python::run);
   m.def("_design", &pztsim::python::design);
   m.def("_montecarlo", &pztsim::python::montecarlo);
+  m.def("_report", &pztsim::python::report);
+  m.def("_bound", &pztsim::python::bound);
+  m.def("_tune", &pztsim::python::tune);
 }

@@ -20,8 +20,8 @@ import yaml
 
 from . import _core
 
-__all__ = ["ScenarioError", "DesignError", "StudyError", "Scenario", "Group", "Run", "load", "run", "design",
-           "montecarlo", "samples_frame"]
+__all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "Group", "Run", "load", "run",
+           "design", "montecarlo", "samples_frame", "report", "bound", "tune"]
 
 ScenarioError = _core.ScenarioError
 Scenario = _core.Scenario
@@ -44,6 +44,23 @@ class StudyError(RuntimeError):
     def __init__(self, message, status):
         super().__init__(message)
         self.status = status
+
+
+class CommandError(RuntimeError):
+    """`report()`, `bound()` or `tune()` failed as the program's command would: str()
+    is what it printed on stderr; `status` its exit status (1: a run or a search
+    failed, 2: bad input)."""
+
+    def __init__(self, message, status):
+        super().__init__(message)
+        self.status = status
+
+
+def _checked(result, ok=(0,)):
+    status, out, errors = result
+    if status not in ok:
+        raise CommandError(errors.rstrip("\n") or f"pztsim: exit status {status}", status)
+    return status, out, errors
 
 
 def _value_text(value):
@@ -202,3 +219,76 @@ def montecarlo(scenario, n=None, seed=None, threads=0, output=None):
         return study(output)
     with tempfile.TemporaryDirectory(prefix="pztsim-study-") as d:
         return study(os.path.join(d, "study.h5"))
+
+
+def report(study, output=None, format="md", plots=True, bound=False):
+    """What `pztsim report STUDY.h5 --json` prints for a study file of montecarlo()
+    (its `output`) or of `pztsim montecarlo`, parsed: every number of the report
+    (docs/report.md) as a dict. With `output` (a directory), the report is also
+    written there as the program writes it (report.md or, with format="html",
+    report.html, and its PNGs unless plots=False). `bound` adds the time-optimal bound
+    at the nominal point (`--bound`). Raises CommandError as the program fails."""
+    study = str(study)
+    _, text, _ = _checked(_core._report(study, True, "", format, not plots, bool(bound)))
+    result = json.loads(text)
+    if output is not None:
+        _checked(_core._report(study, False, str(output), format, not plots, bool(bound)))
+    return result
+
+
+def bound(scenario, tolerance=None, threads=0, output=None):
+    """What `pztsim bound FILE --json` prints for the scenario, parsed: the
+    time-optimal bound of every case (docs/bound.md). `tolerance` is a time ("1 us"
+    or seconds), `threads` 0 for all cores; with `output` (a .h5 path) the optimal
+    inputs are also written as runs, as `-o` does. A bound that did not converge is
+    still returned (the program's exit status 1); bad input raises ScenarioError or
+    CommandError."""
+    tol = "" if tolerance is None else _value_text(tolerance)
+    _, text, _ = _checked(_core._bound(scenario, tol, int(threads), "" if output is None else str(output)), ok=(0, 1))
+    return json.loads(text)
+
+
+def tune(scenario, controller=None, objective=None, threads=0, output=None):
+    """Tunes one controller of the scenario as `pztsim tune` does (docs/tuning.md).
+    `controller` and `objective` override tune.controller and tune.objective,
+    `threads` 0 for all cores. Returns a dict:
+      "controller": its name;
+      "values": the tuned keys of that controller: without `output` as the program
+        prints them ({"kp": "0.475765", "ki": "457.253 1/s", ...}); with `output`,
+        the keys whose values in the written file differ from the scenario's, as the
+        resolved scenario holds them (numbers in SI units);
+      "sets": the same as --set options ("controllers[INDEX].kp=0.475765"), for
+        load(file, set=...) or Scenario.set;
+      "table": the table the program prints (the objective and constraints before
+        and after);
+      "scenario": with `output` (a .yaml path) the tuned scenario file written there,
+        loaded; else None.
+    Raises CommandError when no point meets the constraints or the input is bad."""
+    name = controller or scenario.get("tune.controller")
+    status, text, _ = _checked(_core._tune(scenario, controller or "", objective or "", int(threads),
+                                           "" if output is None else str(output)))
+    values, table = {}, text
+    if output is None:
+        head, _, tail = text.partition("tuned values (")
+        table = head
+        for line in tail.splitlines()[1:]:
+            key, sep, value = line.strip().partition(": ")
+            if sep and len(value) >= 2 and value[0] == value[-1] == '"':
+                values[key] = value[1:-1]
+        tuned = None
+    else:
+        # The file holds the tuned keys (the program writes the scenario with them): the
+        # keys of the controller whose resolved values differ from the scenario's.
+        tuned = load(output)
+        before, after = _controller_node(scenario, name), _controller_node(tuned, name)
+        values = {k: v for k, v in after.items() if before.get(k) != v}
+    index = list(scenario.controllers).index(name)
+    sets = [f"controllers[{index}].{k}={_value_text(v)}" for k, v in values.items() if k != "checks"]
+    return {"controller": name, "values": values, "sets": sets, "table": table, "scenario": tuned}
+
+
+def _controller_node(scenario, name):
+    for c in scenario.get("controllers"):
+        if c.get("name") == name:
+            return c
+    raise KeyError(f"pztsim: scenario {scenario.name!r} has no controller {name!r}")

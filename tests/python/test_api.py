@@ -304,3 +304,100 @@ def test_montecarlo_error_is_the_programs(tmp_path):
     assert e.value.status == 2
     assert "is no study" in str(e.value)
     assert str(e.value) == cli("montecarlo", EXAMPLES / "paper_table1.yaml", "-n", 2, "-q", check=False).stderr.rstrip("\n")
+
+
+def test_report_is_pztsim_report_json(tmp_path):
+    """report() against `pztsim report --json` on the same study file, and the report
+    written to a directory against the one the program writes."""
+    study = tmp_path / "study.h5"
+    cli("montecarlo", EXAMPLES / "paper_robustness.yaml", "-n", 8, "--seed", 3, "-o", study, "-q")
+    expected = json.loads(cli("report", study, "--json", "-q").stdout)
+    ours_dir, cli_dir = tmp_path / "ours", tmp_path / "theirs"
+    got = pztsim.report(study, output=ours_dir, plots=False)
+    assert got == expected
+    assert got["samples_done"] == 8
+    cli("report", study, "-o", cli_dir, "--no-plots", "-q")
+    assert (ours_dir / "report.md").read_text() == (cli_dir / "report.md").read_text()
+    assert not list(ours_dir.glob("*.png"))
+
+
+def test_report_error_is_the_programs(tmp_path):
+    runs = tmp_path / "runs.h5"
+    cli("run", EXAMPLES / "double_integrator.yaml", "-o", runs, "-q")
+    with pytest.raises(pztsim.CommandError) as e:
+        pztsim.report(runs)
+    assert e.value.status == 2
+    assert str(e.value) == cli("report", runs, "--json", "-q", check=False).stderr.rstrip("\n")
+
+
+def without_seconds(j):
+    return {k: v for k, v in j.items() if k != "seconds"}
+
+
+def test_bound_is_pztsim_bound_json(monkeypatch):
+    monkeypatch.setenv("PZTSIM_CACHE_DIR", "off")  # both compute the bound: "cached" is false on both sides
+    scen = EXAMPLES / "double_integrator.yaml"
+    expected = json.loads(cli("bound", scen, "--json", "--tolerance", "10 us", "-q").stdout)
+    got = pztsim.bound(pztsim.load(scen), tolerance="10 us")
+    assert without_seconds(got) == without_seconds(expected)
+    assert got["bounds"] and all(b["converged"] for b in got["bounds"])
+
+
+TUNE_SETS = ["tune.search.global=none", "tune.search.local_evaluations=30"]
+
+
+def test_tune_values_are_those_pztsim_tune_prints(tmp_path):
+    """The tuned values against the lines `pztsim tune` prints without -o, and with an
+    output file against the file the program writes."""
+    scen = EXAMPLES / "paper_table1_tuned.yaml"
+    args = [a for s in TUNE_SETS for a in ("--set", s)]
+    printed = cli("tune", scen, *args, "-q").stdout
+    lines = printed.split("tuned values (")[1].splitlines()[1:]
+    expected = {k.strip(): v.strip()[1:-1] for k, _, v in (l.partition(": ") for l in lines) if v}
+    s = pztsim.load(scen, set=TUNE_SETS)
+    got = pztsim.tune(s)
+    assert got["controller"] == "pid_aw"
+    assert got["values"] == expected and expected
+    assert got["scenario"] is None
+    def untimed(text):  # the line "N evaluations in T s (M ms each)" holds the search's time
+        return [line for line in text.splitlines() if " evaluations in " not in line]
+
+    assert untimed(got["table"]) == untimed(printed.split("tuned values (")[0])
+    assert "pid_aw" in got["table"]
+    ours, theirs = tmp_path / "ours.yaml", tmp_path / "theirs.yaml"
+    written = pztsim.tune(s, output=ours)
+    cli("tune", scen, *args, "-o", theirs, "-q")
+    assert ours.read_text() == theirs.read_text()
+    # The tuned file holds the values printed: each key reads back as the option sets it.
+    index = list(s.controllers).index("pid_aw")
+    assert got["sets"] == [f"controllers[{index}].{k}={v}" for k, v in expected.items()]
+    applied = pztsim.load(scen, set=TUNE_SETS + got["sets"])
+    for key in expected:
+        path = f"controllers[{index}].{key}"
+        assert written["scenario"].get(path) == applied.get(path)
+    assert written["values"] == {k: applied.get(f"controllers[{index}].{k}") for k in expected}
+
+
+def test_the_example_script_runs_and_writes_its_files(tmp_path):
+    """examples/python/table1_and_tornado.py (docs/python.md) on a small study: it
+    exits 0, writes its four files, and its table holds the program's settling times."""
+    import sys
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "python" / "table1_and_tornado.py"), str(tmp_path),
+                        "-n", "12"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name in ("table1.csv", "table1.png", "study.h5", "tornado.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    ref = tmp_path / "cli.h5"
+    cli("run", EXAMPLES / "paper_table1.yaml", "-o", ref, "-q")
+    rows = (tmp_path / "table1.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    with h5py.File(ref, "r") as f:
+        for g in f["runs"].values():
+            m = g["metrics"].attrs
+            step_um = float(g.attrs["step_m"]) * 1e6
+            row = next(r.split(",") for r in rows[1:] if math.isclose(float(r.split(",")[0]), step_um))
+            cell = row[header.index(h5_value(g.attrs["controller"]))]
+            if int(m["settled"]):
+                assert float(cell) == float(m["settling_time_s"]) * 1e3
+            else:
+                assert cell == ""
