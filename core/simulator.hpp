@@ -126,8 +126,8 @@ SimulationResult simulate(const Diagram& diagram, Context ctx, double t_end, dou
 
 /// Two times are the same instant when they differ by at most 16 ulps of their magnitude.
 /// (Inline: the integrators ask it at every step.)
-/// (Bitwise equal times, the common case, answer first; an infinite or NaN time is the
-/// same instant only as itself: m is then not finite, or the difference is NaN.)
+/// (Equal times, the common case, answer first; an infinite time is the same instant
+/// only as itself, and a NaN as none: m is then not finite, or the difference NaN.)
 inline bool same_instant(double a, double b) {
   if (a == b) return true;
   const double m = std::max(std::abs(a), std::abs(b));
