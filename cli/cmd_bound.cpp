@@ -66,9 +66,16 @@ int cmd_bound(const Args& a) {
   o.threads = a.threads != 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t done = 0;
-  if (!a.quiet && !a.json)
+  if ((!a.quiet && !a.json) || a.progress)
     o.progress = [&](const scenario::CaseBound& b) {
-      std::cerr << "bound: " << ++done << "/" << s.cases.size() << " " << b.case_name << " "
+      ++done;
+      if (a.progress)
+        a.progress({.done = done,
+                    .total = s.cases.size(),
+                    .elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                    .unit = "cases"});
+      if (a.quiet || a.json) return;
+      std::cerr << "bound: " << done << "/" << s.cases.size() << " " << b.case_name << " "
                 << microseconds(b.result.t_star) << (b.cached ? " (cached)" : "") << "\n";
     };
   const scenario::ScenarioBounds sb = scenario::scenario_bounds(s, o);

@@ -452,7 +452,10 @@ int cmd_montecarlo(const Args& a) {
                 << " samples: the rule is checked at 1024, 2048, 4096, ... samples\n";
   }
   ProgressReport report(a.quiet);
-  ro.progress = [&](const scenario::StudyProgress& p) { report(p); };
+  ro.progress = [&](const scenario::StudyProgress& p) {
+    report(p);
+    if (a.progress) a.progress({.done = p.done, .total = p.total, .elapsed_s = p.elapsed_s, .unit = "samples"});
+  };
   const unsigned threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   if (!a.quiet) {
     std::cerr << "pztsim: " << s.name << ": " << plan->samples << " samples";

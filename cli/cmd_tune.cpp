@@ -144,6 +144,11 @@ int cmd_tune(const Args& a) {
   long last_shown = 0;
   double last_t = 0;
   o.progress = [&](const scenario::TuneProgress& pr) {
+    if (a.progress)
+      a.progress({.done = static_cast<std::uint64_t>(pr.evaluation),
+                  .total = static_cast<std::uint64_t>(pr.budget),
+                  .elapsed_s = pr.elapsed_s,
+                  .unit = "evaluations"});
     if (a.quiet) return;
     const long every = std::max(1L, pr.budget / 20);
     if (pr.evaluation - last_shown < every && pr.elapsed_s - last_t < 5 && pr.evaluation != pr.budget) return;

@@ -7,6 +7,7 @@
 /// run's status); 2 for a usage or scenario error (nothing is written).
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,6 +15,15 @@
 namespace pztsim::cli {
 
 inline constexpr int kExitOk = 0, kExitRunFailed = 1, kExitUsage = 2;
+
+/// How far a long command has got, for a caller that draws its own progress (the
+/// Python module): `done` of `total` `unit` ("samples", "evaluations", "cases") after
+/// `elapsed_s` seconds.
+struct Progress {
+  std::uint64_t done = 0, total = 0;
+  double elapsed_s = 0;
+  const char* unit = "";
+};
 
 /// Everything the subcommands read from the command line.
 struct Args {
@@ -40,6 +50,10 @@ struct Args {
   std::string tolerance;  ///< --tolerance (a time)
   bool no_cache = false;  ///< bound, run, report --no-cache: the bounds are computed again and not cached on disk
   bool bound = false;     ///< report --bound: the bound at the nominal point (as comparison.bound: true)
+  /// Not from the command line: called as montecarlo, tune and bound go on, with -q as
+  /// without (what the terminal shows is -q's business); one call at a time, on the
+  /// calling thread (bound: on the worker that finished the case).
+  std::function<void(const Progress&)> progress;
 };
 
 int cmd_run(const Args& a);

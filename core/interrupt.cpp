@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <mutex>
 #include <string>
 #include <system_error>
 
@@ -32,7 +33,56 @@ void on_interrupt(int signo) {
   errno = saved_errno;
 }
 
+/// Records every SIGINT while an InterruptScope lives; the disposition stays (no
+/// SA_RESETHAND): a second SIGINT is recorded (ignored) as well.
+void on_scoped_interrupt(int signo) {
+  const int saved_errno = errno;
+  int expected = 0;
+  g_signal.compare_exchange_strong(expected, signo);
+  errno = saved_errno;
+}
+
+std::mutex g_scope_mutex;
+int g_scope_depth = 0;                 ///< InterruptScopes alive (under g_scope_mutex)
+bool g_scope_installed = false;        ///< whether the outermost one installed the handler
+struct sigaction g_scope_previous {};  ///< the SIGINT action the outermost one found
+
 }  // namespace
+
+void request_interrupt(int signo) noexcept {
+  int expected = 0;
+  g_signal.compare_exchange_strong(expected, signo);
+}
+
+InterruptScope::InterruptScope() {
+  const std::lock_guard lock(g_scope_mutex);
+  if (g_scope_depth == 0) {
+    struct sigaction old {};
+    if (sigaction(SIGINT, nullptr, &old) != 0)
+      throw std::system_error(errno, std::generic_category(), "sigaction(SIGINT)");
+    g_signal.store(0, std::memory_order_relaxed);
+    g_scope_installed = false;
+    if (old.sa_handler != SIG_IGN) {
+      struct sigaction sa {};
+      sa.sa_handler = on_scoped_interrupt;
+      sigemptyset(&sa.sa_mask);
+      sa.sa_flags = SA_RESTART;
+      if (sigaction(SIGINT, &sa, &g_scope_previous) != 0)
+        throw std::system_error(errno, std::generic_category(), "sigaction(SIGINT)");
+      g_scope_installed = true;
+    }
+  }
+  ++g_scope_depth;
+}
+
+InterruptScope::~InterruptScope() {
+  const std::lock_guard lock(g_scope_mutex);
+  if (--g_scope_depth > 0) return;
+  // Restoring cannot fail for a valid action found by sigaction itself.
+  if (g_scope_installed) sigaction(SIGINT, &g_scope_previous, nullptr);
+  g_scope_installed = false;
+  g_signal.store(0, std::memory_order_relaxed);
+}
 
 const char* signal_name(int signo) noexcept {
   switch (signo) {

@@ -21,6 +21,14 @@
 ///
 /// Without install_interrupt_handlers() the flag is never set and every check is a
 /// load of one atomic int.
+///
+/// A library caller that has its own SIGINT handler (the Python interpreter, whose
+/// handler raises KeyboardInterrupt between two bytecodes, never inside a C++ call)
+/// lends SIGINT to the engine for one call with an InterruptScope: while one lives,
+/// every SIGINT is recorded in the flag (none kills: a notebook's kernel must
+/// survive a second Ctrl-C), and when the last one ends the caller's handler is back
+/// and the flag is clear again for the next call. request_interrupt() sets the flag
+/// from code (a progress callback that failed stops the work as a Ctrl-C would).
 
 namespace pztsim {
 
@@ -54,5 +62,24 @@ inline void throw_if_interrupted() {
 
 /// "SIGINT", "SIGTERM", or "a signal" for any other number.
 const char* signal_name(int signo) noexcept;
+
+/// Records `signo` in the flag as a signal would (the first one stays).
+void request_interrupt(int signo) noexcept;
+
+/// SIGINT recorded in the flag for the scope's life (see above). Scopes may nest and
+/// overlap on several threads: the first one to begin clears the flag and installs
+/// the handler, the last one to end restores the handler it found (a SIGINT that was
+/// ignored stays ignored, and no handler is installed) and clears the flag. A SIGINT
+/// interrupts every call inside a scope at that time. Not for a process that uses
+/// install_interrupt_handlers(). Throws std::system_error when sigaction fails.
+class InterruptScope {
+ public:
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+  InterruptScope(InterruptScope&&) = delete;
+  InterruptScope& operator=(InterruptScope&&) = delete;
+};
 
 }  // namespace pztsim

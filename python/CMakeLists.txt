@@ -1,15 +1,12 @@
 # The Python module `pztsim` (docs/python.md): the package build/python/pztsim/,
 # __init__.py (the Python side: the run objects, the DataFrame) beside _core, the
 # extension built with pybind11 from the same libraries as the program.
-# The program's commands that the module calls are compiled into it too (without MPI:
-# a study from Python runs on the engine's threads).
-pybind11_add_module(pztsim_python MODULE NO_EXTRAS module.cpp ${PROJECT_SOURCE_DIR}/cli/cmd_design.cpp
-  ${PROJECT_SOURCE_DIR}/cli/cmd_montecarlo.cpp ${PROJECT_SOURCE_DIR}/cli/mpi_study.cpp
-  ${PROJECT_SOURCE_DIR}/cli/cmd_report.cpp ${PROJECT_SOURCE_DIR}/cli/cmd_bound.cpp ${PROJECT_SOURCE_DIR}/cli/cmd_tune.cpp)
-# cmd_report finds the plotting scripts of output/ from the source tree, as the program does.
-target_compile_definitions(pztsim_python PRIVATE PZTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(pztsim_python PRIVATE pztsim_scenarios pztsim_output pztsim_controllers pztsim_models
-  pztsim_core pztsim_warnings)
+# The program's commands that the module calls are linked into it: their objects
+# (pztsim_cli_commands, cli/CMakeLists.txt, the program's own), and mpi_study.cpp
+# compiled again without MPI (a study from Python runs on the engine's threads).
+pybind11_add_module(pztsim_python MODULE NO_EXTRAS module.cpp ${PROJECT_SOURCE_DIR}/cli/mpi_study.cpp)
+target_link_libraries(pztsim_python PRIVATE pztsim_cli_commands pztsim_scenarios pztsim_output pztsim_controllers
+  pztsim_models pztsim_core pztsim_warnings)
 target_include_directories(pztsim_python PRIVATE ${PROJECT_SOURCE_DIR})
 set(PZTSIM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "where the pztsim Python package is built")
 # PZTSIM_SHARED_HDF5: the shared libhdf5 (the static archive the program links is not

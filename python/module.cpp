@@ -20,10 +20,20 @@
 // ValueError) with the attributes file, line, column, key and message. The engine
 // calls run without the GIL (py::gil_scoped_release): the objects they touch are C++
 // objects owned by this call, and Python objects are made only after them.
+//
+// Ctrl-C: run, montecarlo and tune run inside an InterruptScope (core/interrupt.hpp),
+// which lends SIGINT to the engine for the call, so a SIGINT stops them at their next
+// safe point as it stops the program; the interpreter's handler is back when they
+// return, and the Interrupted that unwinds (or a signal that came too late to stop the
+// work) is raised as KeyboardInterrupt. A progress callback (ProgressRelay) is called
+// with the GIL; an exception it raises stops the work as a SIGINT would
+// (request_interrupt) and is raised in place of the KeyboardInterrupt.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -44,6 +54,7 @@
 #include "cli/file_info.hpp"
 #include "cli/output_path.hpp"
 #include "core/error.hpp"
+#include "core/interrupt.hpp"
 #include "output/hdf5_writer.hpp"
 #include "output/run_layout.hpp"
 #include "scenarios/key_error.hpp"
@@ -206,18 +217,72 @@ std::unique_ptr<output::LayoutSink> PySink::group(const std::string& name) {
   return child;
 }
 
+/// A Python progress callback, called as callback(done, total, elapsed_s, unit) with
+/// the GIL. The first exception it raises is kept (the callback is not called again)
+/// and stops the work as a SIGINT would; rethrow() raises it, with the GIL held.
+class ProgressRelay {
+ public:
+  explicit ProgressRelay(py::object callback) : callback_(std::move(callback)) {}
+  bool active() const { return !callback_.is_none(); }
+  void operator()(const cli::Progress& p) {
+    if (error_) return;
+    const py::gil_scoped_acquire gil;
+    try {
+      callback_(p.done, p.total, p.elapsed_s, p.unit);
+    } catch (...) {
+      error_ = std::current_exception();
+      request_interrupt(SIGINT);
+    }
+  }
+  void rethrow() {
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+  }
+
+ private:
+  py::object callback_;
+  std::exception_ptr error_;
+};
+
 /// Runs the scenario as `pztsim run` does; with `output`, writes its HDF5 file.
-/// Returns [(run id, layout dict)] in the file's order.
-py::list run(const PyScenario& p, const std::optional<std::string>& output) {
+/// Returns [(run id, layout dict)] in the file's order. Ctrl-C stops it between two
+/// steps (no file is written); `progress` is called after each run.
+py::list run(const PyScenario& p, const std::optional<std::string>& output, const py::object& progress) {
   std::vector<output::RunRecord> runs;
   if (output) {
     if (const std::string e = cli::runs_output_error(*output); !e.empty()) throw py::value_error(e);
   }
-  {
+  ProgressRelay relay(progress);
+  int signal = 0;
+  try {
     py::gil_scoped_release nogil;
+    const InterruptScope scope;
     const scenario::Scenario s = cli::with_bound(p.s);
-    runs = scenario::run_all(s, {});
+    scenario::RunOptions opt;
+    const auto t0 = std::chrono::steady_clock::now();
+    opt.progress = [&](std::size_t i, std::size_t n, const output::RunRecord&) {
+      if (relay.active())
+        relay({.done = i,
+               .total = n,
+               .elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+               .unit = "runs"});
+      throw_if_interrupted();  // between two runs: a safe point, as in `pztsim run`
+    };
+    runs = scenario::run_all(s, opt);
     if (output) output::write_hdf5(*output, cli::file_info(p.s, p.s.source_file), runs);
+    signal = interrupt_signal();
+  } catch (const Interrupted&) {
+    relay.rethrow();
+    throw;
+  }
+  relay.rethrow();
+  if (signal != 0) {
+    // The signal came after the last safe point: the work is complete, and the
+    // interrupt is raised as Python raises one that comes during a C call.
+    const std::string what = output ? "; " + *output + " written" : "";
+    PyErr_SetString(PyExc_KeyboardInterrupt, ("pztsim: interrupted by " + std::string(signal_name(signal)) +
+                                              " after the runs were complete" + what)
+                                                 .c_str());
+    throw py::error_already_set();
   }
   py::list out;
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -258,18 +323,33 @@ class CaptureStreams {
 };
 
 /// One of the program's commands on `a`, without the GIL and with std::cout and
-/// std::cerr captured: (exit status, what it printed on stdout, on stderr).
-py::tuple command(int (*cmd)(const cli::Args&), const cli::Args& a) {
-  int status = 0;
+/// std::cerr captured, `progress` (None or a callable) called as it goes on, and,
+/// when `interruptible`, inside an InterruptScope: (exit status, what it printed on
+/// stdout, on stderr, the signal that stopped it or came during it, or 0). A command
+/// that unwinds as Interrupted (no output written) returns 128 + the signal and the
+/// program's message.
+py::tuple command(int (*cmd)(const cli::Args&), cli::Args a, const py::object& progress, bool interruptible) {
+  ProgressRelay relay(progress);
+  if (relay.active()) a.progress = [&relay](const cli::Progress& pr) { relay(pr); };
+  int status = 0, signal = 0;
   std::string out, err;
   {
     py::gil_scoped_release nogil;
+    std::optional<InterruptScope> scope;
+    if (interruptible) scope.emplace();
     CaptureStreams capture;
-    status = cmd(a);
+    try {
+      status = cmd(a);
+    } catch (const Interrupted& e) {
+      status = e.exit_status();
+      capture.err_text << "pztsim: interrupted by " << e.signal_name() << "; no output written\n";
+    }
     out = capture.out_text.str();
     err = capture.err_text.str();
+    if (interruptible) signal = interrupt_signal();
   }
-  return py::make_tuple(status, out, err);
+  relay.rethrow();
+  return py::make_tuple(status, out, err, signal);
 }
 
 /// The Args of a command on the scenario's file with its --set options, quiet.
@@ -284,13 +364,13 @@ cli::Args scenario_args(const PyScenario& p) {
 /// `pztsim montecarlo FILE --set ... -n N --seed S --threads T -o OUTPUT -q` for the
 /// scenario's file and options: (exit status, what it printed on stdout, on stderr).
 py::tuple montecarlo(const PyScenario& p, const std::string& output, std::optional<std::uint64_t> n,
-                     std::optional<std::uint64_t> seed, unsigned threads) {
+                     std::optional<std::uint64_t> seed, unsigned threads, const py::object& progress) {
   cli::Args a = scenario_args(p);
   a.output = output;
   a.samples = n;
   a.seed = seed;
   a.threads = threads;
-  return command(&cli::cmd_montecarlo, a);
+  return command(&cli::cmd_montecarlo, std::move(a), progress, true);
 }
 
 /// `pztsim report STUDY.h5 [--json] [-o DIR] [--format F] [--no-plots] [--bound] -q`.
@@ -304,28 +384,29 @@ py::tuple report(const std::string& study, bool json, const std::string& output,
   a.no_png = no_plots;
   a.bound = bound;
   a.quiet = true;
-  return command(&cli::cmd_report, a);
+  return command(&cli::cmd_report, std::move(a), py::none(), false);
 }
 
 /// `pztsim bound FILE --set ... --json [--tolerance T] [--threads N] [-o OUTPUT] -q`.
-py::tuple bound(const PyScenario& p, const std::string& tolerance, unsigned threads, const std::string& output) {
+py::tuple bound(const PyScenario& p, const std::string& tolerance, unsigned threads, const std::string& output,
+                const py::object& progress) {
   cli::Args a = scenario_args(p);
   a.json = true;
   a.tolerance = tolerance;
   a.threads = threads;
   a.output = output;
-  return command(&cli::cmd_bound, a);
+  return command(&cli::cmd_bound, std::move(a), progress, false);
 }
 
 /// `pztsim tune FILE --set ... [--controller C] [--objective O] [--threads N] -o OUTPUT -q`.
 py::tuple tune(const PyScenario& p, const std::string& controller, const std::string& objective, unsigned threads,
-               const std::string& output) {
+               const std::string& output, const py::object& progress) {
   cli::Args a = scenario_args(p);
   a.controller = controller;
   a.objective = objective;
   a.threads = threads;
   a.output = output;
-  return command(&cli::cmd_tune, a);
+  return command(&cli::cmd_tune, std::move(a), progress, true);
 }
 
 }  // namespace
@@ -356,6 +437,9 @@ PYBIND11_MODULE(_core, m) {
       x.attr("key") = keyed ? py::object(py::str(keyed->key())) : py::none();
       x.attr("message") = err.message();
       PyErr_SetObject(scenario_error, x.ptr());
+    } catch (const pztsim::Interrupted& i) {
+      PyErr_SetString(PyExc_KeyboardInterrupt,
+                      (std::string("pztsim: interrupted by ") + i.signal_name() + "; no output written").c_str());
     }
   });
 

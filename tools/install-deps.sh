@@ -19,7 +19,7 @@ packages=(
   libgtest-dev googletest libbenchmark-dev
   python3-h5py python3-matplotlib python3-numpy python3-scipy python3-yaml
   ninja-build libopenmpi-dev openmpi-bin libnlopt-dev coinor-libclp-dev pkg-config
-  pybind11-dev python3-dev python3-pandas python3-pytest
+  pybind11-dev python3-dev python3-pandas python3-pytest python3-tqdm
 )
 
 for group in "$@"; do

@@ -12,6 +12,8 @@ they return into Python objects.
     pztsim.design(s)                          # as `pztsim design --json`, parsed
 """
 
+import collections
+import contextlib
 import json
 import os
 import tempfile
@@ -20,8 +22,8 @@ import yaml
 
 from . import _core
 
-__all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "Group", "Run", "load", "run",
-           "design", "montecarlo", "samples_frame", "report", "bound", "tune"]
+__all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "Group", "Run", "Progress", "load",
+           "run", "design", "montecarlo", "samples_frame", "report", "bound", "tune"]
 
 ScenarioError = _core.ScenarioError
 Scenario = _core.Scenario
@@ -56,8 +58,69 @@ class CommandError(RuntimeError):
         self.status = status
 
 
+Progress = collections.namedtuple("Progress", "done total unit elapsed_s")
+Progress.__doc__ = """How far a long call has got: `done` of `total` `unit` ("runs", "samples",
+"evaluations", "cases") after `elapsed_s` seconds; what a progress callback receives."""
+
+
+class _Bar:
+    """A tqdm bar (tqdm.auto: a widget in Jupyter, text on stderr elsewhere), made at
+    the first report; `delay` seconds pass before it shows (a short call shows none)."""
+
+    def __init__(self, tqdm, desc, delay):
+        self.tqdm, self.desc, self.delay, self.bar = tqdm, desc, delay, None
+
+    def __call__(self, p):
+        if self.bar is None:
+            self.bar = self.tqdm(total=p.total, unit=p.unit.rstrip("s") or "it", desc=self.desc, delay=self.delay,
+                                 leave=False)
+        self.bar.update(p.done - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+@contextlib.contextmanager
+def _progress(progress, desc):
+    """The engine's callback for the `progress` argument of a long call:
+      a callable: called with a Progress after each run, sample, evaluation or case;
+      None (the default): a tqdm bar when tqdm is installed, shown once the call has
+        taken half a second, else nothing;
+      True: a tqdm bar at once (ImportError without tqdm); False: nothing.
+    Nothing goes to stdout."""
+    if progress is False or (progress is None and not _have_tqdm()):
+        yield None
+        return
+    if progress is None or progress is True:
+        from tqdm.auto import tqdm
+        user = _Bar(tqdm, desc, 0.5 if progress is None else 0)
+    elif callable(progress):
+        user = progress
+    else:
+        raise TypeError(f"pztsim: progress must be a callable, None, True or False, not {type(progress).__name__}")
+    try:
+        yield lambda done, total, elapsed_s, unit: user(Progress(done, total, unit, elapsed_s))
+    finally:
+        if isinstance(user, _Bar):
+            user.close()
+
+
+def _have_tqdm():
+    try:
+        import tqdm  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def _checked(result, ok=(0,)):
-    status, out, errors = result
+    """A command's (status, stdout, stderr, signal): KeyboardInterrupt when a signal
+    stopped it (or came during it), CommandError for a status not in `ok`."""
+    status, out, errors, signal = result
+    if signal != 0:
+        raise KeyboardInterrupt(errors.rstrip("\n") if status >= 128 else
+                                "pztsim: interrupted after the command was complete")
     if status not in ok:
         raise CommandError(errors.rstrip("\n") or f"pztsim: exit status {status}", status)
     return status, out, errors
@@ -150,11 +213,15 @@ class Run(Group):
         return dict(self.groups["metrics"].attrs)
 
 
-def run(scenario, output=None):
+def run(scenario, output=None, progress=None):
     """Runs every controller on every case as `pztsim run` does and returns the runs
     (a list of Run, in the file's order). With `output` (a path), also writes the
-    HDF5 file the program writes there (not the CSV files)."""
-    return [Run(name, layout) for name, layout in _core._run(scenario, None if output is None else str(output))]
+    HDF5 file the program writes there (not the CSV files). `progress`: see
+    Progress (a callable, None for a tqdm bar when installed, False). Ctrl-C raises
+    KeyboardInterrupt at the next step, and no file is written."""
+    with _progress(progress, scenario.name) as callback:
+        runs = _core._run(scenario, None if output is None else str(output), callback)
+    return [Run(name, layout) for name, layout in runs]
 
 
 def design(scenario):
@@ -199,17 +266,24 @@ def samples_frame(h5file):
     return df
 
 
-def montecarlo(scenario, n=None, seed=None, threads=0, output=None):
+def montecarlo(scenario, n=None, seed=None, threads=0, output=None, progress=None):
     """Runs the scenario's robustness study as `pztsim montecarlo -n N --seed S
     --threads T -o OUTPUT -q` does (the program's command itself) and returns its
     table /montecarlo/samples as a pandas DataFrame (samples_frame). `n`, `seed`
     default to montecarlo.samples and montecarlo.seed, `threads` 0 to all cores (the
     table does not depend on it). With `output` (a path ending in .h5) the study file
-    stays there; without, it is written to a temporary directory and removed."""
+    stays there; without, it is written to a temporary directory and removed.
+    `progress`: see Progress. Ctrl-C stops the study at the next sample and raises
+    KeyboardInterrupt; a study file of `output` then holds the samples done (complete
+    = 0), which `pztsim montecarlo --resume` continues."""
     import h5py
 
     def study(path):
-        status, _, errors = _core._montecarlo(scenario, str(path), n, seed, int(threads))
+        with _progress(progress, scenario.name) as callback:
+            status, _, errors, signal = _core._montecarlo(scenario, str(path), n, seed, int(threads), callback)
+        if signal != 0:
+            raise KeyboardInterrupt(errors.rstrip("\n") if status >= 128 else
+                                    f"pztsim: interrupted after the study was complete; {path} written")
         if status != 0:
             raise StudyError(errors.rstrip("\n"), status)
         with h5py.File(path, "r") as f:
@@ -236,19 +310,22 @@ def report(study, output=None, format="md", plots=True, bound=False):
     return result
 
 
-def bound(scenario, tolerance=None, threads=0, output=None):
+def bound(scenario, tolerance=None, threads=0, output=None, progress=None):
     """What `pztsim bound FILE --json` prints for the scenario, parsed: the
     time-optimal bound of every case (docs/bound.md). `tolerance` is a time ("1 us"
     or seconds), `threads` 0 for all cores; with `output` (a .h5 path) the optimal
     inputs are also written as runs, as `-o` does. A bound that did not converge is
     still returned (the program's exit status 1); bad input raises ScenarioError or
-    CommandError."""
+    CommandError. `progress`: see Progress (one report per case). Ctrl-C takes effect
+    when it returns, as for the program's `bound`."""
     tol = "" if tolerance is None else _value_text(tolerance)
-    _, text, _ = _checked(_core._bound(scenario, tol, int(threads), "" if output is None else str(output)), ok=(0, 1))
+    with _progress(progress, scenario.name) as callback:
+        result = _core._bound(scenario, tol, int(threads), "" if output is None else str(output), callback)
+    _, text, _ = _checked(result, ok=(0, 1))
     return json.loads(text)
 
 
-def tune(scenario, controller=None, objective=None, threads=0, output=None):
+def tune(scenario, controller=None, objective=None, threads=0, output=None, progress=None):
     """Tunes one controller of the scenario as `pztsim tune` does (docs/tuning.md).
     `controller` and `objective` override tune.controller and tune.objective,
     `threads` 0 for all cores. Returns a dict:
@@ -263,10 +340,14 @@ def tune(scenario, controller=None, objective=None, threads=0, output=None):
         and after);
       "scenario": with `output` (a .yaml path) the tuned scenario file written there,
         loaded; else None.
-    Raises CommandError when no point meets the constraints or the input is bad."""
+    Raises CommandError when no point meets the constraints or the input is bad.
+    `progress`: see Progress (one report per evaluation). Ctrl-C stops the search at
+    the next evaluation and raises KeyboardInterrupt; nothing is written."""
     name = controller or scenario.get("tune.controller")
-    status, text, _ = _checked(_core._tune(scenario, controller or "", objective or "", int(threads),
-                                           "" if output is None else str(output)))
+    with _progress(progress, scenario.name) as callback:
+        result = _core._tune(scenario, controller or "", objective or "", int(threads),
+                             "" if output is None else str(output), callback)
+    status, text, _ = _checked(result)
     values, table = {}, text
     if output is None:
         head, _, tail = text.partition("tuned values (")

@@ -155,4 +155,72 @@ TEST(Interrupt, AnIgnoredSignalStaysIgnored) {
   EXPECT_EQ(s.code, 0);
 }
 
+// An InterruptScope (a library caller's, the Python module's) lends SIGINT to the
+// engine: every SIGINT is recorded and none kills while it lives; the caller's handler
+// is back after it, and the flag is clear for the next call.
+volatile std::sig_atomic_t g_callers_handler_calls = 0;
+void callers_handler(int) { g_callers_handler_calls = g_callers_handler_calls + 1; }
+
+TEST(Interrupt, AScopeRecordsEverySigintAndRestoresTheCallersHandler) {
+  const Status s = in_child([] {
+    std::signal(SIGINT, callers_handler);
+    {
+      const InterruptScope scope;
+      if (interrupt_signal() != 0) return 1;
+      std::raise(SIGINT);
+      std::raise(SIGINT);  // a second one does not kill (nor reach the caller's handler)
+      if (interrupt_signal() != SIGINT || g_callers_handler_calls != 0) return 2;
+      try {
+        throw_if_interrupted();
+        return 3;
+      } catch (const Interrupted& e) {
+        if (e.signal_number() != SIGINT) return 4;
+      }
+    }
+    if (interrupt_signal() != 0) return 5;  // clear for the next call
+    std::raise(SIGINT);
+    if (g_callers_handler_calls != 1 || interrupt_signal() != 0) return 6;
+    return 0;
+  });
+  EXPECT_TRUE(s.exited) << "killed by signal " << s.signal;
+  EXPECT_EQ(s.code, 0);
+}
+
+// Scopes nest (and overlap on threads): only the outermost one restores the handler.
+TEST(Interrupt, OnlyTheLastScopeToEndRestoresTheHandler) {
+  const Status s = in_child([] {
+    std::signal(SIGINT, callers_handler);
+    auto outer = std::make_unique<InterruptScope>();
+    { const InterruptScope inner; }
+    std::raise(SIGINT);  // still the engine's
+    if (g_callers_handler_calls != 0 || interrupt_signal() != SIGINT) return 1;
+    outer.reset();
+    std::raise(SIGINT);
+    return g_callers_handler_calls == 1 && interrupt_signal() == 0 ? 0 : 2;
+  });
+  EXPECT_TRUE(s.exited) << "killed by signal " << s.signal;
+  EXPECT_EQ(s.code, 0);
+}
+
+// A SIGINT the caller ignores stays ignored inside a scope; request_interrupt() still
+// stops the work (a progress callback that failed), and the scope's end clears it.
+TEST(Interrupt, AScopeKeepsAnIgnoredSigintIgnoredAndTakesARequest) {
+  const Status s = in_child([] {
+    std::signal(SIGINT, SIG_IGN);
+    {
+      const InterruptScope scope;
+      std::raise(SIGINT);
+      if (interrupt_signal() != 0) return 1;
+      request_interrupt(SIGINT);
+      request_interrupt(SIGTERM);  // the first one stays
+      if (interrupt_signal() != SIGINT) return 2;
+    }
+    struct sigaction now {};
+    sigaction(SIGINT, nullptr, &now);
+    return now.sa_handler == SIG_IGN && interrupt_signal() == 0 ? 0 : 3;
+  });
+  EXPECT_TRUE(s.exited) << "killed by signal " << s.signal;
+  EXPECT_EQ(s.code, 0);
+}
+
 }  // namespace
