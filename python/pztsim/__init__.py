@@ -15,10 +15,10 @@ they return into Python objects.
 import collections
 import contextlib
 import json
+import importlib
 import os
+import sys
 import tempfile
-
-import yaml
 
 from . import _core
 
@@ -27,6 +27,19 @@ __all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenar
 
 ScenarioError = _core.ScenarioError
 Scenario = _core.Scenario
+
+
+def _need(name, what):
+    """The module `name` (numpy, h5py, pandas, yaml), imported when a call needs it, so
+    that `import pztsim` works in any CPython 3.11; an ImportError that says which
+    interpreter lacks it and where it is."""
+    try:
+        return importlib.import_module(name)
+    except ImportError as e:
+        package = {"yaml": "python3-yaml", "numpy": "python3-numpy", "h5py": "python3-h5py",
+                   "pandas": "python3-pandas"}[name]
+        raise ImportError(f"pztsim: {what} needs {name}, which this interpreter ({sys.executable}) cannot import; "
+                          f"Debian's /usr/bin/python3 has it with {package} (bash tools/install-deps.sh)") from e
 
 
 class DesignError(RuntimeError):
@@ -169,7 +182,7 @@ def _scenario_get(self, path):
     kind, value = self._get(path)
     if kind == "number":
         return value
-    return yaml.safe_load(value)
+    return _need("yaml", "Scenario.get").safe_load(value)
 
 
 Scenario.set = _scenario_set
@@ -219,6 +232,7 @@ def run(scenario, output=None, progress=None):
     HDF5 file the program writes there (not the CSV files). `progress`: see
     Progress (a callable, None for a tqdm bar when installed, False). Ctrl-C raises
     KeyboardInterrupt at the next step, and no file is written."""
+    _need("numpy", "pztsim.run")  # its arrays
     with _progress(progress, scenario.name) as callback:
         runs = _core._run(scenario, None if output is None else str(output), callback)
     return [Run(name, layout) for name, layout in runs]
@@ -242,8 +256,8 @@ def samples_frame(h5file):
     strings (controller, case) decoded to str, and status as its enum's names (ok,
     failed, invalid_parameters, unstable). The units are in df.attrs["units"] (a dict
     field -> unit, "" for text)."""
-    import h5py
-    import pandas
+    h5py = _need("h5py", "pztsim.samples_frame")
+    pandas = _need("pandas", "pztsim.samples_frame")
 
     d = h5file["montecarlo/samples"]
     table = d[()]
@@ -276,7 +290,8 @@ def montecarlo(scenario, n=None, seed=None, threads=0, output=None, progress=Non
     `progress`: see Progress. Ctrl-C stops the study at the next sample and raises
     KeyboardInterrupt; a study file of `output` then holds the samples done (complete
     = 0), which `pztsim montecarlo --resume` continues."""
-    import h5py
+    h5py = _need("h5py", "pztsim.montecarlo")
+    _need("pandas", "pztsim.montecarlo")
 
     def study(path):
         with _progress(progress, scenario.name) as callback:

@@ -11,6 +11,7 @@ import math
 import os
 import struct
 import subprocess
+import textwrap
 from pathlib import Path
 
 import h5py
@@ -269,13 +270,15 @@ def test_design_matches_pztsim_design_json(example, sets):
     assert got["designs"] or got["rival_designs"]
 
 
-def test_montecarlo_matches_the_table_of_pztsim_montecarlo(tmp_path):
-    """The DataFrame against /montecarlo/samples of the program's file, read here with
-    h5py field by field (another thread count: the table does not depend on it)."""
+@pytest.mark.parametrize("threads", [1, 2, 5])
+def test_montecarlo_matches_the_table_of_pztsim_montecarlo(tmp_path, threads):
+    """The DataFrame against /montecarlo/samples of the program's file (one thread),
+    read here with h5py field by field, at 1, 2 and 5 threads (more than the cores
+    here): the table does not depend on the thread count."""
     scen = EXAMPLES / "paper_robustness.yaml"
     ref = tmp_path / "cli.h5"
     cli("montecarlo", scen, "-n", 6, "--seed", 7, "--threads", 1, "-o", ref, "-q")
-    df = pztsim.montecarlo(pztsim.load(scen), n=6, seed=7, threads=2)
+    df = pztsim.montecarlo(pztsim.load(scen), n=6, seed=7, threads=threads, progress=False)
     with h5py.File(ref, "r") as f:
         d = f["montecarlo/samples"]
         table = d[()]
@@ -401,3 +404,31 @@ def test_the_example_script_runs_and_writes_its_files(tmp_path):
                 assert float(cell) == float(m["settling_time_s"]) * 1e3
             else:
                 assert cell == ""
+
+
+def test_import_needs_no_numpy_and_a_call_that_does_says_so(tmp_path):
+    """`import pztsim` in an interpreter without NumPy, h5py and pandas (the machine's
+    `python3` may be another CPython 3.11 than Debian's): the import and load work, and
+    run and montecarlo raise an ImportError that names the package."""
+    import sys
+    script = tmp_path / "no_numpy.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys
+        for name in ("numpy", "h5py", "pandas"):
+            sys.modules[name] = None   # import fails as when it is not installed
+        import pztsim
+        s = pztsim.load({str(EXAMPLES / "paper_table1.yaml")!r})
+        print(s.get("solver.type"))
+        for call in (lambda: pztsim.run(s), lambda: pztsim.montecarlo(s, n=2)):
+            try:
+                call()
+            except ImportError as e:
+                print(e)
+        """))
+    env = dict(os.environ, PYTHONPATH=str(Path(pztsim.__file__).resolve().parents[1]))
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0] == "exact"
+    assert lines[1].startswith("pztsim: pztsim.run needs numpy, which this interpreter") and "python3-numpy" in lines[1]
+    assert lines[2].startswith("pztsim: pztsim.montecarlo needs h5py") and "python3-h5py" in lines[2]
