@@ -59,6 +59,11 @@ int cmd_bode(const Args& a) {
               << (s.bode.reference == "plant1" ? "; reference: the paper's plant (1)" : "") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
   const auto r = scenario::compute_bode(s, [&](std::size_t i, std::size_t n) {
+    if (a.progress)
+      a.progress({.done = i,
+                  .total = n,
+                  .elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                  .unit = "frequencies"});
     if (!a.quiet) std::cerr << "\r  sweep " << i << "/" << n << std::flush;
   });
   if (!a.quiet && s.bode.sweep) std::cerr << "\n";

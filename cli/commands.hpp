@@ -17,7 +17,8 @@ namespace pztsim::cli {
 inline constexpr int kExitOk = 0, kExitRunFailed = 1, kExitUsage = 2;
 
 /// How far a long command has got, for a caller that draws its own progress (the
-/// Python module): `done` of `total` `unit` ("samples", "evaluations", "cases") after
+/// Python module): `done` of `total` `unit` ("samples", "evaluations", "cases",
+/// "frequencies") after
 /// `elapsed_s` seconds.
 struct Progress {
   std::uint64_t done = 0, total = 0;
@@ -50,7 +51,7 @@ struct Args {
   std::string tolerance;  ///< --tolerance (a time)
   bool no_cache = false;  ///< bound, run, report --no-cache: the bounds are computed again and not cached on disk
   bool bound = false;     ///< report --bound: the bound at the nominal point (as comparison.bound: true)
-  /// Not from the command line: called as montecarlo, tune and bound go on, with -q as
+  /// Not from the command line: called as montecarlo, tune, bound and bode go on, with -q as
   /// without (what the terminal shows is -q's business); one call at a time, on the
   /// calling thread (bound: on the worker that finished the case).
   std::function<void(const Progress&)> progress;

@@ -14,14 +14,15 @@
 //               the file given (the Python side reads /montecarlo/samples from it)
 //   report      cli::cmd_report (`pztsim report --json`, or the report written to a
 //               directory), bound cli::cmd_bound (`--json`), tune cli::cmd_tune (the
-//               tuned scenario written to the file given): the commands themselves
+//               tuned scenario written to the file given), bode cli::cmd_bode (into
+//               the file given, which the Python side reads): the commands themselves
 //
 // A pztsim::ScenarioError becomes the Python exception pztsim.ScenarioError (a
 // ValueError) with the attributes file, line, column, key and message. The engine
 // calls run without the GIL (py::gil_scoped_release): the objects they touch are C++
 // objects owned by this call, and Python objects are made only after them.
 //
-// Ctrl-C: run, montecarlo and tune run inside an InterruptScope (core/interrupt.hpp),
+// Ctrl-C: run, montecarlo, tune and bode run inside an InterruptScope (core/interrupt.hpp),
 // which lends SIGINT to the engine for the call, so a SIGINT stops them at their next
 // safe point as it stops the program; the interpreter's handler is back when they
 // return, and the Interrupted that unwinds (or a signal that came too late to stop the
@@ -398,6 +399,14 @@ py::tuple bound(const PyScenario& p, const std::string& tolerance, unsigned thre
   return command(&cli::cmd_bound, std::move(a), progress, false);
 }
 
+/// `pztsim bode FILE --set ... -o OUTPUT [--no-png] -q`.
+py::tuple bode(const PyScenario& p, const std::string& output, bool no_png, const py::object& progress) {
+  cli::Args a = scenario_args(p);
+  a.output = output;
+  a.no_png = no_png;
+  return command(&cli::cmd_bode, std::move(a), progress, true);
+}
+
 /// `pztsim tune FILE --set ... [--controller C] [--objective O] [--threads N] -o OUTPUT -q`.
 py::tuple tune(const PyScenario& p, const std::string& controller, const std::string& objective, unsigned threads,
                const std::string& output, const py::object& progress) {
@@ -470,4 +479,5 @@ PYBIND11_MODULE(_core, m) {
   m.def("_report", &pztsim::python::report);
   m.def("_bound", &pztsim::python::bound);
   m.def("_tune", &pztsim::python::tune);
+  m.def("_bode", &pztsim::python::bode);
 }

@@ -23,7 +23,7 @@ import tempfile
 from . import _core
 
 __all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "Group", "Run", "Progress", "load",
-           "run", "design", "montecarlo", "samples_frame", "report", "bound", "tune"]
+           "run", "design", "montecarlo", "samples_frame", "report", "bound", "tune", "bode"]
 
 ScenarioError = _core.ScenarioError
 Scenario = _core.Scenario
@@ -381,6 +381,69 @@ def tune(scenario, controller=None, objective=None, threads=0, output=None, prog
     index = list(scenario.controllers).index(name)
     sets = [f"controllers[{index}].{k}={_value_text(v)}" for k, v in values.items() if k != "checks"]
     return {"controller": name, "values": values, "sets": sets, "table": table, "scenario": tuned}
+
+
+def _h5_text(v):
+    return v.decode("utf-8", "surrogateescape") if isinstance(v, bytes) else str(v)
+
+
+def _h5_value(v):
+    """An HDF5 attribute as the module's run attributes are given: str, list of str,
+    int or float."""
+    np = _need("numpy", "pztsim.bode")
+    if isinstance(v, (bytes, str)):
+        return _h5_text(v)
+    a = np.asarray(v)
+    if a.dtype.kind in "SOU":
+        return [_h5_text(x) for x in a.reshape(-1)]
+    if a.shape in ((), (1,)):
+        x = a.reshape(-1)[0]
+        return int(x) if a.dtype.kind in "iu" else float(x)
+    return a
+
+
+def _h5_layout(group):
+    """An h5py group as the layout dict of Group (attrs, datasets, dataset_attrs, groups)."""
+    h5py = _need("h5py", "pztsim.bode")
+    layout = {"attrs": {k: _h5_value(v) for k, v in group.attrs.items()}, "datasets": {}, "dataset_attrs": {},
+              "groups": {}}
+    for name, item in group.items():
+        if isinstance(item, h5py.Group):
+            layout["groups"][name] = _h5_layout(item)
+        else:
+            layout["datasets"][name] = item[()]
+            layout["dataset_attrs"][name] = {k: _h5_value(v) for k, v in item.attrs.items()}
+    return layout
+
+
+def bode(scenario, output=None, plots=False, progress=None):
+    """The frequency response of the scenario's plant as `pztsim bode FILE -o OUTPUT
+    --no-png -q` computes it (the program's command itself; docs/scenario-format.md,
+    "pztsim bode"), read back from the file it writes: a Group "bode" with the group
+    /bode of the file (docs/hdf5-format.md): its attributes (dc_gain_db,
+    bandwidth_hz, peak_db, the deviations, ...) and its subgroups linearized, sweep
+    (with bode.sweep) and model1 (with bode.reference: plant1), each with the NumPy
+    arrays f (Hz), mag_db, phase_deg (and residual); `.summary` is the text the
+    program prints. With `output` (a .h5 path) the file stays there, and plots=True
+    draws its PNG beside it. `progress`: see Progress (one report per sweep
+    frequency). Ctrl-C stops the sweep and raises KeyboardInterrupt."""
+    h5py = _need("h5py", "pztsim.bode")
+    if plots and output is None:
+        raise ValueError("pztsim: bode(plots=True) draws the PNG beside `output`: give output=PATH.h5")
+
+    def response(path):
+        with _progress(progress, scenario.name) as callback:
+            result = _core._bode(scenario, str(path), not plots, callback)
+        _, text, _ = _checked(result)
+        with h5py.File(path, "r") as f:
+            g = Group("bode", _h5_layout(f["bode"]))
+        g.summary = text
+        return g
+
+    if output is not None:
+        return response(output)
+    with tempfile.TemporaryDirectory(prefix="pztsim-bode-") as d:
+        return response(os.path.join(d, "bode.h5"))
 
 
 def _controller_node(scenario, name):

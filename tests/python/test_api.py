@@ -432,3 +432,27 @@ def test_import_needs_no_numpy_and_a_call_that_does_says_so(tmp_path):
     assert lines[0] == "exact"
     assert lines[1].startswith("pztsim: pztsim.run needs numpy, which this interpreter") and "python3-numpy" in lines[1]
     assert lines[2].startswith("pztsim: pztsim.montecarlo needs h5py") and "python3-h5py" in lines[2]
+
+
+BODE_SETS = ["bode.sweep_points=4"]
+
+
+def test_bode_is_the_file_and_the_summary_of_pztsim_bode(tmp_path):
+    """bode() against the file `pztsim bode -o` writes, read with h5py (every attribute
+    and array of /bode, bit for bit), and its summary against what the program prints."""
+    scen = EXAMPLES / "hifi_bode.yaml"
+    ref = tmp_path / "cli_bode.h5"
+    printed = cli("bode", scen, *[a for s in BODE_SETS for a in ("--set", s)], "-o", ref, "--no-png", "-q").stdout
+    reports = []
+    got = pztsim.bode(pztsim.load(scen, set=BODE_SETS), progress=reports.append)
+    assert got.summary == printed and printed.startswith("plant stage_chain, linearised: DC gain")
+    with h5py.File(ref, "r") as f:
+        assert_group_equal(got, f["bode"], "/bode")
+        assert set(got.groups) == {"linearized", "sweep", "model1"}
+        assert len(got.sweep.f) == 4 and len(got.linearized.f) == 300
+    assert [(p.done, p.total, p.unit) for p in reports] == [(i, 4, "frequencies") for i in range(1, 5)]
+    ours = tmp_path / "ours_bode.h5"
+    pztsim.bode(pztsim.load(scen, set=BODE_SETS), output=ours, plots=True, progress=False)
+    assert ours.stat().st_size > 0 and ours.with_suffix(".png").stat().st_size > 0
+    with pytest.raises(ValueError, match="plots=True"):
+        pztsim.bode(pztsim.load(scen), plots=True)

@@ -128,6 +128,26 @@ def test_ctrl_c_stops_a_tuning_and_writes_no_file(tmp_path):
     assert not out_file.exists()
 
 
+def test_ctrl_c_stops_a_bode_sweep_and_writes_no_file(tmp_path):
+    out_file = tmp_path / "bode.h5"
+    status, out, err = child(tmp_path, f"""
+        s = pztsim.load({str(EXAMPLES / "hifi_bode.yaml")!r}, set={{"bode.sweep_points": 6}})
+        reports = []
+        def progress(p):
+            reports.append(p.done)
+            if p.done == 2:
+                os.kill(os.getpid(), signal.SIGINT)
+        try:
+            pztsim.bode(s, output={str(out_file)!r}, progress=progress)
+        except KeyboardInterrupt as e:
+            print(e)
+        print(reports)
+        """)
+    assert status == 0, err
+    assert out.splitlines() == ["pztsim: interrupted by SIGINT; no output written", "[1, 2]"], out
+    assert not out_file.exists() and not list(tmp_path.glob("bode.h5*"))
+
+
 def test_an_exception_in_the_callback_stops_the_study_and_is_raised():
     s = pztsim.load(EXAMPLES / "paper_robustness.yaml")
     calls = []
