@@ -5,6 +5,8 @@
 ///
 /// with_bound: the scenario that `pztsim run` runs, its comparison.bound run added.
 ///
+/// scenario_warnings: the warnings `pztsim validate` prints (cli/cmd_design.cpp).
+///
 /// design_report: the report of `pztsim design` (cli/cmd_design.cpp) for a loaded
 /// scenario.
 /// With `json`, `out` receives one JSON object (a line):
@@ -16,6 +18,8 @@
 ///   SCENARIO_FILE: error: design of controller 'NAME' for case 'CASE' failed: WHY
 
 #include <ostream>
+#include <string>
+#include <vector>
 
 #include "scenarios/scenario.hpp"
 
@@ -33,6 +37,18 @@ inline scenario::Scenario with_bound(scenario::Scenario s) {
   s.controllers.push_back(c);
   return s;
 }
+
+/// A warning about a scenario that loads: `text` for controller `controller` on case
+/// `case_name`, the first run it concerns.
+struct ScenarioWarning {
+  std::string controller, case_name, text;
+};
+
+/// The warnings each run would store (scenarios/runner.hpp: plausibility_warnings, and
+/// the design checks that checks: warn relaxes, as "design: NAME: DETAIL"), each
+/// distinct text once, in the order of the controllers, then of the cases. Each design
+/// is made (memoised, as for the runs).
+std::vector<ScenarioWarning> scenario_warnings(const scenario::Scenario& s);
 
 /// Writes the report; returns kExitOk (0), or kExitRunFailed (1) when a design failed.
 int design_report(const scenario::Scenario& s, bool json, std::ostream& out, std::ostream& err);

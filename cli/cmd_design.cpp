@@ -1,5 +1,6 @@
 // pztsim design: the designs of the model-based controllers (nsc, lq and their
 // observers), as text or JSON.
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <iostream>
@@ -334,6 +335,25 @@ void rival_design(Json* j, std::ostream* os, const ControllerSpec& c, const Case
   }
 }
 }  // namespace
+
+std::vector<ScenarioWarning> scenario_warnings(const Scenario& s) {
+  std::vector<ScenarioWarning> out;
+  std::vector<std::string> seen;
+  for (const auto& c : s.controllers)
+    for (const auto& k : s.cases) {
+      std::vector<std::string> w = scenario::plausibility_warnings(s, c, k);
+      if (const auto* t = scenario::find_controller_type(c.type); t != nullptr && t->design)
+        for (const auto& ch : scenario::design_for(s, c, k).checks)
+          if (!ch.passed && ch.severity == nsc::Check::Severity::warning)
+            w.push_back("design: " + ch.name + ": " + ch.detail);
+      for (auto& text : w) {
+        if (std::find(seen.begin(), seen.end(), text) != seen.end()) continue;
+        seen.push_back(text);
+        out.push_back({c.name, k.name, std::move(text)});
+      }
+    }
+  return out;
+}
 
 int design_report(const Scenario& s, bool json, std::ostream& out, std::ostream& err) {
   Json j;

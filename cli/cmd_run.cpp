@@ -103,22 +103,9 @@ int cmd_run(const Args& a) {
 
 int cmd_validate(const Args& a) {
   const scenario::Scenario s = scenario::load_scenario(a.scenario, a.sets);
-  // The warnings each run would store (plausibility, design checks relaxed by
-  // checks: warn), each distinct text once, with the first run it concerns.
-  std::vector<std::string> seen;
-  for (const auto& c : s.controllers)
-    for (const auto& k : s.cases) {
-      std::vector<std::string> w = scenario::plausibility_warnings(s, c, k);
-      if (const auto* t = scenario::find_controller_type(c.type); t != nullptr && t->design)
-        for (const auto& ch : scenario::design_for(s, c, k).checks)
-          if (!ch.passed && ch.severity == nsc::Check::Severity::warning)
-            w.push_back("design: " + ch.name + ": " + ch.detail);
-      for (const auto& text : w) {
-        if (std::find(seen.begin(), seen.end(), text) != seen.end()) continue;
-        seen.push_back(text);
-        std::cerr << s.source_file << ": warning: " << c.name << " on " << k.name << ": " << text << "\n";
-      }
-    }
+  const std::vector<ScenarioWarning> seen = scenario_warnings(s);
+  for (const auto& w : seen)
+    std::cerr << s.source_file << ": warning: " << w.controller << " on " << w.case_name << ": " << w.text << "\n";
   std::cout << s.source_file << ": ok: scenario '" << s.name << "', " << s.controllers.size() << " controllers, "
             << s.cases.size() << " cases, plant " << s.plant.type
             << (seen.empty() ? "" : ", " + std::to_string(seen.size()) + " warning" + (seen.size() == 1 ? "" : "s"))

@@ -10,6 +10,7 @@
 //               output::lay_out_run (output/run_layout.hpp), the function that lays out
 //               the HDF5 group /runs/<id>; with an output path, output::write_hdf5
 //   design      cli::design_report, the JSON of `pztsim design --json`
+//   warnings    cli::scenario_warnings, the warnings of `pztsim validate`
 //   montecarlo  cli::cmd_montecarlo itself, the command of `pztsim montecarlo -q`, into
 //               the file given (the Python side reads /montecarlo/samples from it)
 //   report      cli::cmd_report (`pztsim report --json`, or the report written to a
@@ -45,6 +46,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -294,6 +296,19 @@ py::list run(const PyScenario& p, const std::optional<std::string>& output, cons
   return out;
 }
 
+/// The warnings `pztsim validate` prints: [(controller, case, text)].
+std::vector<std::tuple<std::string, std::string, std::string>> warnings(const PyScenario& p) {
+  std::vector<cli::ScenarioWarning> w;
+  {
+    py::gil_scoped_release nogil;
+    w = cli::scenario_warnings(p.s);
+  }
+  std::vector<std::tuple<std::string, std::string, std::string>> out;
+  out.reserve(w.size());
+  for (auto& x : w) out.emplace_back(std::move(x.controller), std::move(x.case_name), std::move(x.text));
+  return out;
+}
+
 /// `pztsim design --json` for the scenario: (exit status, JSON text, error text).
 py::tuple design(const PyScenario& p) {
   std::ostringstream out, err;
@@ -470,7 +485,8 @@ PYBIND11_MODULE(_core, m) {
                              })
       .def("resolved_yaml", [](const PyScenario& p) { return pztsim::scenario::resolved_yaml(p.s); })
       .def("_set", &pztsim::python::set_option)
-      .def("_get", &pztsim::python::get_value);
+      .def("_get", &pztsim::python::get_value)
+      .def("_warnings", &pztsim::python::warnings);
 
   m.def("_load", &pztsim::python::load);
   m.def("_run", &pztsim::python::run);

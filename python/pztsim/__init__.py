@@ -22,7 +22,8 @@ import tempfile
 
 from . import _core
 
-__all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "Group", "Run", "Progress", "load",
+__all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "ScenarioWarning", "Group", "Run",
+           "Progress", "load",
            "run", "design", "montecarlo", "samples_frame", "report", "bound", "tune", "bode"]
 
 ScenarioError = _core.ScenarioError
@@ -185,8 +186,29 @@ def _scenario_get(self, path):
     return _need("yaml", "Scenario.get").safe_load(value)
 
 
+class ScenarioWarning(collections.namedtuple("ScenarioWarning", "file controller case message")):
+    """A warning of `pztsim validate`: `message` about controller `controller` on case
+    `case` (the first run it concerns) of the scenario `file`; str() is the program's
+    line, FILE: warning: CONTROLLER on CASE: MESSAGE."""
+
+    __slots__ = ()
+
+    def __str__(self):
+        return f"{self.file}: warning: {self.controller} on {self.case}: {self.message}"
+
+
+def _scenario_warnings(self):
+    """The warnings `pztsim validate` prints for the scenario with its options, each
+    text once (a list of ScenarioWarning; empty when there are none): the numbers
+    that are legal but most likely a mistake (a step inside the settling band, a
+    u_bar in metres), and the design checks that checks: warn relaxed ("design: NAME:
+    DETAIL"). The runs store the same in their attribute `warnings`."""
+    return [ScenarioWarning(self.file, c, k, text) for c, k, text in self._warnings()]
+
+
 Scenario.set = _scenario_set
 Scenario.get = _scenario_get
+Scenario.warnings = _scenario_warnings
 Scenario.__repr__ = lambda self: f"<pztsim.Scenario {self.name!r} from {self.file!r}, set {self.sets!r}>"
 
 

@@ -456,3 +456,20 @@ def test_bode_is_the_file_and_the_summary_of_pztsim_bode(tmp_path):
     assert ours.stat().st_size > 0 and ours.with_suffix(".png").stat().st_size > 0
     with pytest.raises(ValueError, match="plots=True"):
         pztsim.bode(pztsim.load(scen), plots=True)
+
+
+def test_warnings_are_those_pztsim_validate_prints():
+    """Scenario.warnings() against the warning lines of `pztsim validate` on a scenario
+    with three (a step inside the band, u_bar in metres, (40) relaxed), and none on the
+    scenario as shipped."""
+    scen = EXAMPLES / "paper_table1_printed_bound.yaml"
+    sets = ["controllers[0].omega=280 Hz", "controllers[0].checks=warn", 'cases=["500 nm", "12 nm"]',
+            "plant.u_bar=12.5"]
+    r = cli("validate", scen, *[a for s in sets for a in ("--set", s)])
+    expected = [line for line in r.stderr.splitlines() if ": warning: " in line]
+    got = pztsim.load(scen, set=sets).warnings()
+    assert [str(w) for w in got] == expected and len(expected) == 3
+    assert r.stdout.rstrip("\n").endswith(", 3 warnings")
+    assert {(w.controller, w.case) for w in got} == {("nsc", "step_500nm"), ("nsc", "step_12nm")}
+    assert any(w.message.startswith("design: eq40_zeta:") for w in got)
+    assert pztsim.load(scen).warnings() == []
