@@ -377,15 +377,18 @@ cli::Args scenario_args(const PyScenario& p) {
   return a;
 }
 
-/// `pztsim montecarlo FILE --set ... -n N --seed S --threads T -o OUTPUT -q` for the
-/// scenario's file and options: (exit status, what it printed on stdout, on stderr).
+/// `pztsim montecarlo FILE --set ... -n N --seed S --threads T -o OUTPUT [--resume]
+/// [--replay K] -q` for the scenario's file and options (see command).
 py::tuple montecarlo(const PyScenario& p, const std::string& output, std::optional<std::uint64_t> n,
-                     std::optional<std::uint64_t> seed, unsigned threads, const py::object& progress) {
+                     std::optional<std::uint64_t> seed, unsigned threads, bool resume,
+                     std::optional<std::uint64_t> replay, const py::object& progress) {
   cli::Args a = scenario_args(p);
   a.output = output;
   a.samples = n;
   a.seed = seed;
   a.threads = threads;
+  a.resume = resume;
+  a.replay = replay;
   return command(&cli::cmd_montecarlo, std::move(a), progress, true);
 }
 

@@ -23,8 +23,8 @@ import tempfile
 from . import _core
 
 __all__ = ["ScenarioError", "DesignError", "StudyError", "CommandError", "Scenario", "ScenarioWarning", "Group", "Run",
-           "Progress", "load",
-           "run", "design", "montecarlo", "samples_frame", "report", "bound", "tune", "bode"]
+           "Progress", "load", "run", "read_runs", "design", "montecarlo", "replay", "samples_frame", "report", "bound",
+           "tune", "bode"]
 
 ScenarioError = _core.ScenarioError
 Scenario = _core.Scenario
@@ -302,7 +302,7 @@ def samples_frame(h5file):
     return df
 
 
-def montecarlo(scenario, n=None, seed=None, threads=0, output=None, progress=None):
+def montecarlo(scenario, n=None, seed=None, threads=0, output=None, progress=None, resume=False):
     """Runs the scenario's robustness study as `pztsim montecarlo -n N --seed S
     --threads T -o OUTPUT -q` does (the program's command itself) and returns its
     table /montecarlo/samples as a pandas DataFrame (samples_frame). `n`, `seed`
@@ -311,13 +311,17 @@ def montecarlo(scenario, n=None, seed=None, threads=0, output=None, progress=Non
     stays there; without, it is written to a temporary directory and removed.
     `progress`: see Progress. Ctrl-C stops the study at the next sample and raises
     KeyboardInterrupt; a study file of `output` then holds the samples done (complete
-    = 0), which `pztsim montecarlo --resume` continues."""
+    = 0), which resume=True (`--resume`, with the same scenario, options, n and seed)
+    continues: the table is then the one a whole run gives."""
     h5py = _need("h5py", "pztsim.montecarlo")
     _need("pandas", "pztsim.montecarlo")
+    if resume and output is None:
+        raise ValueError("pztsim: montecarlo(resume=True) continues the study file of `output`: give output=PATH.h5")
 
     def study(path):
         with _progress(progress, scenario.name) as callback:
-            status, _, errors, signal = _core._montecarlo(scenario, str(path), n, seed, int(threads), callback)
+            status, _, errors, signal = _core._montecarlo(scenario, str(path), n, seed, int(threads), bool(resume),
+                                                          None, callback)
         if signal != 0:
             raise KeyboardInterrupt(errors.rstrip("\n") if status >= 128 else
                                     f"pztsim: interrupted after the study was complete; {path} written")
@@ -330,6 +334,38 @@ def montecarlo(scenario, n=None, seed=None, threads=0, output=None, progress=Non
         return study(output)
     with tempfile.TemporaryDirectory(prefix="pztsim-study-") as d:
         return study(os.path.join(d, "study.h5"))
+
+
+def replay(scenario, sample, n=None, seed=None, output=None):
+    """Sample `sample` of the scenario's study run alone, with full traces, as `pztsim
+    montecarlo FILE --replay K -o OUTPUT` runs it (the program's command): the runs
+    of every controller on every case with that sample's parameters, as Run objects
+    (read_runs of the file it writes), bitwise the runs the study evaluated. `n` and
+    `seed` as for montecarlo (they fix the sample's point). The sample's parameter
+    values are in the file's root attribute `scenario`; with `output` (a .h5 path)
+    the file stays there."""
+    def runs(path):
+        _checked(_core._montecarlo(scenario, str(path), n, seed, 0, False, int(sample), None), ok=(0, 1))
+        return read_runs(path)
+
+    if output is not None:
+        return runs(output)
+    with tempfile.TemporaryDirectory(prefix="pztsim-replay-") as d:
+        return runs(os.path.join(d, "replay.h5"))
+
+
+def read_runs(path):
+    """The runs of an HDF5 file that `pztsim run` (or `montecarlo --replay`, or
+    pztsim.run with output) wrote, as the Run objects pztsim.run returns: each group
+    /runs/<id> with its attributes, datasets and subgroups (the same values and
+    Python types), the runs in the file's order; within a run, its members in h5py's
+    order (by name), where pztsim.run gives them in the writer's."""
+    h5py = _need("h5py", "pztsim.read_runs")
+    with h5py.File(path, "r") as f:
+        if "runs" not in f:
+            raise ValueError(f"pztsim: {path}: no group /runs: not a file of pztsim run")
+        # h5py lists the runs in creation order, the file's run order (docs/hdf5-format.md).
+        return [Run(name, _h5_layout(group)) for name, group in f["runs"].items()]
 
 
 def report(study, output=None, format="md", plots=True, bound=False):
@@ -412,7 +448,7 @@ def _h5_text(v):
 def _h5_value(v):
     """An HDF5 attribute as the module's run attributes are given: str, list of str,
     int or float."""
-    np = _need("numpy", "pztsim.bode")
+    np = _need("numpy", "pztsim (an HDF5 attribute)")
     if isinstance(v, (bytes, str)):
         return _h5_text(v)
     a = np.asarray(v)
@@ -426,7 +462,7 @@ def _h5_value(v):
 
 def _h5_layout(group):
     """An h5py group as the layout dict of Group (attrs, datasets, dataset_attrs, groups)."""
-    h5py = _need("h5py", "pztsim.bode")
+    h5py = _need("h5py", "pztsim (an HDF5 group)")
     layout = {"attrs": {k: _h5_value(v) for k, v in group.attrs.items()}, "datasets": {}, "dataset_attrs": {},
               "groups": {}}
     for name, item in group.items():

@@ -473,3 +473,74 @@ def test_warnings_are_those_pztsim_validate_prints():
     assert {(w.controller, w.case) for w in got} == {("nsc", "step_500nm"), ("nsc", "step_12nm")}
     assert any(w.message.startswith("design: eq40_zeta:") for w in got)
     assert pztsim.load(scen).warnings() == []
+
+
+def assert_same_group(ours, theirs, where, skip_attrs=frozenset()):
+    """Two Groups with the same attributes (value and Python type), datasets (dtype,
+    shape, bytes, attributes) and subgroups, recursively (in any order: h5py lists a
+    run group's members by name, the layout in the writer's order)."""
+    assert set(ours.attrs) - skip_attrs == set(theirs.attrs) - skip_attrs, f"{where}: attributes differ"
+    for k in set(ours.attrs) - skip_attrs:
+        a, b = ours.attrs[k], theirs.attrs[k]
+        assert type(a) is type(b), f"{where} attribute {k}: {type(a).__name__} != {type(b).__name__}"
+        assert (struct.pack("<d", a) == struct.pack("<d", b)) if isinstance(a, float) else a == b, \
+            f"{where} attribute {k}: {a!r} != {b!r}"
+    assert set(ours.datasets) == set(theirs.datasets), f"{where}: datasets differ"
+    for k in ours.datasets:
+        assert same_bits(ours.datasets[k], theirs.datasets[k]) and ours.datasets[k].dtype == theirs.datasets[k].dtype, \
+            f"{where}/{k}: values differ"
+        assert ours.dataset_attrs[k] == theirs.dataset_attrs[k], f"{where}/{k}: dataset attributes differ"
+    assert set(ours.groups) == set(theirs.groups), f"{where}: groups differ"
+    for k in ours.groups:
+        assert_same_group(ours.groups[k], theirs.groups[k], f"{where}/{k}")
+
+
+def test_read_runs_of_the_programs_file_is_what_run_returns(tmp_path):
+    """read_runs (h5py) on the file of `pztsim run` against pztsim.run (the C++ layout):
+    the same runs, in the same order, with the same attribute types and values."""
+    ref = tmp_path / "cli.h5"
+    cli("run", EXAMPLES / "staircase.yaml", "-o", ref, "-q")
+    read = pztsim.read_runs(ref)
+    ran = pztsim.run(pztsim.load(EXAMPLES / "staircase.yaml"), progress=False)
+    assert [r.name for r in read] == [r.name for r in ran] and read
+    for a, b in zip(read, ran):
+        assert_same_group(a, b, f"/runs/{a.name}", skip_attrs=TIMING_ATTRS)
+    with pytest.raises(ValueError, match="no group /runs"):
+        study = tmp_path / "study.h5"
+        cli("montecarlo", EXAMPLES / "paper_robustness.yaml", "-n", 2, "-o", study, "-q")
+        pztsim.read_runs(study)
+
+
+def test_replay_is_pztsim_montecarlo_replay(tmp_path):
+    scen = EXAMPLES / "paper_robustness.yaml"
+    ref = tmp_path / "cli_replay.h5"
+    cli("montecarlo", scen, "-n", 20, "--seed", 4, "--replay", 13, "-o", ref, "-q")
+    got = pztsim.replay(pztsim.load(scen), 13, n=20, seed=4)
+    expected = pztsim.read_runs(ref)
+    assert [r.name for r in got] == [r.name for r in expected] and len(got) == 3
+    for a, b in zip(got, expected):
+        assert_same_group(a, b, f"/runs/{a.name}", skip_attrs=TIMING_ATTRS)
+
+
+def test_montecarlo_resume_completes_an_interrupted_study_to_the_whole_table(tmp_path):
+    """A study stopped by its progress callback, resumed with resume=True: the table of
+    the same study run whole by the program."""
+    scen = EXAMPLES / "paper_robustness.yaml"
+    study, whole = tmp_path / "study.h5", tmp_path / "whole.h5"
+    s = pztsim.load(scen)
+
+    def stop(p):
+        if p.done == 7:
+            raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        pztsim.montecarlo(s, n=30, seed=9, threads=2, output=study, progress=stop)
+    with h5py.File(study, "r") as f:
+        assert int(f.attrs["complete"]) == 0 and 7 <= int(f.attrs["samples_done"]) < 30
+    df = pztsim.montecarlo(s, n=30, seed=9, threads=2, output=study, resume=True, progress=False)
+    cli("montecarlo", scen, "-n", 30, "--seed", 9, "--threads", 1, "-o", whole, "-q")
+    with h5py.File(whole, "r") as f:
+        expected = pztsim.samples_frame(f)
+    assert df.equals(expected) and len(df) == 30 * 3
+    with pytest.raises(ValueError, match="resume=True"):
+        pztsim.montecarlo(s, n=3, resume=True)
