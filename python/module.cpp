@@ -65,6 +65,7 @@
 #include "scenarios/params.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/set_option.hpp"
+#include "scenarios/units.hpp"
 
 namespace py = pybind11;
 
@@ -139,6 +140,19 @@ std::pair<std::string, py::object> get_value(const PyScenario& p, const std::str
     YAML::Emitter out;
     out << n;
     return {"yaml", py::str(out.c_str())};
+  }
+}
+
+/// The number at `path` in `unit` ("um", "Hz", "1/s^2"): scenario::from_si of its SI
+/// value in the key's own unit kind (so "15 um" comes back as 15). A unit of another
+/// kind raises ValueError with the key, its kind and the accepted units.
+double get_in_unit(const PyScenario& p, const std::string& path, const std::string& unit) {
+  scenario::Scenario copy = p.s;  // bind_parameter takes a Scenario it may write to
+  const scenario::ParameterBinding b = scenario::bind_parameter(copy, path);
+  try {
+    return scenario::from_si(*b.value, unit, b.unit);
+  } catch (const scenario::UnitError& e) {
+    throw py::value_error("pztsim: " + b.path + " (" + std::string(scenario::kind_name(b.unit)) + "): " + e.what());
   }
 }
 
@@ -489,7 +503,8 @@ PYBIND11_MODULE(_core, m) {
       .def("resolved_yaml", [](const PyScenario& p) { return pztsim::scenario::resolved_yaml(p.s); })
       .def("_set", &pztsim::python::set_option)
       .def("_get", &pztsim::python::get_value)
-      .def("_warnings", &pztsim::python::warnings);
+      .def("_warnings", &pztsim::python::warnings)
+      .def("_get_in", &pztsim::python::get_in_unit);
 
   m.def("_load", &pztsim::python::load);
   m.def("_run", &pztsim::python::run);

@@ -134,6 +134,23 @@ std::string shift_exponent(std::string_view number, int shift) {
 
 }  // namespace
 
+namespace {
+
+/// The scale of `symbol` for the kind, or the UnitError of parse_quantity.
+Scale checked_scale(std::string_view symbol, Unit unit) {
+  if (unit == Unit::Dimensionless)
+    throw UnitError("takes no unit ('" + std::string(symbol) + "'): expected a plain number");
+  const auto scale = unit_scale(symbol, unit);
+  if (!scale) {
+    const auto near = closest_unit(symbol, unit);
+    throw UnitError("unit '" + std::string(symbol) + "' is not " + std::string(kind_name(unit)) +
+                    "; accepted: " + accepted_units(unit) + (near ? "; did you mean '" + *near + "'?" : ""));
+  }
+  return *scale;
+}
+
+}  // namespace
+
 std::string_view si_symbol(Unit unit) {
   switch (unit) {
     case Unit::Dimensionless:
@@ -288,16 +305,34 @@ double parse_quantity(std::string_view text, Unit unit) {
     if (n < text.size() && text[n] != ' ' && text[n] != '\t') throw UnitError("is not a number");
     throw UnitError("takes no unit ('" + std::string(symbol) + "'): expected a plain number");
   }
-  const auto scale = unit_scale(symbol, unit);
-  if (!scale) {
-    const auto near = closest_unit(symbol, unit);
-    throw UnitError("unit '" + std::string(symbol) + "' is not " + std::string(kind_name(unit)) +
-                    "; accepted: " + accepted_units(unit) + (near ? "; did you mean '" + *near + "'?" : ""));
-  }
+  const Scale scale = checked_scale(symbol, unit);
   parse_number(number);  // reports NaN, overflow and syntax on the text as written
-  const double si = parse_number(shift_exponent(number, scale->exponent)) * scale->factor;
+  const double si = parse_number(shift_exponent(number, scale.exponent)) * scale.factor;
   if (!std::isfinite(si)) throw UnitError("overflows a double when converted to " + std::string(si_symbol(unit)));
   return si;
+}
+
+double from_si(double si, std::string_view symbol, Unit unit) {
+  symbol = trim(symbol);
+  if (symbol.empty()) return si;
+  const Scale scale = checked_scale(symbol, unit);
+  // The value in the unit's base: the quotient, or the neighbour of it that
+  // multiplies back to si exactly (parse_quantity multiplies by the factor), with
+  // the shortest text.
+  const double q = si / scale.factor;
+  std::string best;
+  for (const double c : {q, std::nextafter(q, -HUGE_VAL), std::nextafter(q, HUGE_VAL)}) {
+    if (c * scale.factor != si) continue;
+    char buf[40];
+    const auto r = std::to_chars(buf, buf + sizeof buf, c);
+    std::string text(buf, r.ptr);
+    if (best.empty() || text.size() < best.size()) best = std::move(text);
+  }
+  if (best.empty()) {
+    char buf[40];
+    best.assign(buf, std::to_chars(buf, buf + sizeof buf, q).ptr);
+  }
+  return parse_number(shift_exponent(best, -scale.exponent));
 }
 
 std::string format_number(double x) {

@@ -97,6 +97,16 @@ double parse_number(std::string_view text);
 /// Parses a plain number or "VALUE UNIT" into SI for the given kind. Throws UnitError.
 double parse_quantity(std::string_view text, Unit unit);
 
+/// The SI value `si` of kind `unit` in the unit `symbol` ("um", "Hz"; empty: SI), the
+/// inverse of parse_quantity: X such that parse_quantity("X symbol", unit) == si, for
+/// the X of the shortest decimal text. The value in the unit's base (si divided by
+/// the unit's factor, or a neighbour of that quotient that multiplies back to si) is
+/// written as its shortest round-trip decimal and its power of ten shifted by the
+/// prefix, as parse_quantity shifts it: a key written "15 um" comes back as exactly
+/// 15, and "320 Hz" for an angular frequency as 320. Throws UnitError, as
+/// parse_quantity does, for a symbol that is not of the kind.
+double from_si(double si, std::string_view symbol, Unit unit);
+
 /// True when text is written as a plain decimal number (the syntax parse_number accepts).
 bool looks_like_number(std::string_view text);
 

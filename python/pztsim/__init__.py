@@ -177,9 +177,12 @@ def _scenario_set(self, path, value):
     self._set(f"{path}={_value_text(value)}")
 
 
-def _scenario_get(self, path):
+def _scenario_get(self, path, unit=None):
     """The value at `path` of the resolved scenario: a number in SI units (a float),
-    else the value as resolved_yaml() writes it (str, list or dict)."""
+    or in `unit` when given ("um", "Hz", "1/s^2": a unit of the key's kind, else
+    ValueError); any other key as resolved_yaml() writes it (str, list or dict)."""
+    if unit is not None:
+        return self._get_in(path, unit)
     kind, value = self._get(path)
     if kind == "number":
         return value

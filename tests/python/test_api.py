@@ -239,6 +239,20 @@ def test_set_then_get_round_trips_with_units():
         s.get("plant.no_such_key")
 
 
+def test_get_in_a_unit_gives_back_the_number_written():
+    s = pztsim.load(EXAMPLES / "paper_table1.yaml", set={"plant.u_bar": "15 um", "controllers[0].omega": "320 Hz"})
+    assert s.get("plant.u_bar", "um") == 15.0
+    assert s.get("plant.u_bar", "nm") == 15000.0
+    assert s.get("plant.u_bar", "mm") == 0.015
+    assert s.get("controllers[0].omega", "Hz") == 320.0       # an angular frequency, in Hz
+    assert s.get("controllers[0].omega", "kHz") == 0.32
+    assert s.get("plant.a1", "1/s^2") == s.get("plant.a1")
+    with pytest.raises(ValueError, match=r"plant.u_bar \(a length\): unit 'Hz' is not a length"):
+        s.get("plant.u_bar", "Hz")
+    with pytest.raises(pztsim.ScenarioError):
+        s.get("solver.type", "um")  # not a number
+
+
 def test_set_values_reach_the_run_as_the_program_sets_them(tmp_path):
     """The same --set options through the module and through the program give the
     same scenario: the file's root attribute `scenario` (the resolved YAML)."""

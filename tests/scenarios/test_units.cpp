@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -96,9 +98,9 @@ TEST(Units, WrongUnitsNameTheKindAndTheAcceptedUnits) {
 }
 
 TEST(Units, EverySpellingOfAKindIsAccepted) {
-  for (const Unit unit : {Unit::Length, Unit::Time, Unit::Frequency, Unit::AngularFrequency, Unit::InverseTime,
-                          Unit::InverseTimeSquared, Unit::Voltage, Unit::Current, Unit::Capacitance,
-                          Unit::LengthPerVoltage, Unit::InverseVoltage}) {
+  for (const Unit unit :
+       {Unit::Length, Unit::Time, Unit::Frequency, Unit::AngularFrequency, Unit::InverseTime, Unit::InverseTimeSquared,
+        Unit::Voltage, Unit::Current, Unit::Capacitance, Unit::LengthPerVoltage, Unit::InverseVoltage}) {
     const std::vector<std::string> spellings = unit_spellings(unit);
     ASSERT_FALSE(spellings.empty());
     EXPECT_EQ(spellings.front(), si_symbol(unit));  // the unprefixed SI unit first
@@ -119,8 +121,8 @@ TEST(Units, ResistanceInOhmWithPrefixesAndTheOmegaSymbols) {
   EXPECT_EQ(parse_quantity("2.2 kOhm", Unit::Resistance), 2.2e3);
   EXPECT_EQ(parse_quantity("4.7MOhm", Unit::Resistance), 4.7e6);
   EXPECT_EQ(parse_quantity("50 mOhm", Unit::Resistance), 50e-3);
-  EXPECT_EQ(parse_quantity("10 \u03a9", Unit::Resistance), 10.0);    // GREEK CAPITAL LETTER OMEGA
-  EXPECT_EQ(parse_quantity("10 \u2126", Unit::Resistance), 10.0);    // OHM SIGN
+  EXPECT_EQ(parse_quantity("10 \u03a9", Unit::Resistance), 10.0);  // GREEK CAPITAL LETTER OMEGA
+  EXPECT_EQ(parse_quantity("10 \u2126", Unit::Resistance), 10.0);  // OHM SIGN
   EXPECT_EQ(parse_quantity("1.5 k\u03a9", Unit::Resistance), 1.5e3);
   EXPECT_EQ(parse_quantity("3 \u00b5\u2126", Unit::Resistance), 3e-6);
   EXPECT_EQ(si_symbol(Unit::Resistance), "Ohm");
@@ -224,6 +226,45 @@ TEST(Units, ConstraintText) {
   EXPECT_EQ(Constraint::not_zero().describe("step"), "step != 0");
   EXPECT_FALSE(Constraint::open(0, 1).allows(1.0));
   EXPECT_FALSE(Constraint::any().allows(std::numeric_limits<double>::quiet_NaN()));
+}
+
+// from_si inverts parse_quantity: every value written with a unit comes back as the
+// number written, exactly; the independent reference is the decimal text itself
+// (parse_number of the number alone).
+TEST(Units, FromSiGivesBackTheNumberWritten) {
+  struct Case {
+    const char* symbol;
+    Unit unit;
+  };
+  const Case cases[] = {{"um", Unit::Length},
+                        {"nm", Unit::Length},
+                        {"mm", Unit::Length},
+                        {"m", Unit::Length},
+                        {"ms", Unit::Time},
+                        {"us", Unit::Time},
+                        {"Hz", Unit::Frequency},
+                        {"kHz", Unit::Frequency},
+                        {"Hz", Unit::AngularFrequency},
+                        {"kHz", Unit::AngularFrequency},
+                        {"mV", Unit::Voltage},
+                        {"uF", Unit::Capacitance}};
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int> mantissa(1, 999999), exponent(-4, 4);
+  int checked = 0;
+  for (const auto& c : cases)
+    for (int i = 0; i < 2000; ++i) {
+      char text[40];
+      std::snprintf(text, sizeof text, "%de%d", mantissa(rng), exponent(rng));
+      const double written = parse_number(text);
+      const double si = parse_quantity(std::string(text) + " " + c.symbol, c.unit);
+      ASSERT_EQ(from_si(si, c.symbol, c.unit), written) << text << " " << c.symbol;
+      ++checked;
+    }
+  EXPECT_EQ(checked, 24000);
+  EXPECT_EQ(from_si(1.5e-5, "um", Unit::Length), 15.0);
+  EXPECT_EQ(from_si(1.5e-5, "", Unit::Length), 1.5e-5);  // no unit: SI
+  EXPECT_THROW(from_si(1.0, "Hz", Unit::Length), UnitError);
+  EXPECT_THROW(from_si(1.0, "um", Unit::Dimensionless), UnitError);
 }
 
 }  // namespace
