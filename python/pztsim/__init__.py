@@ -86,8 +86,8 @@ class _Bar:
 
     def __call__(self, p):
         if self.bar is None:
-            self.bar = self.tqdm(total=p.total, unit=p.unit.rstrip("s") or "it", desc=self.desc, delay=self.delay,
-                                 leave=False)
+            unit = {"frequencies": "frequency"}.get(p.unit, p.unit[:-1] if p.unit.endswith("s") else p.unit)
+            self.bar = self.tqdm(total=p.total, unit=unit or "it", desc=self.desc, delay=self.delay, leave=False)
         self.bar.update(p.done - self.bar.n)
 
     def close(self):
