@@ -39,8 +39,14 @@ def _need(name, what):
     except ImportError as e:
         package = {"yaml": "python3-yaml", "numpy": "python3-numpy", "h5py": "python3-h5py",
                    "pandas": "python3-pandas"}[name]
+        hint = ""
+        if sys.version_info[:2] == (3, 11) and os.path.isdir("/usr/lib/python3/dist-packages") and \
+                os.path.realpath(sys.executable) != os.path.realpath("/usr/bin/python3"):
+            # Debian's packages are built for its CPython 3.11, whose ABI this one shares.
+            hint = ", or add /usr/lib/python3/dist-packages to PYTHONPATH after build/python"
         raise ImportError(f"pztsim: {what} needs {name}, which this interpreter ({sys.executable}) cannot import; "
-                          f"Debian's /usr/bin/python3 has it with {package} (bash tools/install-deps.sh)") from e
+                          f"run it with Debian's /usr/bin/python3, which has it with {package} (bash "
+                          f"tools/install-deps.sh){hint}") from e
 
 
 class DesignError(RuntimeError):
