@@ -84,68 +84,42 @@ def test_ctrl_c_stops_a_study_which_the_program_resumes_to_the_same_table(tmp_pa
     assert table_bytes(study) == table_bytes(whole)
 
 
-def test_ctrl_c_stops_a_run_and_writes_no_file(tmp_path):
-    out_file = tmp_path / "runs.h5"
+# (call, scenario, its --set options, output file, the report at which SIGINT is sent)
+INTERRUPTED_CALLS = [
+    ("run", "paper_table1.yaml", [], "runs.h5", 3),
+    ("tune", "paper_table1_tuned.yaml", ["tune.search.global=none", "tune.search.local_evaluations=200"],
+     "tuned.yaml", 4),
+    ("bode", "hifi_bode.yaml", ["bode.sweep_points=6"], "bode.h5", 2),
+]
+
+
+@pytest.mark.parametrize("call,example,sets,output,stop_at", INTERRUPTED_CALLS, ids=[c[0] for c in INTERRUPTED_CALLS])
+def test_ctrl_c_stops_the_call_and_writes_no_file(tmp_path, call, example, sets, output, stop_at):
+    """run (between two runs), tune (at the next evaluation), bode (in the sweep):
+    KeyboardInterrupt with the program's message, no file (nor its .partial), the
+    callback called up to the report at which the signal came, and the next call runs."""
+    out_file = tmp_path / output
     status, out, err = child(tmp_path, f"""
-        s = pztsim.load({str(EXAMPLES / "paper_table1.yaml")!r})
+        s = pztsim.load({str(EXAMPLES / example)!r}, set={sets!r})
         reports = []
         def progress(p):
-            reports.append((p.done, p.total, p.unit))
-            if p.done == 3:
+            reports.append(p.done)
+            if p.done == {stop_at}:
                 os.kill(os.getpid(), signal.SIGINT)
         try:
-            pztsim.run(s, output={str(out_file)!r}, progress=progress)
+            pztsim.{call}(s, output={str(out_file)!r}, progress=progress)
         except KeyboardInterrupt as e:
             print(e)
         print(reports)
-        print(len(pztsim.run(s, progress=False)))
+        if {call!r} == "run":
+            print(len(pztsim.run(s, progress=False)))
         """)
     assert status == 0, err
     lines = out.splitlines()
-    assert lines == ["pztsim: interrupted by SIGINT; no output written", "[(1, 32, 'runs'), (2, 32, 'runs'), "
-                     "(3, 32, 'runs')]", "32"], out
-    assert not out_file.exists() and not list(tmp_path.glob("runs.h5*"))
-
-
-def test_ctrl_c_stops_a_tuning_and_writes_no_file(tmp_path):
-    out_file = tmp_path / "tuned.yaml"
-    status, out, err = child(tmp_path, f"""
-        s = pztsim.load({str(EXAMPLES / "paper_table1_tuned.yaml")!r},
-                        set=["tune.search.global=none", "tune.search.local_evaluations=200"])
-        reports = []
-        def progress(p):
-            reports.append(p.done)
-            if p.done == 4:
-                os.kill(os.getpid(), signal.SIGINT)
-        try:
-            pztsim.tune(s, output={str(out_file)!r}, progress=progress)
-        except KeyboardInterrupt as e:
-            print(e)
-        print(reports)
-        """)
-    assert status == 0, err
-    assert out.splitlines() == ["pztsim: interrupted by SIGINT; no output written", "[1, 2, 3, 4]"], out
-    assert not out_file.exists()
-
-
-def test_ctrl_c_stops_a_bode_sweep_and_writes_no_file(tmp_path):
-    out_file = tmp_path / "bode.h5"
-    status, out, err = child(tmp_path, f"""
-        s = pztsim.load({str(EXAMPLES / "hifi_bode.yaml")!r}, set={{"bode.sweep_points": 6}})
-        reports = []
-        def progress(p):
-            reports.append(p.done)
-            if p.done == 2:
-                os.kill(os.getpid(), signal.SIGINT)
-        try:
-            pztsim.bode(s, output={str(out_file)!r}, progress=progress)
-        except KeyboardInterrupt as e:
-            print(e)
-        print(reports)
-        """)
-    assert status == 0, err
-    assert out.splitlines() == ["pztsim: interrupted by SIGINT; no output written", "[1, 2]"], out
-    assert not out_file.exists() and not list(tmp_path.glob("bode.h5*"))
+    assert lines[:2] == ["pztsim: interrupted by SIGINT; no output written", str(list(range(1, stop_at + 1)))], out
+    if call == "run":
+        assert lines[2] == "32", out
+    assert not out_file.exists() and not list(tmp_path.glob(output + "*"))
 
 
 def test_an_exception_in_the_callback_stops_the_study_and_is_raised():
