@@ -13,6 +13,11 @@ option(PZTSIM_SANITIZE "Build with address and undefined-behaviour sanitizers (a
 option(PZTSIM_TSAN "Build with ThreadSanitizer (make test-tsan; any finding fails the test)" OFF)
 option(PZTSIM_COVERAGE "Build with gcov instrumentation for make coverage" OFF)
 option(PZTSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
+# The test suites compile in batches (CMake's unity build): the test files of a folder
+# instantiate the same Eigen and GoogleTest templates, which a batch instantiates once.
+# docs/reliability.md has the build times; OFF compiles each test file on its own.
+option(PZTSIM_UNITY_TESTS "Compile the test sources in unity batches (faster full build)" ON)
+set(PZTSIM_UNITY_BATCH 8 CACHE STRING "Test sources per unity batch (PZTSIM_UNITY_TESTS)")
 option(PZTSIM_BUILD_BENCH "Build the benchmarks in bench/" OFF)
 option(PZTSIM_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz/ (needs clang; see `make fuzz`)" OFF)
 

@@ -7,6 +7,12 @@ foreach(area core models controllers scenarios output cli reproduction)
   file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(_srcs)
     add_executable(test_${area} ${_srcs})
+    # Unity batches (PZTSIM_UNITY_TESTS): each test file keeps its helpers in a
+    # namespace named after it, so that files compiled together do not clash.
+    if(PZTSIM_UNITY_TESTS)
+      set_target_properties(test_${area} PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH
+        UNITY_BUILD_BATCH_SIZE ${PZTSIM_UNITY_BATCH})
+    endif()
     target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(test_${area} PRIVATE pztsim_output pztsim_scenarios
       pztsim_controllers pztsim_models pztsim_core pztsim_hdf5 PkgConfig::CLP GTest::gtest_main pztsim_warnings)

@@ -12,6 +12,8 @@
 #include "cli/cli_test_util.hpp"
 #include "output/hdf5_reader.hpp"
 
+namespace test_cli {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -186,3 +188,5 @@ TEST(Cli, PaperTable1SwitchesLieOnTheTargetEllipsoid) {
 }
 
 }  // namespace
+
+}  // namespace test_cli

@@ -23,6 +23,8 @@
 
 #include "cli/cli_test_util.hpp"
 
+namespace test_cli_bode {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -369,3 +371,5 @@ TEST(CliBode, RefusesToOverwriteARunFile) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_bode

@@ -11,6 +11,8 @@
 
 #include "tests/cli/cli_test_util.hpp"
 
+namespace test_cli_bound {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::cli_test;
 
 namespace {
@@ -89,3 +91,5 @@ TEST(CliBound, NoCacheAndOffKeepTheDiskOutOfIt) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_bound

@@ -13,6 +13,7 @@
 #include "output/hdf5_reader.hpp"
 
 namespace pztsim::cli_test {
+namespace test_cli_case_types {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 std::size_t count(const std::string& text, const std::string& part) {
@@ -93,4 +94,5 @@ TEST(CliCaseTypes, AControllerThatCannotFollowExitsTwoAtTheCase) {
 }
 
 }  // namespace
+}  // namespace test_cli_case_types
 }  // namespace pztsim::cli_test

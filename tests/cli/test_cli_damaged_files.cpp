@@ -39,6 +39,8 @@
 #include "output/h5_test_util.hpp"
 #include "output/hdf5_writer.hpp"
 
+namespace test_cli_damaged_files {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using namespace pztsim::cli_test;
@@ -811,3 +813,5 @@ TEST(CliDamagedFiles, BodeFile) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_damaged_files

@@ -7,6 +7,8 @@
 #include "cli/cli_test_util.hpp"
 #include "output/hdf5_reader.hpp"
 
+namespace test_cli_first_contact {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using namespace pztsim::cli_test;
@@ -113,3 +115,5 @@ TEST(FirstContact, UnitsOfAGeneralStateSpacePlantAreDeclaredOrUnknown) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_first_contact

@@ -14,6 +14,8 @@
 #include "tests/cli/cli_test_util.hpp"
 #include "tests/study_tables.hpp"
 
+namespace test_cli_montecarlo {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::cli_test;
 
 namespace {
@@ -308,3 +310,5 @@ TEST(CliMonteCarlo, TracesKeepTheFirstAndTheWorstSamplesAsRunsWithTheRowsMetrics
 }
 
 }  // namespace
+
+}  // namespace test_cli_montecarlo

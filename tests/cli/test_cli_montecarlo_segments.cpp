@@ -15,6 +15,8 @@
 #include "output/study_writer.hpp"
 #include "tests/cli/cli_test_util.hpp"
 
+namespace test_cli_montecarlo_segments {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::cli_test;
 
 namespace {
@@ -259,3 +261,5 @@ TEST(CliMonteCarloSegments, AStudyFileOfAnEarlierPztsimReadsAsStepCells) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_montecarlo_segments

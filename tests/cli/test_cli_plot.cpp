@@ -15,6 +15,8 @@
 #include "cli/cli_test_util.hpp"
 #include "output/hdf5_reader.hpp"
 
+namespace test_cli_plot {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using namespace pztsim::cli_test;
@@ -402,3 +404,5 @@ TEST(CliPlot, AFileOfStepsAndOtherCasesHasBothPanels) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_plot

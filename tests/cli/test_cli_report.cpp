@@ -15,6 +15,8 @@
 #include "tests/cli/cli_test_util.hpp"
 #include "tests/double_integrator_bound.hpp"
 
+namespace test_cli_report {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::cli_test;
 
 namespace {
@@ -245,3 +247,5 @@ TEST(CliReport, AFileThatIsNoStudyOrIsDamagedExitsTwoNamingIt) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_report

@@ -9,6 +9,8 @@
 
 #include "cli/cli_test_util.hpp"
 
+namespace test_cli_run_report {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using namespace pztsim::cli_test;
@@ -67,3 +69,5 @@ TEST(CliRunReport, TheCsvNamesTheScenarioAndSeed) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_run_report

@@ -15,6 +15,7 @@
 #include "output/hdf5_reader.hpp"
 
 namespace pztsim::cli_test {
+namespace test_cli_settle_on {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 /// The settling time of samples (t, y − r) in the band δ, written out from the
@@ -93,4 +94,5 @@ TEST(CliSettleOn, ABadValueIsAnErrorAtItsKey) {
 }
 
 }  // namespace
+}  // namespace test_cli_settle_on
 }  // namespace pztsim::cli_test

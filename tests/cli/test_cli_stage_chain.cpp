@@ -14,6 +14,8 @@
 
 #include "cli/cli_test_util.hpp"
 
+namespace test_cli_stage_chain {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -124,3 +126,5 @@ TEST(CliStageChain, ShippedStageChainExamplesValidate) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_stage_chain

@@ -12,6 +12,8 @@
 #include "output/hdf5_reader.hpp"
 #include "tests/cli/cli_test_util.hpp"
 
+namespace test_cli_tune {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::cli_test;
 
 namespace {
@@ -82,3 +84,5 @@ TEST(CliTune, BadTuneSectionsExitTwoAtTheKeyAndWriteNothing) {
 }
 
 }  // namespace
+
+}  // namespace test_cli_tune

@@ -29,6 +29,8 @@
 #include "tests/cli/cli_test_util.hpp"
 #include "tests/study_tables.hpp"
 
+namespace test_drills {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::cli_test;
 using Clock = std::chrono::steady_clock;
 
@@ -676,3 +678,5 @@ TEST(DrillKill, SigkillDuringAStudyResumesToTheUninterruptedTable) {
   EXPECT_EQ(r.out, f.out);
   EXPECT_EQ(joined(names_except(dir, {"full.h5", "cut.h5"})), "");
 }
+
+}  // namespace test_drills

@@ -17,6 +17,8 @@
 #include "controllers/box_qp.hpp"
 #include "controllers/clp_qp_reference.hpp"
 
+namespace test_box_qp {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -309,3 +311,5 @@ TEST(BoxQp, RejectsBadData) {
 }
 
 }  // namespace
+
+}  // namespace test_box_qp

@@ -11,6 +11,8 @@
 #include "controllers/test_helpers.hpp"
 #include "core/error.hpp"
 
+namespace test_care {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -157,3 +159,5 @@ TEST(Care, RejectsBadShapes) {
 }
 
 }  // namespace
+
+}  // namespace test_care

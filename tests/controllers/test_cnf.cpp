@@ -20,6 +20,8 @@
 #include "controllers/step_loop.hpp"
 #include "core/error.hpp"
 
+namespace test_cnf {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -349,3 +351,5 @@ TEST(CnfLoop, SampledTimingHoldsTheLawBetweenTicks) {
 }
 
 }  // namespace
+
+}  // namespace test_cnf

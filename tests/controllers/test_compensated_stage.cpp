@@ -15,6 +15,8 @@
 #include "models/waveform.hpp"
 #include "output/hysteresis.hpp"
 
+namespace test_compensated_stage {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -211,3 +213,5 @@ TEST(CompensatedStage, InnerLoopRemovesTheHysteresisOfAFullRangeSine) {
 }
 
 }  // namespace
+
+}  // namespace test_compensated_stage

@@ -14,6 +14,8 @@
 #include "controllers/test_helpers.hpp"
 #include "core/error.hpp"
 
+namespace test_dare {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -197,3 +199,5 @@ TEST(Dare, FailuresAreNamed) {
 }
 
 }  // namespace
+
+}  // namespace test_dare

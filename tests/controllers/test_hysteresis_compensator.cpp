@@ -25,6 +25,8 @@
 #include "tests/core/test_blocks.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_hysteresis_compensator {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -492,3 +494,5 @@ TEST(HysteresisCompensator, ParameterValidation) {
                  {"'hc8'", "h_typical = 0", "h_typical > 0"});
   EXPECT_NO_THROW(HysteresisCompensator("ok", with([](auto& p) { p.h0 = -0.99 * BoucWenPzt::h_bound(p.model); })));
 }
+
+}  // namespace test_hysteresis_compensator

@@ -29,6 +29,8 @@
 #include "tests/core/test_blocks.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_irc {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -357,3 +359,5 @@ TEST(Irc, ParameterValidation) {
   expect_message([&] { irc_design(1e-6, -1.0, 2.0); }, {"irc_design", "omega1 = -1", "omega1 > 0"});
   expect_message([&] { irc_design(1e-6, 1.0, 0.5); }, {"irc_design", "d_f = 0.5", "d_f > 1"});
 }
+
+}  // namespace test_irc

@@ -8,6 +8,8 @@
 #include "controllers/model_fit.hpp"
 #include "core/error.hpp"
 
+namespace test_model_fit {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using cd = std::complex<double>;
 
@@ -78,3 +80,5 @@ TEST(ModelFit, RejectsBadInput) {
 }
 
 }  // namespace
+
+}  // namespace test_model_fit

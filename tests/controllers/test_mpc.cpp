@@ -25,6 +25,8 @@
 #include "core/simulator.hpp"
 #include "models/paper_plants.hpp"
 
+namespace test_mpc {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -512,3 +514,5 @@ TEST(Mpc, RejectsBadParameters) {
 }
 
 }  // namespace
+
+}  // namespace test_mpc

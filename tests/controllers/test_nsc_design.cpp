@@ -16,6 +16,8 @@
 #include "controllers/test_helpers.hpp"
 #include "core/error.hpp"
 
+namespace test_nsc_design {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -651,3 +653,5 @@ TEST(NscRootFinder, FindsKnownRoots) {
 }
 
 }  // namespace
+
+}  // namespace test_nsc_design

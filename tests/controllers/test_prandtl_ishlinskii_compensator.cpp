@@ -26,6 +26,8 @@
 #include "models/waveform.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_prandtl_ishlinskii_compensator {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -251,3 +253,5 @@ TEST(PrandtlIshlinskiiCompensator, ParameterValidation) {
 }
 
 }  // namespace
+
+}  // namespace test_prandtl_ishlinskii_compensator

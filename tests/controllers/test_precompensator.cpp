@@ -20,6 +20,8 @@
 #include "tests/core/test_blocks.hpp"
 #include "tests/models/affine_flow.hpp"
 
+namespace test_precompensator {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -500,3 +502,5 @@ TEST(Precompensator, ValidationNamesParameterValueAndRule) {
   ok.zeta_z = 0.0;  // a notch with an exact zero is allowed
   EXPECT_NO_THROW(Precompensator("inner", ok));
 }
+
+}  // namespace test_precompensator

@@ -24,6 +24,8 @@
 #include "core/linearize.hpp"
 #include "core/test_blocks.hpp"
 
+namespace test_ptos {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -436,3 +438,5 @@ TEST(PtosLoop, SampledTimingHoldsTheLawBetweenTicks) {
 }
 
 }  // namespace
+
+}  // namespace test_ptos

@@ -25,6 +25,8 @@
 #include "models/sensor.hpp"
 #include "models/waveform.hpp"
 
+namespace test_state_observer {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -695,3 +697,5 @@ TEST(StateObserver, BadParametersAreNamed) {
 }
 
 }  // namespace
+
+}  // namespace test_state_observer

@@ -12,6 +12,7 @@
 #include "tests/double_integrator_bound.hpp"
 
 namespace pztsim {
+namespace test_time_optimal {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 using Eigen::MatrixXd;
@@ -159,4 +160,5 @@ TEST(TimeOptimal, BadInputIsRefused) {
 }
 
 }  // namespace
+}  // namespace test_time_optimal
 }  // namespace pztsim

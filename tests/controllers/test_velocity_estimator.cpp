@@ -11,6 +11,8 @@
 #include "core/simulator.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_velocity_estimator {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -83,3 +85,5 @@ TEST(VelocityEstimator, BadParametersAreNamed) {
 }
 
 }  // namespace
+
+}  // namespace test_velocity_estimator

@@ -11,6 +11,8 @@
 #include "core/checks.hpp"
 #include "core/error.hpp"
 
+namespace test_checks {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace {
 
 using namespace pztsim;
@@ -77,3 +79,5 @@ TEST(Checks, RequireAndRequireFinite) {
 }
 
 }  // namespace
+
+}  // namespace test_checks

@@ -15,6 +15,8 @@
 #include "core/distributions.hpp"
 #include "core/error.hpp"
 
+namespace test_distributions {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -313,3 +315,5 @@ TEST(Distribution, ExtremeUniformsStayFiniteAndInRange) {
   EXPECT_GT(t.quantile(lo), 0.0);
   EXPECT_LT(t.quantile(hi), 1.0);
 }
+
+}  // namespace test_distributions

@@ -14,6 +14,8 @@
 #include "core/simulator.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_exact_integrator {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -102,3 +104,5 @@ TEST(ExactIntegrator, RefusesABlockThatIsNotAffineAndNamesIt) {
 }
 
 }  // namespace
+
+}  // namespace test_exact_integrator

@@ -20,6 +20,8 @@
 #include "models/saturation.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_held_outputs {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -223,3 +225,5 @@ TEST(HeldOutputs, EvaluateFromABlockGivesTheFullEvaluationBitForBit) {
     ASSERT_TRUE(same_bits(c.signals, full)) << dg.block(b).name();
   }
 }
+
+}  // namespace test_held_outputs

@@ -17,6 +17,8 @@
 #include "core/simulator.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_interrupt {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -224,3 +226,5 @@ TEST(Interrupt, AScopeKeepsAnIgnoredSigintIgnoredAndTakesARequest) {
 }
 
 }  // namespace
+
+}  // namespace test_interrupt

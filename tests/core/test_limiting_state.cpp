@@ -20,6 +20,8 @@
 #include "core/error.hpp"
 #include "core/simulator.hpp"
 
+namespace test_limiting_state {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -135,3 +137,5 @@ TEST(TightestStateCvode, TooMuchAccuracyNamesTheStateFurthestBelowRounding) {
 }
 
 }  // namespace
+
+}  // namespace test_limiting_state

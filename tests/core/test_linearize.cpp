@@ -9,6 +9,8 @@
 #include "core/linearize.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_linearize {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -110,3 +112,5 @@ TEST(Linearize, RejectsWideSignalsAndUnfinalizedDiagrams) {
 }
 
 }  // namespace
+
+}  // namespace test_linearize

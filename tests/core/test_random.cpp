@@ -13,6 +13,8 @@
 
 #include "core/random.hpp"
 
+namespace test_random {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using pztsim::RandomStream;
 
 TEST(RandomStream, SameKeySameNumbersInAnyOrder) {
@@ -206,3 +208,5 @@ TEST(RandomStream, UniformPassesKolmogorovSmirnov) {
   EXPECT_GT(k, 0.2775);
   EXPECT_LT(k, 2.693);
 }
+
+}  // namespace test_random

@@ -27,6 +27,8 @@
 #include "core/sampling.hpp"
 #include "tests/core/test_ks.hpp"
 
+namespace test_sampling {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -426,3 +428,5 @@ TEST(Sampling, BadInputNamesTheKeyAndTheRule) {
   EXPECT_EQ(SampleDesign::sobol(7, 1024, 3).describe(),
             "sobol(samples = 1024, dimension = 3, seed = 7, digital shift)");
 }
+
+}  // namespace test_sampling

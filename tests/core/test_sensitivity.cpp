@@ -31,6 +31,8 @@
 #include "core/sampling.hpp"
 #include "core/sensitivity.hpp"
 
+namespace test_sensitivity {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -295,3 +297,5 @@ TEST(SensitivitySlow, BootstrapIntervalsCoverTheIshigamiIndicesNinetyFivePerCent
 }
 
 }  // namespace
+
+}  // namespace test_sensitivity

@@ -11,6 +11,8 @@
 #include "core/simulator.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_simulator_basic {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -134,3 +136,5 @@ TEST(Diagram, AnOutputLeftUnwrittenIsNamedWithItsBlockNotTheBlocksDownstream) {
         << e.what();
   }
 }
+
+}  // namespace test_simulator_basic

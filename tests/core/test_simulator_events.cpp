@@ -9,6 +9,8 @@
 #include "core/simulator.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_simulator_events {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -373,3 +375,5 @@ TEST(Events, GuardLeavingZeroAtARestartIsAnEventThere) {
 }
 
 }  // namespace
+
+}  // namespace test_simulator_events

@@ -15,6 +15,8 @@
 #include "core/simulator.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_solver_options {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -126,3 +128,5 @@ TEST(SolverOptions, MethodNamesRoundTripThroughTheirTable) {
 }
 
 }  // namespace
+
+}  // namespace test_solver_options

@@ -15,6 +15,8 @@
 
 #include "core/statistics.hpp"
 
+namespace test_statistics {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -338,3 +340,5 @@ TEST(Statistics, PartialRankCorrelationRemovesTheOtherParameters) {
             }).find("finite"),
             std::string::npos);
 }
+
+}  // namespace test_statistics

@@ -22,6 +22,8 @@
 #include "models/waveform.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_sweep {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -367,3 +369,5 @@ TEST(Sweep, RejectsBadOptionsNamingTheOptionValueAndRule) {
 }
 
 }  // namespace
+
+}  // namespace test_sweep

@@ -22,6 +22,8 @@
 #include "tests/models/amplifier_harness.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_amplifier {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -417,3 +419,5 @@ TEST(Amplifier, ParameterValidationNamesParameter) {
 }
 
 }  // namespace
+
+}  // namespace test_amplifier

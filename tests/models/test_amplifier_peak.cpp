@@ -29,6 +29,8 @@
 #include "tests/models/amplifier_harness.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_amplifier_peak {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -472,3 +474,5 @@ TEST(AmplifierPeak, ParameterValidationNamesParameter) {
 }
 
 }  // namespace
+
+}  // namespace test_amplifier_peak

@@ -17,6 +17,8 @@
 #include "core/simulator.hpp"
 #include "models/bouc_wen.hpp"
 
+namespace test_bouc_wen {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -571,3 +573,5 @@ TEST(BoucWen, ParameterValidation) {
 }
 
 }  // namespace
+
+}  // namespace test_bouc_wen

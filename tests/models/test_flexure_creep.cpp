@@ -17,6 +17,8 @@
 #include "tests/models/affine_flow.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_flexure_creep {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 using cd = std::complex<double>;
@@ -382,3 +384,5 @@ TEST(Creep, DeclarationsAndValidation) {
 }
 
 }  // namespace
+
+}  // namespace test_flexure_creep

@@ -19,6 +19,8 @@
 #include "tests/models/affine_flow.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_linear_models {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 using cd = std::complex<double>;
@@ -340,3 +342,5 @@ INSTANTIATE_TEST_SUITE_P(Backends, LinearModels,
                          ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 }  // namespace
+
+}  // namespace test_linear_models

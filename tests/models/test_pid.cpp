@@ -19,6 +19,8 @@
 #include "tests/models/affine_flow.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_pid {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -538,3 +540,5 @@ TEST(Pid, PortsStatesAndValidation) {
 }
 
 }  // namespace
+
+}  // namespace test_pid

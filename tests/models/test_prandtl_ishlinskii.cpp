@@ -28,6 +28,8 @@
 #include "models/waveform.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_prandtl_ishlinskii {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -983,3 +985,5 @@ TEST(PrandtlIshlinskii, ParameterValidation) {
 }
 
 }  // namespace
+
+}  // namespace test_prandtl_ishlinskii

@@ -16,6 +16,8 @@
 #include "tests/core/test_blocks.hpp"
 #include "tests/models/model_test_util.hpp"
 
+namespace test_saturation_reference {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -382,3 +384,5 @@ INSTANTIATE_TEST_SUITE_P(Backends, HybridModels,
                          ::testing::Values(SolverMethod::cvode, SolverMethod::odeint, SolverMethod::exact));
 
 }  // namespace
+
+}  // namespace test_saturation_reference

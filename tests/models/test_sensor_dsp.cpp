@@ -20,6 +20,8 @@
 #include "models/sensor.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_sensor_dsp {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -400,3 +402,5 @@ TEST(Dsp, ValidationNamesTheParameter) {
   ok.delay_samples = 64;
   EXPECT_NO_THROW(DspDac("edge", ok));
 }
+
+}  // namespace test_sensor_dsp

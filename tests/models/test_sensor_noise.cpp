@@ -25,6 +25,8 @@
 #include "models/sensor_noise.hpp"
 #include "tests/core/test_blocks.hpp"
 
+namespace test_sensor_noise {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::testing_blocks;
 
@@ -287,3 +289,5 @@ TEST(SensorNoise, ValidationNamesTheParameter) {
   EXPECT_EQ(bad([](auto& p) { p.flicker_min = 1e5; }),
             "sensor_noise block 'n': parameter flicker_min = 100000 Hz violates flicker_min < 10 f_s");
 }
+
+}  // namespace test_sensor_noise

@@ -13,6 +13,8 @@
 #include "models/waveform.hpp"
 #include "output/hysteresis.hpp"
 
+namespace test_stage_chain {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -125,3 +127,5 @@ TEST(Sine, OutputAndExactDerivative) {
 }
 
 }  // namespace
+
+}  // namespace test_stage_chain

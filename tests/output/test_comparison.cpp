@@ -15,6 +15,7 @@
 #include "output/comparison.hpp"
 
 namespace pztsim::output {
+namespace test_comparison {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 namespace fs = std::filesystem;
@@ -457,4 +458,5 @@ TEST_F(CsvTest, UnwritablePathThrowsAndLeavesNothing) {
 }
 
 }  // namespace
+}  // namespace test_comparison
 }  // namespace pztsim::output

@@ -22,6 +22,7 @@
 #include "tests/temp_dir.hpp"
 
 namespace pztsim::output {
+namespace test_hdf5 {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 namespace fs = std::filesystem;
@@ -654,4 +655,5 @@ TEST(Hdf5, OnlineMetricsFeedTheWriter) {
 }
 
 }  // namespace
+}  // namespace test_hdf5
 }  // namespace pztsim::output

@@ -10,6 +10,7 @@
 #include "output/metrics.hpp"
 
 namespace pztsim::output {
+namespace test_metrics {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 constexpr double kStep = 500e-9;
@@ -304,4 +305,5 @@ TEST(OnlineMetrics, PeakCommandAndCommandRateBeforeTheClip) {
 }
 
 }  // namespace
+}  // namespace test_metrics
 }  // namespace pztsim::output

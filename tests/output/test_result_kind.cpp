@@ -13,6 +13,8 @@
 #include "output/result_kind.hpp"
 #include "tests/temp_dir.hpp"
 
+namespace test_result_kind {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 namespace fs = std::filesystem;
 using namespace pztsim::output;
 
@@ -128,3 +130,5 @@ TEST(ResultKind, TheProbeLeavesTheFileUnchangedAndClosed) {
 }
 
 }  // namespace
+
+}  // namespace test_result_kind

@@ -21,6 +21,7 @@
 #include "tests/temp_dir.hpp"
 
 namespace pztsim::output {
+namespace test_study_journal {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 namespace fs = std::filesystem;
@@ -288,4 +289,5 @@ TEST(StudyJournal, RecordsEncodeAndDecodeAsMessages) {
 }
 
 }  // namespace
+}  // namespace test_study_journal
 }  // namespace pztsim::output

@@ -10,6 +10,8 @@
 
 #include "output/study_report.hpp"
 
+namespace test_study_report {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::output;
 
@@ -143,3 +145,5 @@ TEST(StudyReport, NoDurationWithUnsettledRunsIsAnError) {
 }
 
 }  // namespace
+
+}  // namespace test_study_report

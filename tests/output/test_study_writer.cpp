@@ -29,6 +29,7 @@
 #include "tests/temp_dir.hpp"
 
 namespace pztsim::output {
+namespace test_study_writer {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 namespace fs = std::filesystem;
@@ -931,4 +932,5 @@ TEST(StudyWriter, H5pyReadsTheLayoutAndTheRowsAsWritten) {
 }
 
 }  // namespace
+}  // namespace test_study_writer
 }  // namespace pztsim::output

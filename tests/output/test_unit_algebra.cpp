@@ -7,6 +7,7 @@
 #include "output/unit_algebra.hpp"
 
 namespace pztsim::output {
+namespace test_unit_algebra {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 TEST(UnitAlgebra, QuotientsCancelAndCollectExponents) {
@@ -83,4 +84,5 @@ TEST(UnitAlgebra, WhatItCannotParseIsKeptLiterally) {
 }
 
 }  // namespace
+}  // namespace test_unit_algebra
 }  // namespace pztsim::output

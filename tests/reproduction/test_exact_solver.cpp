@@ -22,6 +22,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario {
+namespace test_exact_solver {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 const std::string kExamples = std::string(PZTSIM_SOURCE_DIR) + "/scenarios/examples";
@@ -104,4 +105,5 @@ TEST(ExactSolver, AgreesWithTightCvodeOnEveryShippedLinearScenarioAndRefusesTheO
 }
 
 }  // namespace
+}  // namespace test_exact_solver
 }  // namespace pztsim::scenario

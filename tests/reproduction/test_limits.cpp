@@ -9,6 +9,8 @@
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
 
+namespace test_limits {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -132,3 +134,5 @@ TEST(Limits, TheSlewLimitOfTheLargeStackBindsAtLocatedEventsWithoutSliding) {
   EXPECT_NEAR(rec.metrics.saturated_amp_slew_s, at_slew, 3 * 25e-6);  // a grid step (25 us) at each end, and one inside
   EXPECT_LT(rec.stats.guard_events, 200);
 }
+
+}  // namespace test_limits

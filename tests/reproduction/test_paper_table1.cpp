@@ -12,6 +12,8 @@
 #include "tests/reproduction/nsc_piecewise.hpp"
 #include "tests/reproduction/piecewise_affine.hpp"
 
+namespace test_paper_table1 {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 using namespace pztsim::reference;
 
@@ -152,3 +154,5 @@ TEST(PaperTable1, Pid53MatchesAnExactPiecewiseSolution) {
 }
 
 }  // namespace
+
+}  // namespace test_paper_table1

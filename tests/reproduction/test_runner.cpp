@@ -7,6 +7,8 @@
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
 
+namespace test_runner {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -168,3 +170,5 @@ TEST(Runner, InfeasibleStepIsAScenarioErrorAtTheStep) {
 }
 
 }  // namespace
+
+}  // namespace test_runner

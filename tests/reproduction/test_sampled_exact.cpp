@@ -19,6 +19,8 @@
 #include "scenarios/loader.hpp"
 #include "scenarios/runner.hpp"
 
+namespace test_sampled_exact {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim;
 
 namespace {
@@ -69,3 +71,5 @@ TEST(SampledExact, LqOnTheExactStateFollowsTheDiscreteRecursion) {
 }
 
 }  // namespace
+
+}  // namespace test_sampled_exact

@@ -17,6 +17,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario {
+namespace test_study_tolerance {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 double rel(double a, double ref) { return std::abs(a - ref) / std::abs(ref); }
@@ -75,4 +76,5 @@ TEST(StudyTolerance, PaperRobustnessSolverAgreesWithCvodeAtRtol1e10AtTheNominalP
 }
 
 }  // namespace
+}  // namespace test_study_tolerance
 }  // namespace pztsim::scenario

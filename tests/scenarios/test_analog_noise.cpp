@@ -22,6 +22,7 @@
 #include "scenarios/study.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_analog_noise {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 /// RMS of the true position about its mean after t0.
@@ -182,4 +183,5 @@ TEST(AnalogNoiseErrors, BadKeysNameTheirPositionValueAndRule) {
 }
 
 }  // namespace
+}  // namespace test_analog_noise
 }  // namespace pztsim::scenario::testing

@@ -10,6 +10,7 @@
 #include "scenario_test_util.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_case_type_errors {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 /// A valid scenario with one case of each type beyond a step, one key per line.
@@ -191,4 +192,5 @@ TEST(CaseTypeErrors, OnAStageChainTheScanMustStayWithinReach) {
 }
 
 }  // namespace
+}  // namespace test_case_type_errors
 }  // namespace pztsim::scenario::testing

@@ -19,6 +19,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_case_types {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 constexpr double kGain = 2000.0;  // plant 2000/s with kp = 1: tau = 0.5 ms
@@ -306,4 +307,5 @@ TEST(CaseTypes, NscTracksWithItsInnermostLevelOnceTheErrorIsSmall) {
 }
 
 }  // namespace
+}  // namespace test_case_types
 }  // namespace pztsim::scenario::testing

@@ -28,6 +28,7 @@
 #include "tests/reproduction/nsc_piecewise.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_designed_controller {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 const Scenario& paper() {
@@ -313,4 +314,5 @@ TEST(DesignedController, TheObserverNoiseIsTheNominalSensors) {
 }
 
 }  // namespace
+}  // namespace test_designed_controller
 }  // namespace pztsim::scenario::testing

@@ -12,6 +12,7 @@
 #include "scenarios/params.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_examples {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
@@ -177,4 +178,5 @@ seed: 18446744073709551615
 }
 
 }  // namespace
+}  // namespace test_examples
 }  // namespace pztsim::scenario::testing

@@ -11,6 +11,7 @@
 #include "scenario_test_util.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_loader_errors {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 TEST(LoaderErrors, UnknownKeySuggestsTheClosestKey) {
@@ -357,4 +358,5 @@ TEST(LoaderErrors, StateSpaceAndTransferFunctionShapes) {
 }
 
 }  // namespace
+}  // namespace test_loader_errors
 }  // namespace pztsim::scenario::testing

@@ -12,6 +12,7 @@
 #include "scenarios/set_option.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_loader_parts {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 std::string set_path_error(const std::string& option) {
@@ -97,4 +98,5 @@ TEST(Escaping, ResolvedYamlWritesControlCharactersThatReadBack) {
 }
 
 }  // namespace
+}  // namespace test_loader_parts
 }  // namespace pztsim::scenario::testing

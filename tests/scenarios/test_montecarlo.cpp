@@ -22,6 +22,7 @@
 #include "scenarios/study.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_montecarlo {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 const std::string kStudy =
@@ -410,4 +411,5 @@ TEST(MonteCarloErrors, BadSectionsNameTheKeyAndTheRule) {
 }
 
 }  // namespace
+}  // namespace test_montecarlo
 }  // namespace pztsim::scenario::testing

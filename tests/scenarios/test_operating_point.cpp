@@ -13,6 +13,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_operating_point {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 // hifi_table1.yaml's NSC (sampled, estimated state, noise) on the default stage,
@@ -190,4 +191,5 @@ TEST(OperatingPoint, TheKeysLoadAndTheirBadValuesAreErrors) {
 }
 
 }  // namespace
+}  // namespace test_operating_point
 }  // namespace pztsim::scenario::testing

@@ -10,6 +10,7 @@
 #include "scenarios/params.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_params {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 bool has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
@@ -123,4 +124,5 @@ TEST(Params, DescribeListsEveryTypeWithUnitsDefaultsAndRules) {
 }
 
 }  // namespace
+}  // namespace test_params
 }  // namespace pztsim::scenario::testing

@@ -19,6 +19,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_pi_stage {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 const std::vector<std::string> kPi = {"plant.pzt.model=prandtl_ishlinskii"};
@@ -258,4 +259,5 @@ TEST(PiStageErrors, BadKeysNameTheirPositionValueAndRule) {
 }
 
 }  // namespace
+}  // namespace test_pi_stage
 }  // namespace pztsim::scenario::testing

@@ -14,6 +14,7 @@
 #include "scenario_test_util.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_preflight {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 namespace fs = std::filesystem;
@@ -195,4 +196,5 @@ TEST(Preflight, ARunFailsOnlyForAReasonOfTheClosedList) {
 }
 
 }  // namespace
+}  // namespace test_preflight
 }  // namespace pztsim::scenario::testing

@@ -20,6 +20,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_registry {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 /// u = kp (r - y): a pure proportional controller, written here and nowhere else.
@@ -303,4 +304,5 @@ TEST(EnumChoices, ExactSolverTakesNoToleranceAndSaysWhere) {
 }
 
 }  // namespace
+}  // namespace test_registry
 }  // namespace pztsim::scenario::testing

@@ -13,6 +13,7 @@
 #include "scenarios/runner.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_rivals {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 TEST(Rivals, ShootoutSettlesEveryStepWithEveryController) {
@@ -52,4 +53,5 @@ TEST(Rivals, SampledAndEstimatedStateVariantsSettle) {
 }
 
 }  // namespace
+}  // namespace test_rivals
 }  // namespace pztsim::scenario::testing

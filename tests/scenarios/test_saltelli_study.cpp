@@ -17,6 +17,7 @@
 #include "scenarios/study.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_saltelli_study {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 const std::string kSaltelli =
@@ -116,4 +117,5 @@ TEST(SaltelliStudyErrors, TheRefusedCombinationsNameTheirKeyAndPosition) {
 }
 
 }  // namespace
+}  // namespace test_saltelli_study
 }  // namespace pztsim::scenario::testing

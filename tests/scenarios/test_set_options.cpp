@@ -11,6 +11,7 @@
 #include "scenarios/params.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_set_options {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 TEST(SetOptions, OverrideValuesWithUnits) {
@@ -196,4 +197,5 @@ TEST(SetOptions, AnErrorInADefaultListEntryNamesTheOption) {
 }
 
 }  // namespace
+}  // namespace test_set_options
 }  // namespace pztsim::scenario::testing

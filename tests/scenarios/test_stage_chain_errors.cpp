@@ -11,6 +11,7 @@
 #include "scenario_test_util.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_stage_chain_errors {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 /// A valid stage_chain scenario with every chain key written out, one per line, so
@@ -558,4 +559,5 @@ TEST(StageChainErrors, DesignModelFitPlantExcludesA1) {
 }
 
 }  // namespace
+}  // namespace test_stage_chain_errors
 }  // namespace pztsim::scenario::testing

@@ -14,6 +14,7 @@
 #include "scenarios/params.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_text_lists {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 /// Names and units of a state vector, as a state_space plant will declare them.
@@ -155,4 +156,5 @@ TEST(TextLists, DescribedAsListOfText) {
 }
 
 }  // namespace
+}  // namespace test_text_lists
 }  // namespace pztsim::scenario::testing

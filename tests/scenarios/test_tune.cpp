@@ -19,6 +19,8 @@
 #include "scenarios/yaml_patch.hpp"
 #include "tests/scenarios/scenario_test_util.hpp"
 
+namespace test_tune {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
+
 using namespace pztsim::scenario;
 using namespace pztsim::scenario::testing;
 
@@ -199,3 +201,5 @@ TEST(YamlPatch, AFlowMappingGetsTheKeyAfterItsLastValue) {
 }
 
 }  // namespace
+
+}  // namespace test_tune

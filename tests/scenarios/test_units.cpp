@@ -14,6 +14,7 @@
 #include "scenarios/units.hpp"
 
 namespace pztsim::scenario::testing {
+namespace test_units {  // this file's own scope in a unity batch (tests/CMakeLists.txt)
 namespace {
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
@@ -268,4 +269,5 @@ TEST(Units, FromSiGivesBackTheNumberWritten) {
 }
 
 }  // namespace
+}  // namespace test_units
 }  // namespace pztsim::scenario::testing
