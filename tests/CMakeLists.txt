@@ -148,13 +148,12 @@ endif()
 # ctest -j starts the tests of the highest COST first. Without the times of an earlier
 # run (a fresh build directory has none) it would start these, the longest, last:
 # they come after the gtests, and bound_vs_runs.shootout alone then ran for two minutes
-# on one core after every other test had ended (before its run stopped computing the
-# bounds a second time for the file's bound column). COST is about their seconds on two
+# on one core after every other test had ended. COST is about their seconds on two
 # busy cores; once ctest has run, the times it measured take over.
+set_tests_properties(bound_vs_runs.shootout PROPERTIES COST 120)
 set_tests_properties(bound_vs_runs.paper_table1_plant1 PROPERTIES COST 30)
 set_tests_properties(acceptance.bode PROPERTIES COST 25)
-set_tests_properties(bound_vs_runs.shootout bound_vs_runs.paper_table1 bound_vs_runs.paper_table1_tuned
-  PROPERTIES COST 20)
+set_tests_properties(bound_vs_runs.paper_table1 bound_vs_runs.paper_table1_tuned PROPERTIES COST 20)
 set_tests_properties(bound_vs_runs.paper_table1_printed_bound acceptance.pi_loop PROPERTIES COST 15)
 set_tests_properties(bound_replay.paper_table1 bound_vs_runs.double_integrator_lag
   bound_vs_runs.double_integrator PROPERTIES COST 8)

@@ -138,10 +138,7 @@ def body(binary, scenario, tmp, log):
                 f"{name}: played back, t_s = {1e6 * ts:.2f} us against T* = {1e6 * b['t_star']:.2f} us "
                 f"(tolerance {1e6 * b['tolerance']:.2f} us + output grid {1e6 * grid:.2f} us)")
     out = os.path.join(tmp, "run.h5")
-    # The runs' settling times only: the file's own bound column (comparison.bound,
-    # tested in tests/cli/test_cli_report.cpp) would compute the bounds a second time,
-    # 34 of the 35 s of shootout.yaml's run here.
-    acceptance.run_pztsim(binary, ["run", scenario, "--set", "comparison.bound=false"], out, ok_codes=(0, 1))
+    acceptance.run_pztsim(binary, ["run", scenario], out, ok_codes=(0, 1))
     with h5py.File(out, "r") as f:
         for name, g in f["runs"].items():
             case = text(g.attrs["case"])
