@@ -6,10 +6,11 @@
 
 namespace pztsim {
 
-HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& discrete)
+HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& discrete,
+                           std::vector<double>& signals)
     : diagram_(diagram),
       d_(discrete),
-      signals_(diagram.num_signals()),
+      signals_(signals),
       mask_(diagram.num_guards(), 0),
       n_(std::max(1, diagram.num_states())),
       cached_x_(static_cast<std::size_t>(diagram.num_states())),
@@ -36,13 +37,12 @@ bool HybridSystem::same_discrete() {
   return d_verified_;
 }
 
-bool HybridSystem::cached_signals(double t, const double* x, double* signals) {
-  if (!cache_matches(t, x)) return false;
-  // A dozen values: a loop the compiler vectorises, cheaper than a call to memmove.
-  const double* __restrict from = signals_.data();
-  double* __restrict to = signals;
-  for (std::size_t i = 0, n = signals_.size(); i < n; ++i) to[i] = from[i];
-  return true;
+void HybridSystem::adopt(double t, const double* x) {
+  cached_t_ = t;
+  std::copy_n(x, cached_x_.size(), cached_x_.data());
+  cached_d_.assign(d_.begin(), d_.end());
+  cached_ = true;
+  d_verified_ = true;
 }
 
 void HybridSystem::evaluate_outputs(double t, const double* x) {

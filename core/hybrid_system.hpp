@@ -12,7 +12,13 @@ namespace pztsim {
 
 class HybridSystem {
  public:
-  HybridSystem(const Diagram& diagram, const std::vector<double>& discrete);
+  /// `signals` is the simulator's own signal vector (Context::signals): the system
+  /// evaluates into it, so that a sample at the end of a step reads the evaluation of
+  /// the step's guard check where it lies, without a copy. Both sides keep the cache
+  /// key right: the system sets it after each of its evaluations, the simulator after
+  /// each of its own (adopt()), and an evaluation interrupted by an exception leaves
+  /// it unset.
+  HybridSystem(const Diagram& diagram, const std::vector<double>& discrete, std::vector<double>& signals);
 
   /// ODE size: the number of continuous states, or 1 (a dummy state with ẋ = 0)
   /// for a diagram without any, since the integrators need at least one.
@@ -27,11 +33,15 @@ class HybridSystem {
   /// Absolute tolerances: atol_scale × typical magnitude.
   std::vector<double> abs_tolerances(double atol_scale) const;
 
-  /// Copies the diagram's signals into `signals` when the last evaluation was at
-  /// bitwise this t, x and the current discrete state, and returns true; else false
-  /// (nothing copied). The simulator's samples at the end of a step then reuse the
-  /// evaluation its guard check made there.
-  bool cached_signals(double t, const double* x, double* signals);
+  /// Whether the signal vector holds a complete evaluation at bitwise this t, x and
+  /// the current discrete state. The simulator's samples at the end of a step then
+  /// reuse the evaluation its guard check made there.
+  bool holds_signals_at(double t, const double* x) { return cache_matches(t, x); }
+  /// The caller is about to write the signal vector itself.
+  void invalidate() { cached_ = false; }
+  /// The caller has just written a complete evaluation at (t, x) and the current
+  /// discrete state into the signal vector.
+  void adopt(double t, const double* x);
 
   /// The simulator hands the blocks' event handlers their discrete state to write:
   /// it says so here each time, and until the next evaluation compares d with that of
@@ -61,7 +71,7 @@ class HybridSystem {
 
   const Diagram& diagram_;
   const std::vector<double>& d_;
-  std::vector<double> signals_;
+  std::vector<double>& signals_;  ///< the simulator's Context::signals
   std::vector<char> mask_;
   bool any_masked_ = false;
   int n_;

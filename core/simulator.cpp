@@ -68,7 +68,7 @@ struct Clock {
 class Driver {
  public:
   Driver(const Diagram& dg, Context ctx, double t_end, double grid_dt, const SolverOptions& opt, Observer* obs)
-      : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs), sys_(dg_, ctx_.d) {
+      : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs), sys_(dg_, ctx_.d, ctx_.signals) {
     if (std::string why; !opt.validate(&why)) throw SimulationError("simulate: " + why);
     if (!dg_.finalized()) throw SimulationError("simulate: the diagram is not finalized");
     if (!(t_end > 0.0) || !std::isfinite(t_end)) throw SimulationError("simulate: t_end must be a finite time > 0 s");
@@ -156,22 +156,34 @@ class Driver {
         ++stats_.restarts;
       }
     }
+    // A restart at the end may have evaluated the diagram elsewhere (its probes and
+    // the exact solver's differences): the result holds the signals of the end state.
+    evaluate_here();
     integ_->collect_stats(stats_);
     return {std::move(ctx_), stats_, std::move(warnings_)};
   }
 
  private:
   /// The signals at the integrator's stopping point: the evaluation of its last guard
-  /// check when that was at this very (t, x, d), else a fresh one (bitwise the same).
+  /// check when that was at this very (t, x, d) (the system evaluates into ctx_.signals),
+  /// else a fresh one (bitwise the same).
   void evaluate_here() {
-    if (!sys_.cached_signals(ctx_.t, ctx_.x.data(), ctx_.signals.data())) dg_.evaluate(ctx_);
+    if (!sys_.holds_signals_at(ctx_.t, ctx_.x.data())) evaluate_complete();
     signals_t_ = ctx_.t;
   }
 
   /// Every output at the current (t, x, d).
   void evaluate_all() {
-    dg_.evaluate(ctx_);
+    evaluate_complete();
     signals_t_ = ctx_.t;
+  }
+
+  /// A complete evaluation into ctx_.signals, which the system then knows as its own
+  /// (it shares the vector).
+  void evaluate_complete() {
+    sys_.invalidate();
+    dg_.evaluate(ctx_);
+    sys_.adopt(ctx_.t, ctx_.x.data());
   }
 
   /// The signals after a handler changed block b's x or d alone. When they were
@@ -179,10 +191,13 @@ class Driver {
   /// moves of x clear it), only b and the blocks after it in evaluation order change
   /// (Diagram::evaluate_from, bitwise the full evaluation); else all are evaluated.
   void evaluate_after(int b) {
-    if (std::bit_cast<std::uint64_t>(signals_t_) == std::bit_cast<std::uint64_t>(ctx_.t))
+    if (std::bit_cast<std::uint64_t>(signals_t_) == std::bit_cast<std::uint64_t>(ctx_.t)) {
+      sys_.invalidate();
       dg_.evaluate_from(b, ctx_);
-    else
-      dg_.evaluate(ctx_);
+      sys_.adopt(ctx_.t, ctx_.x.data());
+    } else {
+      evaluate_complete();
+    }
     signals_t_ = ctx_.t;
   }
 
@@ -210,6 +225,7 @@ class Driver {
       sample(SampleKind::EventAfter);
     }
     integ_->restart(ctx_.t, ctx_.x.data());
+    signals_t_ = kStale;  // the probes and the restart evaluated the diagram elsewhere
   }
 
   /// Fills roots_ with the zero guards that leave zero in an accepted direction.
