@@ -119,9 +119,10 @@ def main():
         rob = os.path.join(ROOT, "scenarios", "examples", "paper_robustness.yaml")
         for r in range(a.rounds):
             first = r == 0
-            # Table 1: pztsim's whole process, and its CSV for the peers' checks.
+            # Table 1: pztsim's whole process, and its CSV for the peers' checks. One
+            # thread, as the peers have (pztsim run takes every core by default).
             out_h5 = os.path.join(tmp, "pztsim_table1.h5")
-            dt, _ = wall([pztsim, "run", t1, "-o", out_h5, "-q"], cwd=ROOT)
+            dt, _ = wall([pztsim, "run", t1, "-o", out_h5, "-q", "--threads", "1"], cwd=ROOT)
             samples["pztsim_t1_process"].append(dt)
             csv = out_h5[:-3] + ".csv"
             check = ["--check", csv] if first else []  # the Octave peer and the floor read the CSV

@@ -48,6 +48,7 @@ int cmd_run(const Args& a) {
   }
 
   scenario::RunOptions opt;
+  opt.threads = a.threads;  // 0: every core
   const auto total = s.controllers.size() * s.cases.size();
   if (!a.quiet)
     std::cerr << "pztsim: " << s.name << ": " << s.controllers.size() << " controllers x " << s.cases.size()

@@ -1,6 +1,6 @@
 // pztsim: the command-line program.
 //
-//   pztsim run SCENARIO [-o FILE.h5] [--set PATH=VALUE]... [-q]
+//   pztsim run SCENARIO [-o FILE.h5] [--threads T] [--set PATH=VALUE]... [-q]
 //   pztsim design SCENARIO [--json] [--set PATH=VALUE]...
 //   pztsim bode SCENARIO [-o FILE.h5] [--no-png] [--set PATH=VALUE]... [-q]
 //   pztsim plot FILE.h5 [-o FILE.png] [--cases NAME...]
@@ -28,6 +28,7 @@
 #include "pztsim/version.hpp"
 #include "scenarios/bound.hpp"
 #include "scenarios/params.hpp"
+#include "scenarios/preflight.hpp"
 #include "scenarios/registry.hpp"
 #include "scenarios/units.hpp"
 
@@ -80,6 +81,9 @@ int dispatch(int argc, char** argv) {
   run->add_option("-o,--output", a.output, "output HDF5 file (default: the scenario's output.file)");
   run->add_option("--set", a.sets, "override a scenario key: PATH=VALUE, e.g. plant.u_bar=\"10 um\"");
   run->add_flag("--no-cache", a.no_cache, kNoCacheHelp);
+  run->add_option("--threads", a.threads,
+                  "runs, and the designs checked when the scenario loads, in parallel (default: all cores); the file "
+                  "does not depend on it");
   run->add_flag("-q,--quiet", a.quiet, "no progress output (errors and failed runs are still reported)");
 
   auto* design =
@@ -185,6 +189,9 @@ int dispatch(int argc, char** argv) {
   }
   // The bounds (pztsim bound, comparison.bound, report) are cached across processes.
   scenario::set_bound_cache_directory(a.no_cache ? std::filesystem::path() : scenario::default_bound_cache_directory());
+  // Every command loads its scenario with the designs checked on --threads threads
+  // (scenarios/preflight.hpp); 0, the default, is every core.
+  scenario::set_check_threads(a.threads);
   try {
     // The commands that compute for long and write files stop at a safe point on
     // SIGINT or SIGTERM and leave no partial file (core/interrupt.hpp).

@@ -6,8 +6,7 @@
 
 namespace pztsim {
 
-HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& discrete,
-                           std::vector<double>& signals)
+HybridSystem::HybridSystem(const Diagram& diagram, const std::vector<double>& discrete, std::vector<double>& signals)
     : diagram_(diagram),
       d_(discrete),
       signals_(signals),

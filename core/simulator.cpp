@@ -68,7 +68,13 @@ struct Clock {
 class Driver {
  public:
   Driver(const Diagram& dg, Context ctx, double t_end, double grid_dt, const SolverOptions& opt, Observer* obs)
-      : dg_(dg), ctx_(std::move(ctx)), t_end_(t_end), dt_(grid_dt), opt_(opt), obs_(obs), sys_(dg_, ctx_.d, ctx_.signals) {
+      : dg_(dg),
+        ctx_(std::move(ctx)),
+        t_end_(t_end),
+        dt_(grid_dt),
+        opt_(opt),
+        obs_(obs),
+        sys_(dg_, ctx_.d, ctx_.signals) {
     if (std::string why; !opt.validate(&why)) throw SimulationError("simulate: " + why);
     if (!dg_.finalized()) throw SimulationError("simulate: the diagram is not finalized");
     if (!(t_end > 0.0) || !std::isfinite(t_end)) throw SimulationError("simulate: t_end must be a finite time > 0 s");

@@ -1,8 +1,11 @@
 #include "scenarios/preflight.hpp"
 
+#include <atomic>
+
 #include "core/diagram.hpp"
 #include "core/error.hpp"
 #include "core/exact_integrator.hpp"
+#include "core/parallel.hpp"
 #include "output/run_record.hpp"
 #include "scenarios/block_factories.hpp"
 
@@ -30,35 +33,43 @@ std::string design_key(const std::string& parameter, std::size_t ci, std::size_t
 
 }  // namespace
 
+namespace {
+std::atomic<unsigned> check_threads{0};
+}  // namespace
+
+void set_check_threads(unsigned threads) { check_threads = threads; }
+
 void check_buildable(const Scenario& s) {
-  for (std::size_t ci = 0; ci < s.controllers.size(); ++ci) {
+  // The loops are independent; on several threads the error reported is still that of
+  // the first run in order that cannot be built (core/parallel.hpp).
+  const std::size_t nk = s.cases.size();
+  parallel_for(s.controllers.size() * nk, check_threads.load(), [&](std::size_t i) {
+    const std::size_t ci = i / nk, ki = i % nk;
     const ControllerSpec& c = s.controllers[ci];
-    for (std::size_t ki = 0; ki < s.cases.size(); ++ki) {
-      const CaseSpec& k = s.cases[ki];
-      const std::string run = "controller '" + c.name + "' on case '" + k.name + "'";
-      try {
-        Diagram dg;
-        output::RunRecord rec;
-        build_loop(s, c, k, dg, rec);
-        if (s.solver.type == SolverMethod::exact) {
-          if (const int b = first_non_affine_block(dg); b >= 0)
-            throw ConfigIssue("solver.type", "solver.type = exact, but block '" + dg.block(b).name() + "' (" +
-                                                 dg.block(b).kind() + ") of " + run +
-                                                 " is not affine between events: the exact solver takes loops of "
-                                                 "linear blocks, saturations and switching controllers only "
-                                                 "(docs/performance.md); use cvode or odeint");
-        }
-      } catch (const ConfigIssue&) {
-        throw;
-      } catch (const DesignError& e) {
-        const std::string key = design_key(e.parameter(), ci, ki, k);
-        throw ConfigIssue(key, key + ": the design of " + run + " fails: " + e.what());
-      } catch (const std::exception& e) {
-        const std::string key = controller_path(ci);
-        throw ConfigIssue(key, key + ": the loop of " + run + " cannot be built: " + e.what());
+    const CaseSpec& k = s.cases[ki];
+    const std::string run = "controller '" + c.name + "' on case '" + k.name + "'";
+    try {
+      Diagram dg;
+      output::RunRecord rec;
+      build_loop(s, c, k, dg, rec);
+      if (s.solver.type == SolverMethod::exact) {
+        if (const int b = first_non_affine_block(dg); b >= 0)
+          throw ConfigIssue("solver.type", "solver.type = exact, but block '" + dg.block(b).name() + "' (" +
+                                               dg.block(b).kind() + ") of " + run +
+                                               " is not affine between events: the exact solver takes loops of "
+                                               "linear blocks, saturations and switching controllers only "
+                                               "(docs/performance.md); use cvode or odeint");
       }
+    } catch (const ConfigIssue&) {
+      throw;
+    } catch (const DesignError& e) {
+      const std::string key = design_key(e.parameter(), ci, ki, k);
+      throw ConfigIssue(key, key + ": the design of " + run + " fails: " + e.what());
+    } catch (const std::exception& e) {
+      const std::string key = controller_path(ci);
+      throw ConfigIssue(key, key + ": the loop of " + run + " cannot be built: " + e.what());
     }
-  }
+  });
 }
 
 }  // namespace pztsim::scenario

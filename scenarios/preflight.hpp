@@ -33,8 +33,16 @@ class ConfigIssue : public std::runtime_error {
   std::string key_path_;
 };
 
-/// Builds the loop of every run of `s` without simulating it. Throws ConfigIssue.
+/// Builds the loop of every run of `s` without simulating it. Throws ConfigIssue:
+/// that of the first run (controllers in order, then cases) whose loop cannot be
+/// built. The loops are built on the threads set_check_threads() gives.
 void check_buildable(const Scenario& s);
+
+/// The threads on which check_buildable(), and so every load of a scenario, builds its
+/// loops: 0 (the default) every core, 1 one after another. The designs of a scenario
+/// with many cases (time-optimal bounds, MPC) take seconds each, hence the threads;
+/// what is checked and reported does not depend on them. `--threads` sets it.
+void set_check_threads(unsigned threads);
 
 /// The key path of controller i, "controllers[i]", and of case k, "cases[k]".
 std::string controller_path(std::size_t i);

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "controllers/nsc_controller.hpp"
@@ -10,6 +11,7 @@
 #include "controllers/velocity_estimator.hpp"
 #include "core/diagram.hpp"
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "core/simulator.hpp"
 #include "core/text.hpp"
 #include "models/paper_plants.hpp"
@@ -386,13 +388,25 @@ output::RunRecord run_one(const Scenario& plant, const DesignedController& d, co
 }
 
 std::vector<output::RunRecord> run_all(const Scenario& s, const RunOptions& options) {
-  std::vector<output::RunRecord> out;
-  const std::size_t total = s.controllers.size() * s.cases.size();
-  for (const auto& c : s.controllers)
-    for (const auto& k : s.cases) {
-      out.push_back(run_one(s, c, k, options));
-      if (options.progress) options.progress(out.size(), total, out.back());
+  const std::size_t nk = s.cases.size();
+  const std::size_t total = s.controllers.size() * nk;
+  std::vector<output::RunRecord> out(total);
+  // Runs are independent: on several threads each writes its own slot, and the
+  // progress is reported in run order (core/parallel.hpp), so neither the records nor
+  // the output depend on the thread count.
+  std::vector<char> done(total, 0);
+  std::size_t reported = 0;
+  std::mutex mu;
+  parallel_for(total, options.threads, [&](std::size_t i) {
+    output::RunRecord r = run_one(s, s.controllers[i / nk], s.cases[i % nk], options);
+    const std::lock_guard<std::mutex> lock(mu);
+    out[i] = std::move(r);
+    done[i] = 1;
+    while (reported < total && done[reported] != 0) {
+      ++reported;
+      if (options.progress) options.progress(reported, total, out[reported - 1]);
     }
+  });
   return out;
 }
 

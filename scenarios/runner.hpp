@@ -39,8 +39,12 @@ struct RunOptions {
   bool keep_traces = true;  ///< false: online metrics only, no trace memory
   /// m, > 0: the run fails ("unstable") as soon as |y| exceeds it; 0: no bound.
   double position_limit = 0;
-  /// Called after each run with (index, total, record) — for progress output.
+  /// Called after each run with (index, total, record) — for progress output. run_all
+  /// calls it in run order, one call at a time, whatever the thread count.
   std::function<void(std::size_t, std::size_t, const output::RunRecord&)> progress;
+  /// run_all: the runs on this many threads (0: every core); the records do not depend
+  /// on it. 1 (the default) runs them one after another on the calling thread.
+  unsigned threads = 1;
 };
 
 /// The NSC/LQ design of controller `c` for case `k` (throws DesignError), memoised per

@@ -96,7 +96,7 @@ metrics:
 comparison:
   baseline: nsc
   # The time-optimal bound of each step as one more column, "bound" (its input
-  # played back open loop through the plant; docs/bound.md). About 40 s the
-  # first time (the cases one after another, each with its least-variation
-  # input), then a fraction of a second: the bounds are cached on disk.
+  # played back open loop through the plant; docs/bound.md). About 25 s the
+  # first time on two cores (36 s with --threads 1: each case's least-variation
+  # input is an LP), then a fraction of a second: the bounds are cached on disk.
   bound: true
