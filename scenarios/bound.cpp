@@ -8,15 +8,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <exception>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <mutex>
 #include <optional>
-#include <thread>
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "pztsim/version.hpp"
 #include "scenarios/block_factories.hpp"
 #include "scenarios/registry.hpp"
@@ -336,32 +335,16 @@ ScenarioBounds scenario_bounds(const Scenario& s, const BoundOptions& o) {
   to.tolerance = o.tolerance;
   to.max_intervals = o.max_intervals;
   to.keep_trajectory = o.keep_trajectory;
-  std::atomic<std::size_t> next{0};
+  // The cases on o.threads threads (core/parallel.hpp): an error is that of the first
+  // case in order that fails, as on one thread; the progress comes as cases finish.
   std::mutex mu;
-  std::exception_ptr error;
-  auto work = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= problems.size()) return;
-      try {
-        bool cached = false;
-        CaseBound b{s.cases[i].name, s.cases[i].step, *cached_time_optimal_bound(problems[i], to, &cached), cached};
-        const std::lock_guard<std::mutex> lock(mu);
-        out.cases[i] = std::move(b);
-        if (o.progress) o.progress(out.cases[i]);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = problems.size();
-      }
-    }
-  };
-  const unsigned n = std::max(1u, std::min<unsigned>(o.threads, static_cast<unsigned>(problems.size())));
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < n; ++i) pool.emplace_back(work);
-  work();
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(problems.size(), o.threads, [&](std::size_t i) {
+    bool cached = false;
+    CaseBound b{s.cases[i].name, s.cases[i].step, *cached_time_optimal_bound(problems[i], to, &cached), cached};
+    const std::lock_guard<std::mutex> lock(mu);
+    out.cases[i] = std::move(b);
+    if (o.progress) o.progress(out.cases[i]);
+  });
   return out;
 }
 

@@ -45,7 +45,7 @@ struct BoundOptions {
   double tolerance = 1e-6;  ///< s (TimeOptimalOptions::tolerance)
   int max_intervals = 1 << 14;
   bool keep_trajectory = false;
-  unsigned threads = 1;  ///< cases computed in parallel; the result does not depend on it
+  unsigned threads = 1;  ///< cases computed in parallel (0: every core); the result does not depend on it
   /// Called after each case (from the worker that computed it, serialised).
   std::function<void(const CaseBound&)> progress{};
 };
