@@ -262,8 +262,10 @@ class ProgressRelay {
 
 /// Runs the scenario as `pztsim run` does; with `output`, writes its HDF5 file.
 /// Returns [(run id, layout dict)] in the file's order. Ctrl-C stops it between two
-/// steps (no file is written); `progress` is called after each run.
-py::list run(const PyScenario& p, const std::optional<std::string>& output, const py::object& progress) {
+/// steps (no file is written); `progress` is called after each run, in run order.
+/// `threads`: as `pztsim run --threads` (0: every core).
+py::list run(const PyScenario& p, const std::optional<std::string>& output, const py::object& progress,
+             unsigned threads) {
   std::vector<output::RunRecord> runs;
   if (output) {
     if (const std::string e = cli::runs_output_error(*output); !e.empty()) throw py::value_error(e);
@@ -275,6 +277,7 @@ py::list run(const PyScenario& p, const std::optional<std::string>& output, cons
     const InterruptScope scope;
     const scenario::Scenario s = cli::with_bound(p.s);
     scenario::RunOptions opt;
+    opt.threads = threads;  // 0: every core; the progress relay is called one run at a time, in order
     const auto t0 = std::chrono::steady_clock::now();
     opt.progress = [&](std::size_t i, std::size_t n, const output::RunRecord&) {
       if (relay.active())

@@ -257,15 +257,17 @@ class Run(Group):
         return dict(self.groups["metrics"].attrs)
 
 
-def run(scenario, output=None, progress=None):
+def run(scenario, output=None, progress=None, threads=0):
     """Runs every controller on every case as `pztsim run` does and returns the runs
     (a list of Run, in the file's order). With `output` (a path), also writes the
     HDF5 file the program writes there (not the CSV files). `progress`: see
-    Progress (a callable, None for a tqdm bar when installed, False). Ctrl-C raises
-    KeyboardInterrupt at the next step, and no file is written."""
+    Progress (a callable, None for a tqdm bar when installed, False). `threads`: the
+    runs on this many threads, 0 (the default) every core, as `pztsim run --threads`;
+    the runs do not depend on it. Ctrl-C raises KeyboardInterrupt at the next step,
+    and no file is written."""
     _need("numpy", "pztsim.run")  # its arrays
     with _progress(progress, scenario.name) as callback:
-        runs = _core._run(scenario, None if output is None else str(output), callback)
+        runs = _core._run(scenario, None if output is None else str(output), callback, int(threads))
     return [Run(name, layout) for name, layout in runs]
 
 

@@ -113,11 +113,13 @@ RUN_SCENARIOS = [
 ]
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("example,sets", RUN_SCENARIOS, ids=[e for e, _ in RUN_SCENARIOS])
-def test_run_matches_the_file_of_pztsim_run(tmp_path, example, sets):
+def test_run_matches_the_file_of_pztsim_run(tmp_path, example, sets, threads):
+    # The program on one thread, pztsim.run on one and on two: the same runs.
     out = tmp_path / "cli.h5"
-    cli("run", EXAMPLES / example, "-o", out, "-q", *[a for s in sets for a in ("--set", s)])
-    runs = pztsim.run(pztsim.load(EXAMPLES / example, set=sets))
+    cli("run", EXAMPLES / example, "-o", out, "-q", "--threads", "1", *[a for s in sets for a in ("--set", s)])
+    runs = pztsim.run(pztsim.load(EXAMPLES / example, set=sets), threads=threads)
     with h5py.File(out, "r") as f:
         expected = file_runs(f)
         assert [r.name for r in runs] == [name for name, _ in expected]
