@@ -197,13 +197,12 @@ class Driver {
   /// moves of x clear it), only b and the blocks after it in evaluation order change
   /// (Diagram::evaluate_from, bitwise the full evaluation); else all are evaluated.
   void evaluate_after(int b) {
-    if (std::bit_cast<std::uint64_t>(signals_t_) == std::bit_cast<std::uint64_t>(ctx_.t)) {
-      sys_.invalidate();
+    sys_.invalidate();
+    if (std::bit_cast<std::uint64_t>(signals_t_) == std::bit_cast<std::uint64_t>(ctx_.t))
       dg_.evaluate_from(b, ctx_);
-      sys_.adopt(ctx_.t, ctx_.x.data());
-    } else {
-      evaluate_complete();
-    }
+    else
+      dg_.evaluate(ctx_);
+    sys_.adopt(ctx_.t, ctx_.x.data());
     signals_t_ = ctx_.t;
   }
 
