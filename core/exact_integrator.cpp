@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/guard_crossing.hpp"
+#include "core/signal_map.hpp"
 
 namespace pztsim {
 
@@ -62,13 +63,16 @@ class ExactIntegrator final : public Integrator {
     // its entries are of the sizes of the states' own rates: the exponential's
     // rounding is relative to ‖M h‖, and unscaled, a state of 1e-12 (an integral of
     // the error) would drown in the rounding of one of 1e6 (a plant's a1).
+    // The same probes give the map of the signals over the mode (core/signal_map.hpp).
     sys_.rhs(t, x0_.data(), f0_.data());
+    if (ng_ > 0) maps_.begin(t, x0_.data());
     M_.setZero();
     for (int j = 0; j < n_; ++j) {
       xt_ = x0_;
       xt_[j] += scale_[j];
       sys_.rhs(t, xt_.data(), fi_.data());
       for (int i = 0; i < n_; ++i) M_(i, j) = (fi_[i] - f0_[i]) / scale_[i];
+      if (ng_ > 0 && j < nx_) maps_.probe(j, xt_[j] - x0_[j]);
     }
     sys_.rhs(t + kTimeScale, x0_.data(), fi_.data());
     for (int i = 0; i < n_; ++i) {
@@ -77,6 +81,11 @@ class ExactIntegrator final : public Integrator {
     }
     M_(n_, n_ + 1) = 1.0 / kTimeScale;
     rhs_evals_ += n_ + 2;
+    if (ng_ > 0) {
+      maps_.probe(nx_, (t + kTimeScale) - t);
+      maps_.finish();
+      ++rhs_evals_;  // the map's test point
+    }
     // h_max from the spectral radius of A.
     h_max_ = std::numeric_limits<double>::infinity();
     if (ng_ > 0) {
@@ -108,7 +117,14 @@ class ExactIntegrator final : public Integrator {
       zt_[n_] = (t_next - t0_) / kTimeScale;
       ++steps_;
       if (ng_ > 0) {
-        guards_at(zt_, t_next, g_hi_);
+        if (maps_.usable()) {
+          // The guards on the mapped signals; a crossing they show is confirmed on an
+          // evaluation of the diagram, which then decides (core/signal_map.hpp).
+          mapped_guards_at(zt_, t_next, g_hi_);
+          if (any_crossing()) guards_at(zt_, t_next, g_hi_);
+        } else {
+          guards_at(zt_, t_next, g_hi_);
+        }
         double t_root = 0;
         if (any_crossing() && find_root(h, t_root, roots)) {
           z_ = z_root_;
@@ -201,6 +217,17 @@ class ExactIntegrator final : public Integrator {
     return false;
   }
 
+  /// The guards at z on the mapped signals (core/signal_map.hpp).
+  void mapped_guards_at(const Eigen::VectorXd& z, double t, std::vector<double>& g) {
+    for (int i = 0; i < nx_; ++i) {
+      w_[i] = z[i] * scale_[i];
+      xt_[i] = x0_[i] + w_[i];
+    }
+    w_[nx_] = t - t0_;
+    maps_.guards(w_.data(), t, xt_.data(), g.data());
+    ++root_evals_;
+  }
+
   void state_out(const Eigen::VectorXd& z, double* x) const {
     for (int i = 0; i < nx_; ++i) x[i] = x0_[i] + z[i] * scale_[i];
   }
@@ -266,6 +293,8 @@ class ExactIntegrator final : public Integrator {
   std::vector<double> g_lo_, g_hi_, g_tmp_;
   std::vector<double> g_loc_ = std::vector<double>(static_cast<std::size_t>(ng_));
   std::vector<int> dirs_;
+  SignalMap maps_{sys_, scale_, kTimeScale};
+  std::vector<double> w_ = std::vector<double>(static_cast<std::size_t>(nx_) + 1);  ///< the map's [x − x₀; t − t₀]
   std::array<Entry, 4> cache_;
   std::size_t next_ = 0, last_ = 0;
   double t0_ = 0.0, t_ = 0.0, h_max_ = 0.0;

@@ -41,6 +41,16 @@ void HybridSystem::adopt(double t, const double* x) {
   std::copy_n(x, cached_x_.size(), cached_x_.data());
   cached_d_.assign(d_.begin(), d_.end());
   cached_ = true;
+  approximate_ = false;
+  d_verified_ = true;
+}
+
+void HybridSystem::adopt_approximate(double t, const double* x) {
+  cached_t_ = t;
+  std::copy_n(x, cached_x_.size(), cached_x_.data());
+  if (!d_verified_) cached_d_.assign(d_.begin(), d_.end());  // verified: cached_d_ is bitwise d_ already
+  cached_ = true;
+  approximate_ = true;
   d_verified_ = true;
 }
 
@@ -51,8 +61,9 @@ void HybridSystem::evaluate_outputs(double t, const double* x) {
   // d is compared once after each discrete_may_change(), not at every evaluation.
   const bool same_d = cached_ && same_discrete();
   const std::size_t nx = cached_x_.size();
-  if (same_d && t == cached_t_ && same_bits(cached_x_.data(), x, nx)) return;
+  if (same_d && !approximate_ && t == cached_t_ && same_bits(cached_x_.data(), x, nx)) return;
   cached_ = false;  // stays false if evaluate throws
+  approximate_ = false;
   if (same_d) {
     diagram_.evaluate_live(t, x, d_.data(), signals_.data());
   } else {
@@ -81,6 +92,10 @@ void HybridSystem::rhs(double t, const double* x, double* xdot) {
 
 void HybridSystem::guards(double t, const double* x, double* g) {
   evaluate_outputs(t, x);
+  guards_of_signals(t, x, g);
+}
+
+void HybridSystem::guards_of_signals(double t, const double* x, double* g) {
   const double* d = d_.data();
   for (const BlockSlot& sl : diagram_.guard_slots()) {
     sl.block->guard_values(t, ConstVec(x + sl.x_off, static_cast<std::size_t>(sl.nx)),

@@ -28,6 +28,9 @@ class HybridSystem {
 
   void rhs(double t, const double* x, double* xdot);
   void guards(double t, const double* x, double* g);
+  /// The guards on the signal vector as it stands, which the caller has just filled
+  /// for (t, x) and announced with adopt_approximate(): no evaluation of the diagram.
+  void guards_of_signals(double t, const double* x, double* g);
   /// CVodeSetRootDirection-style directions for every guard.
   std::vector<int> directions() const;
   /// Absolute tolerances: atol_scale × typical magnitude.
@@ -36,12 +39,25 @@ class HybridSystem {
   /// Whether the signal vector holds a complete evaluation at bitwise this t, x and
   /// the current discrete state. The simulator's samples at the end of a step then
   /// reuse the evaluation its guard check made there.
-  bool holds_signals_at(double t, const double* x) { return cache_matches(t, x); }
+  /// With `approximate_ok`, signals that an integrator computed from an affine map of
+  /// (t, x) (adopt_approximate) count as well: the simulator's grid samples take them.
+  bool holds_signals_at(double t, const double* x, bool approximate_ok = false) {
+    return (approximate_ok || !approximate_) && cache_matches(t, x);
+  }
   /// The caller is about to write the signal vector itself.
   void invalidate() { cached_ = false; }
   /// The caller has just written a complete evaluation at (t, x) and the current
   /// discrete state into the signal vector.
   void adopt(double t, const double* x);
+  /// The caller has just written, at (t, x) and the current discrete state, the signals
+  /// of an affine map fitted to the diagram over the current mode (the exact backend):
+  /// equal to an evaluation to rounding, not bit for bit. They serve the caller's own
+  /// guards (guards_of_signals) and the grid samples; every other reader of the signals
+  /// at (t, x) evaluates the diagram.
+  void adopt_approximate(double t, const double* x);
+  /// The signal vector, for adopt_approximate()'s caller to write.
+  double* signal_data() { return signals_.data(); }
+  const std::vector<double>& signals() const { return signals_; }
 
   /// The simulator hands the blocks' event handlers their discrete state to write:
   /// it says so here each time, and until the next evaluation compares d with that of
@@ -76,6 +92,7 @@ class HybridSystem {
   bool any_masked_ = false;
   int n_;
   bool cached_ = false;
+  bool approximate_ = false;  ///< the cached signals came from adopt_approximate()
   bool d_verified_ = false;  ///< cached_d_ is bitwise d_: compared or assigned since the last discrete_may_change()
   double cached_t_ = 0.0;
   std::vector<double> cached_x_, cached_d_;

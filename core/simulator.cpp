@@ -152,7 +152,7 @@ class Driver {
       if (same_instant(ctx_.t, t_grid)) {
         if (!sampled_pair) {
           ctx_.t = t_grid;
-          if (!at_tick) evaluate_here();
+          if (!at_tick) evaluate_here(true);
           sample(SampleKind::Grid);
         }
         ++j;
@@ -172,9 +172,11 @@ class Driver {
  private:
   /// The signals at the integrator's stopping point: the evaluation of its last guard
   /// check when that was at this very (t, x, d) (the system evaluates into ctx_.signals),
-  /// else a fresh one (bitwise the same).
-  void evaluate_here() {
-    if (!sys_.holds_signals_at(ctx_.t, ctx_.x.data())) evaluate_complete();
+  /// else a fresh one (bitwise the same). With `approximate_ok` (a grid sample, which
+  /// only records them) the exact backend's affine map of the signals counts too: equal
+  /// to the evaluation to rounding (HybridSystem::adopt_approximate).
+  void evaluate_here(bool approximate_ok = false) {
+    if (!sys_.holds_signals_at(ctx_.t, ctx_.x.data(), approximate_ok)) evaluate_complete();
     signals_t_ = ctx_.t;
   }
 
