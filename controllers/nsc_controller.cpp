@@ -48,10 +48,10 @@ NscController::NscController(std::string name, nsc::Design design, NscController
   if (opt_.sample_period > 0) {
     declare_sample_period(opt_.sample_period);
   } else {
-    declare_guard({"enter_inner", Direction::Falling});
-    declare_guard({"leave", Direction::Rising});
-    declare_guard({"sat_high", Direction::Either});
-    declare_guard({"sat_low", Direction::Either});
+    declare_guard({"enter_inner", Direction::Falling, 2});  // x_eᵀ P x_e − μ²
+    declare_guard({"leave", Direction::Rising, 2});
+    declare_guard({"sat_high", Direction::Either, 1});  // K x_e ∓ 1
+    declare_guard({"sat_low", Direction::Either, 1});
   }
 }
 

@@ -80,18 +80,18 @@ Pid::Pid(std::string name, PidConfig config) : Block(std::move(name)), cfg_(conf
       case AntiWindup::BackCalculation:
       case AntiWindup::Conditional:
         d_sat_ = declare_discrete({"sat_mode", "", 0.0});
-        declare_guard({"upper_edge", Direction::Rising});
-        declare_guard({"lower_edge", Direction::Rising});
+        declare_guard({"upper_edge", Direction::Rising, 1});  // affine in the command
+        declare_guard({"lower_edge", Direction::Rising, 1});
         if (cfg_.anti_windup == AntiWindup::Conditional) {
           d_hold_ = declare_discrete({"hold", "", 0.0});
-          declare_guard({"error_sign", Direction::Rising});
+          declare_guard({"error_sign", Direction::Rising, 1});  // ±e
         }
         break;
       case AntiWindup::Clamping:
         d_clamp_ = declare_discrete({"clamp_mode", "", 0.0});
         d_offset_ = declare_discrete({"clamp_offset", "m*s", 0.0});
-        declare_guard({"upper_clamp", Direction::Rising});
-        declare_guard({"lower_clamp", Direction::Rising});
+        declare_guard({"upper_clamp", Direction::Rising, 1});  // v or the push rate: affine
+        declare_guard({"lower_clamp", Direction::Rising, 1});
         declare_input({"ydot", 1, "m/s"});
         break;
     }

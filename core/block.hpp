@@ -60,6 +60,13 @@ enum class Direction : int { Falling = -1, Either = 0, Rising = 1 };
 struct GuardDecl {
   std::string name;
   Direction direction = Direction::Either;
+  /// The guard's degree as a polynomial in (t, x, u) jointly at fixed discrete state,
+  /// between events: 0 (constant), 1 (affine: a saturation's edge, a time) or 2
+  /// (quadratic: an ellipsoid's boundary); −1, the default, for any other function.
+  /// The exact solver maps the guards of a diagram whose every guard declares its
+  /// degree (core/mode_map.hpp) and checks the map at a test point; like
+  /// Block::affine_between_events(), a wrong declaration gives wrong results.
+  int degree = -1;
 };
 
 /// Read-only view of a block's input ports during an evaluation.

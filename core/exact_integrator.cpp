@@ -10,7 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/guard_crossing.hpp"
-#include "core/signal_map.hpp"
+#include "core/mode_map.hpp"
 
 namespace pztsim {
 
@@ -63,7 +63,7 @@ class ExactIntegrator final : public Integrator {
     // its entries are of the sizes of the states' own rates: the exponential's
     // rounding is relative to ‖M h‖, and unscaled, a state of 1e-12 (an integral of
     // the error) would drown in the rounding of one of 1e6 (a plant's a1).
-    // The same probes give the map of the signals over the mode (core/signal_map.hpp).
+    // The same probes give the map of the signals and guards over the mode (core/mode_map.hpp).
     sys_.rhs(t, x0_.data(), f0_.data());
     if (ng_ > 0) maps_.begin(t, x0_.data());
     M_.setZero();
@@ -72,7 +72,7 @@ class ExactIntegrator final : public Integrator {
       xt_[j] += scale_[j];
       sys_.rhs(t, xt_.data(), fi_.data());
       for (int i = 0; i < n_; ++i) M_(i, j) = (fi_[i] - f0_[i]) / scale_[i];
-      if (ng_ > 0 && j < nx_) maps_.probe(j, xt_[j] - x0_[j]);
+      if (ng_ > 0 && j < nx_) maps_.probe(j, t, xt_.data(), xt_[j] - x0_[j]);
     }
     sys_.rhs(t + kTimeScale, x0_.data(), fi_.data());
     for (int i = 0; i < n_; ++i) {
@@ -82,7 +82,7 @@ class ExactIntegrator final : public Integrator {
     M_(n_, n_ + 1) = 1.0 / kTimeScale;
     rhs_evals_ += n_ + 2;
     if (ng_ > 0) {
-      maps_.probe(nx_, (t + kTimeScale) - t);
+      maps_.probe(nx_, t + kTimeScale, x0_.data(), (t + kTimeScale) - t);
       maps_.finish();
       ++rhs_evals_;  // the map's test point
     }
@@ -117,9 +117,9 @@ class ExactIntegrator final : public Integrator {
       zt_[n_] = (t_next - t0_) / kTimeScale;
       ++steps_;
       if (ng_ > 0) {
-        if (maps_.usable()) {
-          // The guards on the mapped signals; a crossing they show is confirmed on an
-          // evaluation of the diagram, which then decides (core/signal_map.hpp).
+        if (maps_.signals_mapped()) {
+          // The guards of the mode's map; a crossing they show is confirmed on an
+          // evaluation of the diagram, which then decides (core/mode_map.hpp).
           mapped_guards_at(zt_, t_next, g_hi_);
           if (any_crossing()) guards_at(zt_, t_next, g_hi_);
         } else {
@@ -134,6 +134,7 @@ class ExactIntegrator final : public Integrator {
           return {t_, true};
         }
         std::swap(g_lo_, g_hi_);
+        maps_.step_taken();
       }
       z_.swap(zt_);
       t_ = t_next;
@@ -146,7 +147,9 @@ class ExactIntegrator final : public Integrator {
     s.steps += steps_;
     s.rhs_evals += rhs_evals_;
     s.root_evals += root_evals_;
-    steps_ = rhs_evals_ = root_evals_ = 0;
+    s.mapped_signals += mapped_signals_;
+    s.mapped_guards += mapped_guards_;
+    steps_ = rhs_evals_ = root_evals_ = mapped_signals_ = mapped_guards_ = 0;
   }
 
  private:
@@ -217,13 +220,15 @@ class ExactIntegrator final : public Integrator {
     return false;
   }
 
-  /// The guards at z on the mapped signals (core/signal_map.hpp).
+  /// The guards at z from the mode's map (core/mode_map.hpp), the signals too.
   void mapped_guards_at(const Eigen::VectorXd& z, double t, std::vector<double>& g) {
     for (int i = 0; i < nx_; ++i) {
       w_[i] = z[i] * scale_[i];
       xt_[i] = x0_[i] + w_[i];
     }
     w_[nx_] = t - t0_;
+    ++mapped_signals_;
+    if (maps_.guards_mapped()) ++mapped_guards_;
     maps_.guards(w_.data(), t, xt_.data(), g.data());
     ++root_evals_;
   }
@@ -293,12 +298,12 @@ class ExactIntegrator final : public Integrator {
   std::vector<double> g_lo_, g_hi_, g_tmp_;
   std::vector<double> g_loc_ = std::vector<double>(static_cast<std::size_t>(ng_));
   std::vector<int> dirs_;
-  SignalMap maps_{sys_, scale_, kTimeScale};
+  ModeMap maps_{sys_, scale_, kTimeScale};
   std::vector<double> w_ = std::vector<double>(static_cast<std::size_t>(nx_) + 1);  ///< the map's [x − x₀; t − t₀]
   std::array<Entry, 4> cache_;
   std::size_t next_ = 0, last_ = 0;
   double t0_ = 0.0, t_ = 0.0, h_max_ = 0.0;
-  long steps_ = 0, rhs_evals_ = 0, root_evals_ = 0, restarts_ = 0;
+  long steps_ = 0, rhs_evals_ = 0, root_evals_ = 0, restarts_ = 0, mapped_signals_ = 0, mapped_guards_ = 0;
 };
 
 }  // namespace

@@ -36,6 +36,13 @@
 ///
 /// rtol and atol do not apply: the solution is exact to rounding. Without guards a
 /// step runs to the requested output time in one exponential.
+///
+/// A step's guard check does not evaluate the diagram: the signals are affine in
+/// (t, x) over the mode, and their map, read from the same probes as M and checked at
+/// a test point, gives them (core/mode_map.hpp); the grid samples record them. Each
+/// crossing they show is confirmed on an evaluation, and located on evaluations, so
+/// the events are those of the evaluated diagram; the recorded signals agree with an
+/// evaluation to rounding (about 1e-14 of their magnitude), not bit for bit.
 
 #include <memory>
 

@@ -72,6 +72,7 @@ class HybridSystem {
     any_masked_ = true;
   }
   bool masked(int global_guard) const { return mask_[global_guard] != 0; }
+  bool any_masked() const { return any_masked_; }
 
  private:
   /// Evaluates the diagram's outputs at (t, x, d_) into signals_, unless they were
@@ -93,7 +94,7 @@ class HybridSystem {
   int n_;
   bool cached_ = false;
   bool approximate_ = false;  ///< the cached signals came from adopt_approximate()
-  bool d_verified_ = false;  ///< cached_d_ is bitwise d_: compared or assigned since the last discrete_may_change()
+  bool d_verified_ = false;   ///< cached_d_ is bitwise d_: compared or assigned since the last discrete_may_change()
   double cached_t_ = 0.0;
   std::vector<double> cached_x_, cached_d_;
 };

@@ -94,6 +94,9 @@ struct SolverOptions {
 struct SimulationStats {
   long steps = 0, rhs_evals = 0, jac_evals = 0, nonlinear_iters = 0, error_test_fails = 0, root_evals = 0, restarts = 0,
        guard_events = 0, clock_ticks = 0;
+  /// The exact backend's guard checks on its mode maps (core/mode_map.hpp): with the
+  /// signals mapped, and of those, with the guards mapped too.
+  long mapped_signals = 0, mapped_guards = 0;
 };
 
 enum class SampleKind { Grid, EventBefore, EventAfter };

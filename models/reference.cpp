@@ -29,7 +29,7 @@ Reference::Reference(std::string name, std::vector<ReferenceStep> steps, std::st
   }
   declare_discrete({"segment", "", static_cast<double>(segment_at(0.0))});
   declare_output({"r", 1, unit});
-  declare_guard({"next_step", Direction::Rising});
+  declare_guard({"next_step", Direction::Rising, 1});  // t − t_k
   for (std::size_t k = 0; k < steps_.size(); ++k) {
     const std::string id = std::to_string(k + 1);
     declare_parameter({"t" + id, steps_[k].time, "s", "time of step " + id});
@@ -110,7 +110,7 @@ CaseReference::CaseReference(std::string name, Params p, std::string unit) : Blo
   declare_discrete({"segment", "", static_cast<double>(segment_at(0.0))});
   declare_output({"r", 1, std::move(unit)});
   declare_output({"segment", 1, "1"});
-  declare_guard({"next_boundary", Direction::Rising});
+  declare_guard({"next_boundary", Direction::Rising, 1});  // t − t_k
 }
 
 int CaseReference::segment_at(double t) const {

@@ -14,8 +14,8 @@ Saturation::Saturation(std::string name, double u_bar, const std::string& unit)
   declare_input({"u", 1, unit});
   declare_output({"y", 1, unit});
   declare_output({"clipped", 1, ""});
-  declare_guard({"upper_edge", Direction::Rising});
-  declare_guard({"lower_edge", Direction::Rising});
+  declare_guard({"upper_edge", Direction::Rising, 1});  // affine in u
+  declare_guard({"lower_edge", Direction::Rising, 1});
   declare_parameter({"u_bar", u_bar, unit, "saturation level of sgn(u) min(u_bar, |u|)"});
 }
 
