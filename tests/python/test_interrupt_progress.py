@@ -105,7 +105,10 @@ def test_ctrl_c_stops_the_call_and_writes_no_file(tmp_path, call, example, sets,
         def progress(p):
             reports.append(p.done)
             if p.done == {stop_at}:
-                os.kill(os.getpid(), signal.SIGINT)
+                # In this thread: the callback may run on a worker thread of the call,
+                # and a signal sent to the process could reach another thread after the
+                # callback had returned (a report or more later).
+                signal.raise_signal(signal.SIGINT)
         try:
             pztsim.{call}(s, output={str(out_file)!r}, progress=progress)
         except KeyboardInterrupt as e:
